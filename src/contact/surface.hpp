@@ -1,0 +1,49 @@
+// Contact constraint of MODEL.md §5: a plane {x : nᵀx = d} touched by the hand origin.
+#pragma once
+
+#include "robot/chain.hpp"
+
+namespace vff {
+
+/// Plane in the world frame; n is unit and points into free space (φ > 0 is free).
+struct Surface {
+  Vec3d n{-1, 0, 0};
+  double d = 0.44;  ///< [m]
+};
+
+/// Gradient data of φ(q) = nᵀ p_wh(q) − d at one configuration.
+template <class S> struct ConstraintGeometry {
+  S phi;            ///< φ(q) [m]
+  VecN<S> grad;     ///< ∇φ = J_posᵀ n [m/rad]
+  S grad_norm;      ///< |∇φ| [m/rad]
+  VecN<S> J_phi;    ///< normalised J_φ = ∇φ/|∇φ| (unit, the paper's (17))
+};
+
+/// φ, ∇φ, |∇φ| and J_φ from forward kinematics (§5).
+template <class S> ConstraintGeometry<S> constraint_geometry(const Surface& srf, const Kinematics<S>& k) {
+  using std::sqrt;
+  ConstraintGeometry<S> c;
+  const Vec3<S> n = srf.n.cast<S>();
+  c.phi = n.dot(k.g_wh.p) - S(srf.d);
+  c.grad = k.J_pos.transpose() * n;
+  c.grad_norm = sqrt(c.grad.squaredNorm());
+  c.J_phi = c.grad / c.grad_norm;
+  return c;
+}
+
+/// Rigid or compliant contact and the options of §5.
+struct ContactParams {
+  enum class Kind { rigid, compliant };
+  enum class ImpactMap { plant, closed_loop };
+  Kind kind = Kind::rigid;
+  double zeta = 1.0;         ///< Baumgarte damping ratio
+  double omega_b = 50.0;     ///< Baumgarte frequency [rad/s]
+  double restitution = 0.0;  ///< e_r ∈ [0, 1]
+  ImpactMap impact_map = ImpactMap::plant;
+  bool integrate_impulse = true;  ///< F_e⁺ = F_e⁻ + Λ at an impact
+  int max_events = 100;           ///< more is a "Zeno" failure
+  double stiffness = 1e5;         ///< compliant k [N/m]
+  double damping = 1e3;           ///< compliant c [N s/m]
+};
+
+}  // namespace vff

@@ -1,0 +1,117 @@
+// The paper's controller (18), (19), (24), (33) and the estimator (5), (7), (11) — MODEL.md §4, §6.
+//
+// Everything that q̇_r depends on is one templated function, `control_law`, so that
+// q̈_r is its exact forward-mode derivative along the closed loop (MODEL.md §6) and V's
+// derivative can be taken through it too (§8, budget closure).
+#pragma once
+
+#include <string>
+
+#include "contact/surface.hpp"
+#include "control/lsq.hpp"
+
+namespace vff {
+
+/// Gains of (33) and α of (19): all strictly positive.
+struct Gains {
+  VecNd K_s;                      ///< n
+  double k_F = 25;
+  double alpha = 1;
+  Vec6d K_c = Vec6d::Constant(40);
+  Vec6d K_e = Vec6d::Constant(50);
+};
+
+/// The controller's own copy of the model (it may differ from the plant's) and its law.
+struct ControllerParams {
+  Chain robot;                     ///< kinematics and inertias the controller believes
+  Camera camera;                   ///< calibration g_wc, λ_f
+  std::vector<Vec3d> features;     ///< s_i as the controller knows them
+  Surface surface;
+  Pose<double> g_d;                ///< desired g_ho
+  Gains gains;
+  double lambda_d = 5;             ///< generalised force set point (the paper's λ_d)
+  double goal_grad_norm = 0;       ///< |∇φ| at the goal configuration: f_n_d = λ_d / |∇φ| [m/rad]
+  bool project_in_free_flight = true;  ///< the paper: Q_φ also before the first contact
+};
+
+/// Everything the law computes on the way to q̇_r (frames in the names).
+template <class S> struct ControlSignals {
+  Kinematics<S> kin;          ///< controller's forward kinematics at q
+  ConstraintGeometry<S> cg;   ///< controller's φ, ∇φ, J_φ
+  Vec6<S> e_hat_e;            ///< ê_e = J†(f − f̄) (7)
+  Pose<S> g_hat_ee;           ///< rebuilt by (11)
+  Pose<S> gbar_ho;            ///< ḡ_ho = g_wh⁻¹ g_wc ḡ_co
+  Pose<S> g_hat_ec;           ///< ĝ_ec = g_d⁻¹ ḡ_ho ĝ_ee
+  Vec6<S> e_hat_c;            ///< e(ĝ_ec)
+  Vec6<S> u_h;                ///< Ad_{g_d} K_c ê_c (33)
+  Vec6<S> u_e;                ///< K_e ê_e (33)
+  VecN<S> Jb_pinv_uh;         ///< J_b† u_h
+  VecN<S> qd_r;               ///< Q_φ J_b† u_h + α J_φ F_e (19), (24)
+  double eR_norm2 = 0;        ///< |ê_R|² before clamping
+  bool clamped = false;       ///< |ê_R| > 1: (11) outside its domain, clamped to 1
+  LsqInfo image_info, jb_info;
+};
+
+/// ê_e = J†(ḡ_co)(f − f(ḡ_co)) (7). f_meas: measured image (2m). Returns min estimated depth.
+template <class S>
+S estimate_error(const ControllerParams& P, const Pose<S>& gbar_co, const VecImg<double>& f_meas,
+                 Vec6<S>& e_hat_e, LsqInfo* info) {
+  VecImg<S> fbar;
+  const S zmin = project_features(P.camera, P.features, gbar_co, fbar);
+  const MatImg6<S> J = image_jacobian(P.camera, P.features, gbar_co);
+  const LsqVecR<S> r = f_meas.cast<S>() - fbar;
+  const LsqMat<S> Jm = J;
+  const LsqVecC<S> x = lsq_solve(Jm, r, info);
+  for (int i = 0; i < 6; ++i) e_hat_e(i) = x(i);
+  return zmin;
+}
+
+/// (11) without the arcsine: for e = ê_R with |e| ≤ 1, R = I + hat(e) + hat(e)²/(1 + √(1 − |e|²))
+/// equals exp(asin|e|/|e| · hat(e)) and is smooth at e = 0. |e| > 1 is clamped to 1.
+template <class S> Mat3<S> rotation_from_eR(const Vec3<S>& e_in, double* norm2_out, bool* clamped) {
+  using std::sqrt;
+  Vec3<S> e = e_in;
+  const S n2 = e.squaredNorm();
+  if (norm2_out) *norm2_out = value_of(n2);
+  S c;
+  if (value_of(n2) > 1.0) {
+    e = e / sqrt(n2);
+    c = S(0);
+    if (clamped) *clamped = true;
+  } else {
+    c = sqrt(S(1) - n2);
+    if (clamped) *clamped = false;
+  }
+  const Mat3<S> E = hat(e);
+  return Mat3<S>::Identity() + E + (E * E) / (S(1) + c);
+}
+
+/// The control law up to q̇_r (§6). q: joint angles; gbar_co: estimate; F_e: force integral;
+/// f_meas: measured image; project: apply Q_φ (false only before the first contact when
+/// controller.project_in_free_flight is false). Precondition: image Jacobian and J_b of full
+/// column rank (reported in image_info / jb_info, never asserted).
+template <class S>
+ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const Pose<S>& gbar_co, const S& F_e,
+                              const VecImg<double>& f_meas, bool project) {
+  ControlSignals<S> c;
+  c.kin = forward_kinematics<S>(P.robot, q);
+  c.cg = constraint_geometry<S>(P.surface, c.kin);
+  estimate_error<S>(P, gbar_co, f_meas, c.e_hat_e, &c.image_info);
+  c.g_hat_ee.p = c.e_hat_e.template head<3>();
+  c.g_hat_ee.R = rotation_from_eR<S>(Vec3<S>(c.e_hat_e.template tail<3>()), &c.eR_norm2, &c.clamped);
+  c.gbar_ho = c.kin.g_wh.inverse() * P.camera.g_wc.cast<S>() * gbar_co;
+  c.g_hat_ec = P.g_d.inverse().cast<S>() * c.gbar_ho * c.g_hat_ee;
+  c.e_hat_c = err(c.g_hat_ec);
+  c.u_h = Ad_apply<S>(P.g_d.cast<S>(), Vec6<S>(P.gains.K_c.cast<S>().cwiseProduct(c.e_hat_c)));
+  c.u_e = P.gains.K_e.cast<S>().cwiseProduct(c.e_hat_e);
+  const LsqMat<S> Jb = c.kin.J_b;
+  c.Jb_pinv_uh = lsq_solve(Jb, LsqVecR<S>(c.u_h), &c.jb_info);
+  const S a = S(P.gains.alpha);
+  if (project)
+    c.qd_r = c.Jb_pinv_uh - c.cg.J_phi * c.cg.J_phi.dot(c.Jb_pinv_uh) + a * c.cg.J_phi * F_e;
+  else
+    c.qd_r = c.Jb_pinv_uh + a * c.cg.J_phi * F_e;
+  return c;
+}
+
+}  // namespace vff

@@ -1,0 +1,98 @@
+// Least-squares solve x = A† b for a full-column-rank A, on double and on AutoDiffScalar.
+//
+// The AD overload does not push dual numbers through a QR factorisation: it factors the
+// value of A once and applies the exact derivative of the pseudo-inverse solution,
+//   dx = A†(db − dA x) + (AᵀA)⁻¹ dAᵀ (b − A x),
+// which holds for full column rank. The rank test uses a threshold of order
+// ε · max(rows, cols) relative to the largest pivot (MODEL.md §1): the default image
+// Jacobian has cond ≈ 1100 and a looser threshold would truncate p_z, θ_x, θ_y.
+#pragma once
+
+#include <Eigen/QR>
+#include <unsupported/Eigen/AutoDiff>
+#include <limits>
+
+#include "vision/camera.hpp"
+
+namespace vff {
+
+constexpr int kLsqMaxRows = kMaxImage;
+constexpr int kLsqMaxCols = kMaxDof;
+template <class S> using LsqMat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, 0, kLsqMaxRows, kLsqMaxCols>;
+template <class S> using LsqVecR = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kLsqMaxRows, 1>;
+template <class S> using LsqVecC = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kLsqMaxCols, 1>;
+
+/// What a least-squares solve found out about its matrix.
+struct LsqInfo {
+  int rank = 0;
+  int cols = 0;
+  double sigma_ratio = 1.0;  ///< |r_kk|_min / |r_kk|_max of the pivoted QR (≈ 1/cond)
+  bool full_rank() const { return rank == cols; }
+};
+
+using LsqQR = Eigen::ColPivHouseholderQR<LsqMat<double>>;
+
+inline void lsq_factor(LsqQR& qr, const LsqMat<double>& A, LsqInfo* info) {
+  qr.compute(A);
+  qr.setThreshold(std::numeric_limits<double>::epsilon() * std::max(A.rows(), A.cols()));
+  if (info) {
+    info->cols = static_cast<int>(A.cols());
+    info->rank = static_cast<int>(qr.rank());
+    const auto d = qr.matrixQR().diagonal().cwiseAbs();
+    info->sigma_ratio = d.maxCoeff() > 0 ? d.minCoeff() / d.maxCoeff() : 0.0;
+  }
+}
+
+/// x = A† b (double).
+inline LsqVecC<double> lsq_solve(const LsqMat<double>& A, const LsqVecR<double>& b, LsqInfo* info = nullptr) {
+  LsqQR qr;
+  lsq_factor(qr, A, info);
+  return qr.solve(b);
+}
+
+/// x = A† b (AutoDiffScalar, exact derivative for full column rank).
+template <class D>
+LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D>>& A,
+                                            const LsqVecR<Eigen::AutoDiffScalar<D>>& b, LsqInfo* info = nullptr) {
+  using AD = Eigen::AutoDiffScalar<D>;
+  const int m = static_cast<int>(A.rows()), k = static_cast<int>(A.cols());
+  LsqMat<double> A0(m, k);
+  LsqVecR<double> b0(m);
+  int nd = 0;
+  for (int i = 0; i < m; ++i) {
+    b0(i) = b(i).value();
+    nd = std::max<int>(nd, static_cast<int>(b(i).derivatives().size()));
+    for (int j = 0; j < k; ++j) {
+      A0(i, j) = A(i, j).value();
+      nd = std::max<int>(nd, static_cast<int>(A(i, j).derivatives().size()));
+    }
+  }
+  LsqQR qr;
+  lsq_factor(qr, A0, info);
+  const LsqVecC<double> x0 = qr.solve(b0);
+  const LsqVecR<double> r0 = b0 - A0 * x0;
+  LsqVecC<AD> x(k);
+  for (int j = 0; j < k; ++j) {
+    x(j).value() = x0(j);
+    x(j).derivatives() = D::Zero(nd);
+  }
+  const auto R = qr.matrixR().topLeftCorner(k, k).template triangularView<Eigen::Upper>();
+  for (int d = 0; d < nd; ++d) {
+    LsqMat<double> Ad(m, k);
+    LsqVecR<double> bd(m);
+    for (int i = 0; i < m; ++i) {
+      bd(i) = b(i).derivatives().size() ? b(i).derivatives()(d) : 0.0;
+      for (int j = 0; j < k; ++j) Ad(i, j) = A(i, j).derivatives().size() ? A(i, j).derivatives()(d) : 0.0;
+    }
+    LsqVecC<double> dx = qr.solve(LsqVecR<double>(bd - Ad * x0));
+    // (AᵀA)⁻¹ y = P R⁻¹ R⁻ᵀ Pᵀ y for A P = Q R
+    LsqVecC<double> y = qr.colsPermutation().transpose() * LsqVecC<double>(Ad.transpose() * r0);
+    R.transpose().solveInPlace(y);
+    R.solveInPlace(y);
+    dx += qr.colsPermutation() * y;
+    for (int j = 0; j < k; ++j) x(j).derivatives()(d) = dx(j);
+  }
+  return x;
+}
+
+}  // namespace vff

@@ -1,0 +1,156 @@
+// Serial chain of revolute joints (MODEL.md §3).
+//
+// A joint is given by its axis and the offset of its origin, both in the frame of the
+// previous link, so the paper's planar 3-link arm and a spatial arm are the same code.
+// Link i's frame sits at joint i and turns with q_i; its centre of mass and inertia are
+// expressed in that frame. The hand frame is the last link's frame moved by `tip`.
+//
+// Kinematics is templated on the scalar (double or AutoDiffScalar) for the exact q̈_r and
+// J̇_φ; the mass matrix is templated too, and ∂M/∂q comes from forward-mode AD of it.
+#pragma once
+
+#include <vector>
+
+#include "lie/se3.hpp"
+
+namespace vff {
+
+constexpr int kMaxDof = 7;  ///< upper bound on n, so that no buffer is heap-allocated
+
+template <class S> using VecN = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
+template <class S> using MatN = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxDof>;
+template <class S> using Mat3N = Eigen::Matrix<S, 3, Eigen::Dynamic, 0, 3, kMaxDof>;
+template <class S> using Mat6N = Eigen::Matrix<S, 6, Eigen::Dynamic, 0, 6, kMaxDof>;
+using Vec3d = Vec3<double>;
+using Mat3d = Mat3<double>;
+using Vec6d = Vec6<double>;
+using VecNd = VecN<double>;
+using MatNd = MatN<double>;
+
+/// One revolute joint and the link it drives.
+struct Joint {
+  Vec3d axis{0, 0, 1};    ///< unit joint axis, previous link frame
+  Vec3d offset{0, 0, 0};  ///< joint origin in the previous link frame [m]
+  double mass = 1.0;      ///< link mass [kg], > 0
+  Vec3d com{0, 0, 0};     ///< centre of mass in this link's frame [m]
+  Mat3d inertia = Mat3d::Identity();  ///< inertia about the COM, this link's frame [kg m²], SPD
+};
+
+/// Invariant: 1 ≤ joints.size() ≤ kMaxDof, unit axes, positive masses, PSD inertias.
+struct Chain {
+  std::vector<Joint> joints;
+  Pose<double> base;              ///< g_w0: base frame in the world
+  Vec3d tip{0, 0, 0};             ///< hand origin in the last link frame [m]
+  Vec3d gravity{0, 0, -9.81};     ///< world frame [m/s²]
+  double singularity_tol = 1e-3;  ///< σ_min(J_b) below this is a singularity event
+  int dof() const { return static_cast<int>(joints.size()); }
+};
+
+/// Result of forward kinematics, all in the world frame.
+template <class S> struct Kinematics {
+  Pose<S> g_wh;             ///< hand pose
+  Mat3N<S> origins;         ///< o_j, joint origins [m]
+  Mat3N<S> axes;            ///< z_j, joint axes (unit)
+  Mat3N<S> J_pos;           ///< ∂p_wh/∂q [m/rad]
+  Mat6N<S> J_b;             ///< body Jacobian, V_wh^b = J_b q̇ (23)
+};
+
+/// Rotation about a unit axis by angle a (Rodrigues with the exact unit-axis form).
+template <class S> Mat3<S> rot_axis(const Vec3d& axis, const S& a) {
+  using std::cos;
+  using std::sin;
+  const Mat3<S> K = hat(Vec3<S>(axis.cast<S>()));
+  return Mat3<S>::Identity() + sin(a) * K + (S(1) - cos(a)) * (K * K);
+}
+
+/// Forward kinematics of the hand: pose, joint frames, J_pos and J_b (§3).
+/// q: n joint angles [rad]. Precondition: q.size() == chain.dof().
+template <class S> Kinematics<S> forward_kinematics(const Chain& chain, const VecN<S>& q) {
+  const int n = chain.dof();
+  Kinematics<S> k;
+  k.origins.resize(3, n);
+  k.axes.resize(3, n);
+  k.J_pos.resize(3, n);
+  k.J_b.resize(6, n);
+  Pose<S> T = chain.base.cast<S>();
+  for (int j = 0; j < n; ++j) {
+    const Joint& jt = chain.joints[j];
+    T.p = T.p + T.R * jt.offset.cast<S>();
+    k.origins.col(j) = T.p;
+    k.axes.col(j) = T.R * jt.axis.cast<S>();
+    T.R = T.R * rot_axis<S>(jt.axis, q(j));
+  }
+  k.g_wh.R = T.R;
+  k.g_wh.p = T.p + T.R * chain.tip.cast<S>();
+  for (int j = 0; j < n; ++j) {
+    const Vec3<S> z = k.axes.col(j);
+    const Vec3<S> r = k.g_wh.p - Vec3<S>(k.origins.col(j));
+    k.J_pos.col(j) = z.cross(r);
+  }
+  const Mat3<S> Rt = k.g_wh.R.transpose();
+  k.J_b.template topRows<3>() = Rt * k.J_pos;
+  k.J_b.template bottomRows<3>() = Rt * k.axes;
+  return k;
+}
+
+/// Hand pose only (cheaper than forward_kinematics).
+template <class S> Pose<S> hand_pose(const Chain& chain, const VecN<S>& q) {
+  Pose<S> T = chain.base.cast<S>();
+  for (int j = 0; j < chain.dof(); ++j) {
+    const Joint& jt = chain.joints[j];
+    T.p = T.p + T.R * jt.offset.cast<S>();
+    T.R = T.R * rot_axis<S>(jt.axis, q(j));
+  }
+  T.p = T.p + T.R * chain.tip.cast<S>();
+  return T;
+}
+
+/// Mass matrix M(q) = Σ_i m_i J_ciᵀ J_ci + J_ωiᵀ R_i I_i R_iᵀ J_ωi (n×n, SPD) and, if
+/// gravity_out is non-null, the gravity vector g(q) = −Σ_i m_i J_ciᵀ g_w [N m] (§3).
+template <class S> MatN<S> mass_matrix(const Chain& chain, const VecN<S>& q, VecN<S>* gravity_out = nullptr) {
+  const int n = chain.dof();
+  MatN<S> M = MatN<S>::Zero(n, n);
+  if (gravity_out) *gravity_out = VecN<S>::Zero(n);
+  Pose<S> T = chain.base.cast<S>();
+  Mat3N<S> o(3, n), z(3, n);
+  for (int i = 0; i < n; ++i) {
+    const Joint& jt = chain.joints[i];
+    T.p = T.p + T.R * jt.offset.cast<S>();
+    o.col(i) = T.p;
+    z.col(i) = T.R * jt.axis.cast<S>();
+    T.R = T.R * rot_axis<S>(jt.axis, q(i));
+    const Vec3<S> c = T.p + T.R * jt.com.cast<S>();
+    Mat3N<S> Jc = Mat3N<S>::Zero(3, n), Jw = Mat3N<S>::Zero(3, n);
+    for (int j = 0; j <= i; ++j) {
+      const Vec3<S> zj = z.col(j);
+      Jc.col(j) = zj.cross(Vec3<S>(c - Vec3<S>(o.col(j))));
+      Jw.col(j) = zj;
+    }
+    const Mat3<S> Iw = T.R * jt.inertia.cast<S>() * T.R.transpose();
+    M.noalias() += S(jt.mass) * (Jc.transpose() * Jc);
+    M.noalias() += Jw.transpose() * Iw * Jw;
+    if (gravity_out) gravity_out->noalias() -= S(jt.mass) * (Jc.transpose() * chain.gravity.cast<S>());
+  }
+  return M;
+}
+
+/// ∂M/∂q: dM[k] = ∂M/∂q_k (exact, forward-mode AD of mass_matrix).
+std::vector<MatNd> mass_matrix_derivatives(const Chain& chain, const VecNd& q);
+
+/// Mass matrix, gravity and ∂M/∂q in one pass (what the right-hand side needs).
+struct Dynamics {
+  MatNd M;
+  VecNd g;
+  MatNd dM[kMaxDof];  ///< dM[k] = ∂M/∂q_k
+};
+void dynamics(const Chain& chain, const VecNd& q, Dynamics& out);
+
+/// Christoffel matrix C(q, q̇)_ij = Σ_k Γ_ijk q̇_k, Γ_ijk = ½(∂_k M_ij + ∂_j M_ik − ∂_i M_jk),
+/// so that Ṁ − 2C is skew (§3). dM from dynamics() or mass_matrix_derivatives().
+MatNd christoffel(const MatNd* dM, int n, const VecNd& qd);
+
+/// The paper's default arm: n planar links along x of the given lengths and masses, joint
+/// axes along world z, uniform thin rods (COM mid-link, I = m l²/12 about y and z).
+Chain planar_arm(const std::vector<double>& lengths, const std::vector<double>& masses);
+
+}  // namespace vff

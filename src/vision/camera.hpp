@@ -1,0 +1,63 @@
+// Pinhole camera, target features and the image Jacobian (MODEL.md §4).
+#pragma once
+
+#include <vector>
+
+#include "robot/chain.hpp"
+
+namespace vff {
+
+constexpr int kMaxFeatures = 16;
+constexpr int kMaxImage = 2 * kMaxFeatures;
+
+template <class S> using VecImg = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxImage, 1>;
+template <class S> using MatImg6 = Eigen::Matrix<S, Eigen::Dynamic, 6, 0, kMaxImage, 6>;
+
+/// Fixed pinhole camera; optical axis +z_c.
+struct Camera {
+  Pose<double> g_wc;     ///< camera pose in the world
+  double focal = 1.0;    ///< λ_f (normalised image units per unit of x/z)
+  double z_min = 1e-3;   ///< depth below which a feature is "behind the camera" [m]
+};
+
+/// Rigid target carrying m ≥ 3 feature points.
+struct Target {
+  Pose<double> g_wo;               ///< object pose in the world (static)
+  std::vector<Vec3d> features;     ///< s_i in the object frame [m]
+};
+
+/// Image vector f(g_co): the m projections (λ_f/z)[x; y] of p_co + R_co s_i, stacked (2m).
+/// Returns the smallest depth z_i [m] so callers can detect "behind the camera".
+template <class S>
+S project_features(const Camera& cam, const std::vector<Vec3d>& s, const Pose<S>& g_co, VecImg<S>& f) {
+  const int m = static_cast<int>(s.size());
+  f.resize(2 * m);
+  S zmin = S(1e300);
+  for (int i = 0; i < m; ++i) {
+    const Vec3<S> c = g_co.act(Vec3<S>(s[i].cast<S>()));
+    f(2 * i) = S(cam.focal) * c(0) / c(2);
+    f(2 * i + 1) = S(cam.focal) * c(1) / c(2);
+    if (value_of(c(2)) < value_of(zmin)) zmin = c(2);
+  }
+  return zmin;
+}
+
+/// Image Jacobian at the estimate (§4): J_i = (λ_f/z̄)[[1,0,−x̄/z̄],[0,1,−ȳ/z̄]] R̄_co [I, −hat(s_i)],
+/// stacked (2m×6), so that f(ḡ_co exp(hat(ξ))) ≈ f(ḡ_co) + J ξ for ξ = [v; ω].
+template <class S> MatImg6<S> image_jacobian(const Camera& cam, const std::vector<Vec3d>& s, const Pose<S>& gbar_co) {
+  const int m = static_cast<int>(s.size());
+  MatImg6<S> J(2 * m, 6);
+  for (int i = 0; i < m; ++i) {
+    const Vec3<S> si = s[i].cast<S>();
+    const Vec3<S> c = gbar_co.act(si);
+    const S iz = S(cam.focal) / c(2);
+    Eigen::Matrix<S, 2, 3> P;
+    P << iz, S(0), -iz * c(0) / c(2), S(0), iz, -iz * c(1) / c(2);
+    const Eigen::Matrix<S, 2, 3> PR = P * gbar_co.R;
+    J.template block<2, 3>(2 * i, 0) = PR;
+    J.template block<2, 3>(2 * i, 3) = -PR * hat(si);
+  }
+  return J;
+}
+
+}  // namespace vff

@@ -1,0 +1,23 @@
+# One test program per source area (tests/<area>/test_*.cpp), registered with CTest by
+# catch_discover_tests. tests/support holds shared matchers and finite-difference helpers.
+file(GLOB VFF_TEST_AREAS LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(area IN LISTS VFF_TEST_AREAS)
+  if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${area} OR area STREQUAL "support" OR area STREQUAL "bench")
+    continue()
+  endif()
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
+  if(NOT srcs)
+    continue()
+  endif()
+  add_executable(test_${area} ${srcs})
+  target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${area} PRIVATE vff::core vff::analysis vff::reports Catch2::Catch2WithMain vff_warnings)
+  target_compile_definitions(test_${area} PRIVATE
+    VFF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VFF_CLI="$<TARGET_FILE:vff>")
+  add_dependencies(test_${area} vff)
+  catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 60)
+endforeach()
+
+if(VFF_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
