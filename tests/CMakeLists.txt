@@ -18,6 +18,6 @@ foreach(area IN LISTS VFF_TEST_AREAS)
   catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 60)
 endforeach()
 
-if(VFF_BUILD_BENCH)
+if(VFF_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

@@ -1,0 +1,2 @@
+// placeholder, replaced by the trajectory/summary writers
+namespace vff::reports { int placeholder() { return 0; } }
