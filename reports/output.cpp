@@ -1,2 +1,180 @@
-// placeholder, replaced by the trajectory/summary writers
-namespace vff::reports { int placeholder() { return 0; } }
+#include "output.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace vff::reports {
+
+namespace {
+const char* kAxes[6] = {"px", "py", "pz", "wx", "wy", "wz"};
+
+std::vector<double> vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
+
+nlohmann::json errors_json(const Diagnostics& d) {
+  return {{"t", d.t},
+          {"e_c", vec(d.e_c)},
+          {"e_e", vec(d.e_e)},
+          {"e_hat_c", vec(d.e_hat_c)},
+          {"e_hat_e", vec(d.e_hat_e)},
+          {"e_kin", vec(d.e_kin)},
+          {"norm_e_c", d.e_c.norm()},
+          {"norm_e_e", d.e_e.norm()},
+          {"norm_s", d.s.size() ? d.s.norm() : 0.0},
+          {"F_e", d.F_e},
+          {"lambda", d.lambda},
+          {"f_n_N", d.f_n},
+          {"phi_m", d.phi},
+          {"V", d.V},
+          {"nuKnu", d.nuKnu},
+          {"mode", d.mode}};
+}
+}  // namespace
+
+std::vector<std::string> trajectory_columns(const Model& m) {
+  const int n = m.plant.robot.dof();
+  std::vector<std::string> c{"t [s]"};
+  for (int i = 1; i <= n; ++i) c.push_back("q" + std::to_string(i) + " [rad]");
+  for (int i = 1; i <= n; ++i) c.push_back("qd" + std::to_string(i) + " [rad/s]");
+  c.push_back("mode [0 free,1 contact,2 free after contact]");
+  c.push_back("phi [m]");
+  c.push_back("lambda [generalised, paper]");
+  c.push_back("f_n [N]");
+  c.push_back("F_e [generalised s]");
+  for (int i = 1; i <= n; ++i) c.push_back("s" + std::to_string(i) + " [rad/s]");
+  for (const char* name : {"e_c", "e_e", "ehat_c", "ehat_e"})
+    for (int k = 0; k < 6; ++k) c.push_back(std::string(name) + "_" + kAxes[k] + (k < 3 ? " [m]" : " [1]"));
+  for (const char* name : {"V [1]", "nuKnu [1/s]", "r_est [1/s]", "r_feas [1/s]", "r_free [1/s]", "r_w [1/s]",
+                           "r_model [1/s]", "Vdot [1/s]"})
+    c.push_back(name);
+  for (int i = 1; i <= n; ++i) c.push_back("tau" + std::to_string(i) + " [N m]");
+  c.push_back("eR_norm [1]");
+  c.push_back("drift [m/s]");
+  for (int k = 0; k < 6; ++k) c.push_back(std::string("e_kin_") + kAxes[k] + (k < 3 ? " [m]" : " [1]"));
+  return c;
+}
+
+void write_trajectory_csv(const std::string& path, const Model& m, const SimulationResult& r) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(path + ": cannot write file");
+  const auto cols = trajectory_columns(m);
+  for (size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
+  std::fputc('\n', f);
+  auto put = [&](double v) { std::fprintf(f, ",%.17g", v); };
+  for (const Diagnostics& d : r.diag) {
+    std::fprintf(f, "%.17g", d.t);
+    for (int i = 0; i < d.q.size(); ++i) put(d.q(i));
+    for (int i = 0; i < d.qd.size(); ++i) put(d.qd(i));
+    std::fprintf(f, ",%d", d.mode);
+    for (double v : {d.phi, d.lambda, d.f_n, d.F_e}) put(v);
+    for (int i = 0; i < d.s.size(); ++i) put(d.s(i));
+    for (const Vec6d* e : {&d.e_c, &d.e_e, &d.e_hat_c, &d.e_hat_e})
+      for (int k = 0; k < 6; ++k) put((*e)(k));
+    for (double v : {d.V, d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.Vdot}) put(v);
+    for (int i = 0; i < d.tau.size(); ++i) put(d.tau(i));
+    put(d.eR_norm);
+    put(d.drift);
+    for (int k = 0; k < 6; ++k) put(d.e_kin(k));
+    std::fputc('\n', f);
+  }
+  if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
+}
+
+nlohmann::json run_metrics(const Model& m, const SimulationResult& r) {
+  nlohmann::json j;
+  double max_phi_contact = 0, max_drift_contact = 0, max_eR = 0, max_quat = 0, max_nuKnu = 0;
+  double max_identity = 0, max_closure_abs = 0, max_closure_rel = 0, min_V = 1e300;
+  bool any_contact = false;
+  for (const auto& d : r.diag) max_nuKnu = std::max(max_nuKnu, d.nuKnu);
+  // Relative to max(νᵀKν, floor): the floor keeps the ratio meaningful once νᵀKν → 0 at convergence.
+  const double floor = 1e-9 * max_nuKnu;
+  for (const auto& d : r.diag) {
+    if (d.mode == Mode::contact) {
+      any_contact = true;
+      max_phi_contact = std::max(max_phi_contact, std::abs(d.phi));
+      max_drift_contact = std::max(max_drift_contact, std::abs(d.drift));
+    }
+    max_eR = std::max(max_eR, d.eR_norm);
+    max_quat = std::max(max_quat, d.quat_norm_err);
+    min_V = std::min(min_V, d.V);
+    max_identity = std::max(max_identity, std::abs(d.Vdot + d.nuKnu));
+    const double closure = std::abs(d.Vdot - (-d.nuKnu + d.r_sum()));
+    max_closure_abs = std::max(max_closure_abs, closure);
+    max_closure_rel = std::max(max_closure_rel, closure / std::max(d.nuKnu, floor));
+  }
+  j["max_abs_phi_in_contact_m"] = any_contact ? nlohmann::json(max_phi_contact) : nlohmann::json(nullptr);
+  j["max_abs_drift_in_contact"] = any_contact ? nlohmann::json(max_drift_contact) : nlohmann::json(nullptr);
+  j["max_eR_norm"] = max_eR;
+  j["max_quat_norm_error"] = max_quat;
+  j["min_V"] = min_V;
+  j["max_nuKnu"] = max_nuKnu;
+  j["identity_max_abs"] = max_identity;
+  j["identity_max_rel"] = max_nuKnu > 0 ? max_identity / max_nuKnu : 0.0;
+  j["budget_closure_max_abs"] = max_closure_abs;
+  j["budget_closure_max_rel"] = max_closure_rel;
+  j["budget_closure_floor"] = floor;
+  int impacts = 0, separations = 0;
+  for (const auto& e : r.run.events) {
+    if (e.kind == "impact" || e.kind == "contact") {
+      if (impacts == 0) {
+        j["first_impact_time_s"] = e.t;
+        if (e.data.contains("impulse_P_N_s")) j["first_impulse_P_N_s"] = e.data["impulse_P_N_s"];
+        if (e.data.contains("impulse_Lambda")) j["first_impulse_Lambda"] = e.data["impulse_Lambda"];
+      }
+      ++impacts;
+    }
+    if (e.kind == "separation") ++separations;
+  }
+  j["impacts"] = impacts;
+  j["separations"] = separations;
+  const Diagnostics& f = r.final;
+  j["final_lambda_error"] = f.lambda - m.ctrl.lambda_d;
+  j["final_f_n_N"] = f.f_n;
+  j["final_norm_e_c"] = f.e_c.norm();
+  j["final_norm_e_e"] = f.e_e.norm();
+  j["final_norm_e_kin"] = f.e_kin.norm();
+  return j;
+}
+
+nlohmann::json summary_json(const Model& m, const SimulationResult& r) {
+  nlohmann::json j;
+  j["vff_version"] = VFF_VERSION;
+  j["scenario"] = m.echo;
+  j["loop"] = m.sim.loop == LoopKind::A ? "A" : "B";
+  j["set_point"] = {{"lambda_d", m.ctrl.lambda_d},
+                    {"goal_grad_norm_m_per_rad", m.ctrl.goal_grad_norm},
+                    {"f_n_d_N", m.ctrl.goal_grad_norm > 0 ? m.ctrl.lambda_d / m.ctrl.goal_grad_norm : 0.0}};
+  j["initial"] = errors_json(r.initial);
+  j["final"] = errors_json(r.final);
+  j["outcome"] = r.outcome();
+  j["t_final"] = r.run.t_final;
+  nlohmann::json ev = nlohmann::json::array();
+  for (const auto& e : r.run.events)
+    ev.push_back({{"t", e.t}, {"kind", e.kind}, {"terminal", e.terminal}, {"mode_before", e.mode_before},
+                  {"mode_after", e.mode_after}, {"data", e.data}});
+  j["events"] = ev;
+  j["metrics"] = run_metrics(m, r);
+  j["integrator"] = r.run.stats.to_json();
+  j["integrator"]["method"] = m.sim.method == Method::bdf ? "bdf" : "adams";
+  j["integrator"]["rtol"] = m.sim.rtol;
+  j["integrator"]["atol"] = m.sim.atol;
+  j["integrator"]["output_rows"] = r.run.traj.rows();
+  return j;
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot write file");
+  f << j.dump(2) << '\n';
+  if (!f) throw std::runtime_error(path + ": write failed");
+}
+
+void ensure_directory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir + ": cannot create directory: " + ec.message());
+}
+
+}  // namespace vff::reports

@@ -1,1 +1,114 @@
-int main() { return 0; }
+// vff — command-line front end.
+//   vff simulate SCENARIO [--model A|B] [--out DIR] [--t-end T] [--rtol R] [--atol A] [--method bdf|adams]
+// Exit status: 0 finished run, 2 bad input (one line on stderr), 3 run ended in a failure event.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+
+#include "closed_loop/simulate.hpp"
+#include "output.hpp"
+#include "scenario/scenario.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 2;
+constexpr int kExitFailureEvent = 3;
+
+struct SimulateArgs {
+  std::string scenario;
+  std::string model;
+  std::string out = "vff-out";
+  double t_end = 0, rtol = 0, atol = 0;
+  std::string method;
+};
+
+/// Apply command-line overrides to the loaded model, echoing them into the scenario record.
+void apply_overrides(vff::Model& m, const SimulateArgs& a) {
+  if (!a.model.empty()) {
+    m.sim.loop = a.model == "A" ? vff::LoopKind::A : vff::LoopKind::B;
+    m.echo["simulation"]["model"] = a.model;
+  }
+  if (a.t_end > 0) {
+    m.sim.t_end = a.t_end;
+    m.echo["simulation"]["t_end"] = a.t_end;
+  }
+  if (a.rtol > 0) {
+    m.sim.rtol = a.rtol;
+    m.echo["simulation"]["rtol"] = a.rtol;
+  }
+  if (a.atol > 0) {
+    m.sim.atol = a.atol;
+    m.echo["simulation"]["atol"] = a.atol;
+  }
+  if (!a.method.empty()) {
+    m.sim.method = a.method == "adams" ? vff::Method::adams : vff::Method::bdf;
+    m.echo["simulation"]["method"] = a.method;
+  }
+}
+
+int run_simulate(const SimulateArgs& a) {
+  vff::Model m = vff::load_scenario(a.scenario);
+  apply_overrides(m, a);
+  if (m.sim.output_dt > m.sim.t_end)
+    throw vff::ScenarioError("--t-end: must be >= simulation.output_dt (" + std::to_string(m.sim.output_dt) + "), got " +
+                             std::to_string(m.sim.t_end));
+  vff::Integrator integ;
+  const vff::SimulationResult r = vff::simulate(m, integ);
+  vff::reports::ensure_directory(a.out);
+  vff::reports::write_trajectory_csv(a.out + "/trajectory.csv", m, r);
+  const nlohmann::json s = vff::reports::summary_json(m, r);
+  vff::reports::write_json(a.out + "/summary.json", s);
+  const auto& mt = s["metrics"];
+  std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), s["loop"].get<std::string>().c_str(),
+              r.outcome().c_str(), r.run.t_final);
+  for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.kind.c_str(), e.t);
+  std::printf("  |e_c(T)| = %.3e  |e_e(T)| = %.3e  lambda(T) - lambda_d = %.3e  f_n(T) = %.6g N\n",
+              mt["final_norm_e_c"].get<double>(), mt["final_norm_e_e"].get<double>(),
+              mt["final_lambda_error"].get<double>(), mt["final_f_n_N"].get<double>());
+  std::printf("  budget closure max rel %.2e; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n",
+              mt["budget_closure_max_rel"].get<double>(), r.run.stats.steps, r.run.stats.rhs_evals,
+              r.run.stats.rhs_evals_jac, r.run.stats.jac_evals, r.run.stats.wall_time);
+  std::printf("  wrote %s/trajectory.csv, %s/summary.json\n", a.out.c_str(), a.out.c_str());
+  return r.failed() ? kExitFailureEvent : kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vff: verify the passivity-based dynamic visual force feedback controller"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", VFF_VERSION);
+  SimulateArgs sa;
+  CLI::App* sim = app.add_subcommand("simulate", "integrate the closed loop and write trajectory.csv, summary.json");
+  sim->add_option("scenario", sa.scenario, "scenario YAML file")->required()->check(CLI::ExistingFile);
+  sim->add_option("--model", sa.model, "closed loop: A (the paper's (27)+(33)) or B (physical)")
+      ->check(CLI::IsMember({"A", "B"}));
+  sim->add_option("--out", sa.out, "output directory (created)")->capture_default_str();
+  sim->add_option("--t-end", sa.t_end, "horizon [s]")->check(CLI::PositiveNumber);
+  sim->add_option("--rtol", sa.rtol, "relative tolerance")->check(CLI::Range(1e-14, 1e-2));
+  sim->add_option("--atol", sa.atol, "absolute tolerance")->check(CLI::PositiveNumber);
+  sim->add_option("--method", sa.method, "bdf or adams")->check(CLI::IsMember({"bdf", "adams"}));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "vff: %s\n", e.what());
+    return kExitBadInput;
+  }
+  try {
+    if (*sim) return run_simulate(sa);
+  } catch (const vff::ScenarioError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vff: %s\n", e.what());
+    return kExitBadInput;
+  }
+  return kExitOk;
+}

@@ -89,7 +89,8 @@ LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D
     LsqVecC<double> y = qr.colsPermutation().transpose() * LsqVecC<double>(Ad.transpose() * r0);
     R.transpose().solveInPlace(y);
     R.solveInPlace(y);
-    dx += qr.colsPermutation() * y;
+    const LsqVecC<double> Py = qr.colsPermutation() * y;
+    dx += Py;
     for (int j = 0; j < k; ++j) x(j).derivatives()(d) = dx(j);
   }
   return x;

@@ -1,0 +1,30 @@
+// Rendering of simulation results: trajectory CSV and summary JSON (no numerics here
+// beyond picking maxima of already computed quantities).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "closed_loop/simulate.hpp"
+
+namespace vff::reports {
+
+/// Column names (with units) of trajectory.csv for a model with n joints and m features.
+std::vector<std::string> trajectory_columns(const Model& m);
+
+/// One row per output time (event times appear twice: before and after the jump).
+void write_trajectory_csv(const std::string& path, const Model& m, const SimulationResult& r);
+
+/// Headline numbers of a run (MODEL.md §8, §11 checks): computed from r.diag.
+nlohmann::json run_metrics(const Model& m, const SimulationResult& r);
+
+/// summary.json: completed scenario, initial/final errors, events, outcome, metrics, statistics.
+nlohmann::json summary_json(const Model& m, const SimulationResult& r);
+
+/// Write a JSON document (2-space indent, trailing newline); throws std::runtime_error naming the path.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+/// Create a directory (and parents); throws std::runtime_error naming it on failure.
+void ensure_directory(const std::string& dir);
+
+}  // namespace vff::reports

@@ -1,0 +1,61 @@
+// The two closed loops of MODEL.md §7 as hybrid systems, and the §8 quantities along them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "closed_loop/model.hpp"
+#include "robot/chain.hpp"
+#include "sim/hybrid.hpp"
+
+namespace vff {
+
+/// Contact modes of loop (B). `free_untouched` is free flight before the first contact
+/// (where controller.project_in_free_flight = false drops Q_φ); `free_touched` after it.
+enum Mode : int { free_untouched = 0, contact = 1, free_touched = 2 };
+
+/// The MODEL.md §8 quantities at one instant (true errors: analysis only).
+struct Diagnostics {
+  double t = 0;
+  int mode = 0;
+  VecNd q, qd, s, tau;
+  double phi = 0;          ///< φ(q) [m]
+  double lambda = 0;       ///< generalised multiplier λ (the paper's)
+  double f_n = 0;          ///< Cartesian normal force λ/|∇φ| [N]
+  double F_e = 0;          ///< force integral
+  double drift = 0;        ///< J_φᵀ q̇ [m/s per unit]; (26) residual J_φᵀ s + α F_e
+  double grad_norm = 0;    ///< |∇φ| [m/rad]
+  Vec6d e_c, e_e, e_hat_c, e_hat_e;
+  Vec6d e_kin;             ///< (A): e(g_d⁻¹ g_ho(q)), the arm's own pose error; (B): = e_c
+  double V = 0, nuKnu = 0;
+  double r_est = 0, r_feas = 0, r_free = 0, r_w = 0, r_model = 0;
+  double Vdot = 0;         ///< forward-mode derivative of V(state) along ẋ, independent of the r's
+  double eR_norm = 0;      ///< |ê_R| before clamping
+  double quat_norm_err = 0;///< max over state quaternions of | |quat| − 1 |
+  double sigma_min = 0;    ///< σ_min(J_b) of the plant
+  double r_sum() const { return r_est + r_feas + r_free + r_w + r_model; }
+};
+
+/// Common interface of loops (A) and (B).
+class ClosedLoop : public HybridSystem {
+ public:
+  explicit ClosedLoop(const Model& m) : model_(m) {}
+  const Model& model() const { return model_; }
+  /// Initial state and mode from model().init (§7, §11).
+  virtual std::vector<double> initial_state(int& mode) const = 0;
+  /// §8 quantities at a stored state.
+  virtual Diagnostics diagnose(double t, const double* x, int mode) = 0;
+  /// Names of the state components (for reports).
+  virtual std::vector<std::string> state_names() const = 0;
+
+ protected:
+  const Model& model_;
+};
+
+class LoopB;
+class LoopA;
+
+/// Build the loop the model asks for (MODEL.md §7).
+std::unique_ptr<ClosedLoop> make_closed_loop(const Model& m);
+
+}  // namespace vff

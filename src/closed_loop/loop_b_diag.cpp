@@ -1,0 +1,112 @@
+// MODEL.md §8 along loop (B): V, νᵀKν, the residual budget, and V̇ by forward-mode AD.
+#include <Eigen/Eigenvalues>
+
+#include "closed_loop/loop_b.hpp"
+
+namespace vff {
+
+namespace {
+
+/// V(state) of (29) with true errors, on any scalar (the AD route to V̇).
+template <class S>
+S lyapunov_B(const Model& M, const VecImg<double>& f_meas, const Pose<double>& g_co, const VecN<S>& q, const VecN<S>& qd,
+             const Pose<S>& gbar, const S& F, bool project) {
+  const ControlSignals<S> sig = control_law<S>(M.ctrl, q, gbar, F, f_meas, project);
+  const VecN<S> s = qd - sig.qd_r;
+  const MatN<S> Mq = mass_matrix<S>(M.plant.robot, q);
+  const Pose<S> g_wh = hand_pose<S>(M.plant.robot, q);
+  const Pose<S> g_ec = M.ctrl.g_d.inverse().cast<S>() * g_wh.inverse() * M.plant.target.g_wo.cast<S>();
+  const Pose<S> g_ee = gbar.inverse() * g_co.cast<S>();
+  return S(0.5) * s.dot(Mq * s) + S(0.5 * M.ctrl.gains.alpha) * F * F + energy(g_ec) + energy(g_ee);
+}
+
+}  // namespace
+
+Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
+  const Model& M = model_;
+  const ControllerParams& P = M.ctrl;
+  const int n = n_;
+  Diagnostics d;
+  d.t = t;
+  d.mode = mode;
+  EvalB w;
+  std::vector<double> xdot(size());
+  if (!evaluate(x, mode, w)) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    d.V = d.Vdot = d.nuKnu = nan;
+    return d;
+  }
+  rhs(t, x, mode, xdot.data());
+  const Eigen::Map<const VecNd> q(x, n), qd(x + n, n);
+  const double F = x[2 * n + 7];
+  const Pose<double> gbar = estimate(x);
+  const Gains& G = P.gains;
+
+  d.q = q;
+  d.qd = qd;
+  d.s = w.s;
+  d.tau = w.tau;
+  d.phi = w.cg.phi;
+  d.lambda = w.lambda;
+  d.grad_norm = w.cg.grad_norm;
+  d.f_n = w.lambda / w.cg.grad_norm;
+  d.F_e = F;
+  d.drift = w.cg.J_phi.dot(qd);
+  d.e_hat_c = w.e_hat_c;
+  d.e_hat_e = w.e_hat_e;
+  d.eR_norm = std::sqrt(w.eR_norm2);
+  {
+    const Eigen::Map<const Vec4<double>> qt(x + 2 * n + 3);
+    d.quat_norm_err = std::abs(qt.norm() - 1.0);
+    Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(w.kin.J_b.transpose() * w.kin.J_b), Eigen::EigenvaluesOnly);
+    d.sigma_min = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+  }
+
+  // True errors (analysis only).
+  const Pose<double> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo;
+  const Pose<double> g_ec = P.g_d.inverse() * g_ho;
+  const Pose<double> g_ee = gbar.inverse() * g_co_;
+  d.e_c = err(g_ec);
+  d.e_e = err(g_ee);
+  d.e_kin = d.e_c;
+
+  const double alpha = G.alpha;
+  d.V = 0.5 * w.s.dot(w.dyn.M * w.s) + 0.5 * alpha * F * F + energy(g_ec) + energy(g_ee);
+  d.nuKnu = w.s.dot(G.K_s.cwiseProduct(w.s)) + G.k_F * alpha * alpha * F * F + d.e_c.dot(G.K_c.cwiseProduct(d.e_c)) +
+            d.e_e.dot(G.K_e.cwiseProduct(d.e_e));
+
+  // Residual budget (§8) with the plant's true J_b, J_φ, M, C, g.
+  const Pose<double> gd_inv = P.g_d.inverse();
+  const Vec6d dc = w.e_hat_c - d.e_c, de = w.e_hat_e - d.e_e;
+  const Vec6d Jb_s = w.kin.J_b * w.s;
+  d.r_est = Ad_apply(gd_inv, Jb_s).dot(w.e_hat_c - d.e_c) - d.e_c.dot(G.K_c.cwiseProduct(dc)) -
+            d.e_e.dot(G.K_e.cwiseProduct(de));
+  const Vec6d feas = w.kin.J_b * w.qd_r - w.u_h;
+  d.r_feas = -d.e_c.dot(Ad_apply(gd_inv, feas));
+  d.r_free = (w.cg.J_phi.dot(w.s) + alpha * F) * (w.e_lambda + w.u_F);
+  d.r_w = 0.0;  // static target: w = V_wo^b = 0
+  const VecNd qdd_r = w.a0 + alpha * w.J_phi_c * w.lambda;
+  const VecNd u_s = -G.K_s.cwiseProduct(w.s);
+  const VecNd tau_star = w.dyn.M * qdd_r + w.C * w.qd_r + w.dyn.g +
+                         w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_hat_c) - w.cg.J_phi * P.lambda_d + u_s +
+                         w.cg.J_phi * w.u_F;
+  d.r_model = w.s.dot(w.tau - tau_star);
+
+  // V̇ independently of the budget algebra: d/dε V(x + ε ẋ).
+  VecN<AD1> q_ad(n), qd_ad(n);
+  for (int i = 0; i < n; ++i) {
+    q_ad(i) = dual(q(i), xdot[i]);
+    qd_ad(i) = dual(qd(i), xdot[n + i]);
+  }
+  // ḡ_co straight from the state vector (position and raw quaternion), seeded with ẋ.
+  Pose<AD1> gbar_ad;
+  Vec4<AD1> qt_ad;
+  for (int i = 0; i < 3; ++i) gbar_ad.p(i) = dual(x[2 * n + i], xdot[2 * n + i]);
+  for (int i = 0; i < 4; ++i) qt_ad(i) = dual(x[2 * n + 3 + i], xdot[2 * n + 3 + i]);
+  gbar_ad.R = R_from_quat<AD1>(qt_ad);
+  const AD1 V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, q_ad, qd_ad, gbar_ad, dual(F, xdot[2 * n + 7]), project_now(mode));
+  d.Vdot = V_ad.derivatives()(0);
+  return d;
+}
+
+}  // namespace vff

@@ -1,0 +1,24 @@
+// One closed-loop simulation of a Model: integrate, then evaluate §8 at every output row.
+#pragma once
+
+#include "closed_loop/closed_loop.hpp"
+
+namespace vff {
+
+struct SimulationResult {
+  RunResult run;
+  std::vector<Diagnostics> diag;  ///< one per trajectory row (empty if not asked for)
+  Diagnostics initial, final;     ///< at t0 and at the last state
+  /// "finished" or "failed:<kind>" (the terminal event's label).
+  std::string outcome() const { return run.outcome == RunOutcome::finished ? "finished" : "failed:" + run.failure; }
+  bool failed() const { return run.outcome != RunOutcome::finished; }
+};
+
+/// Integrator options from the model's simulation section.
+IntegratorOptions integrator_options(const Model& m);
+
+/// Simulate m with the given integrator (its CVODES memory is reused across calls).
+/// diagnostics: evaluate §8 at every output row (costs about one V̇ AD pass per row).
+SimulationResult simulate(const Model& m, Integrator& integ, bool diagnostics = true);
+
+}  // namespace vff

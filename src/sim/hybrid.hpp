@@ -1,0 +1,111 @@
+// Hybrid (mode-switching) integration with SUNDIALS CVODES (MODEL.md §7).
+//
+// A HybridSystem supplies a right-hand side per mode, a fixed set of root functions
+// (inactive ones return a constant), and what happens at a root (state reset, new mode,
+// labelled events). The Integrator owns the CVODES memory and reuses it across runs of
+// systems of the same size and method — sweeps run thousands of simulations — by
+// CVodeReInit/CVodeQuadReInit instead of re-creating it.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace vff {
+
+/// A labelled event of a run: a mode change, a jump, or a numerical failure.
+struct Event {
+  double t = 0;
+  std::string kind;      ///< impact, separation, small_angle_domain_left, kinematic_singularity, …
+  bool terminal = false; ///< the run stopped here
+  int mode_before = 0, mode_after = 0;
+  nlohmann::json data = nlohmann::json::object();  ///< kind-specific numbers (impulse, σ_min, …)
+};
+
+class HybridSystem {
+ public:
+  virtual ~HybridSystem() = default;
+  virtual int size() const = 0;
+  virtual int num_roots() const { return 0; }
+  /// Per root: −1 only downward crossings, +1 only upward, 0 both.
+  virtual void root_directions(int* dir) const {
+    for (int i = 0; i < num_roots(); ++i) dir[i] = 0;
+  }
+  virtual int num_quadratures() const { return 0; }
+  /// ẋ = f(t, x; mode). Returns false if f cannot be evaluated (reason in failure()).
+  virtual bool rhs(double t, const double* x, int mode, double* xdot) = 0;
+  virtual bool quadrature_rhs(double, const double*, int, double*) { return true; }
+  virtual void roots(double, const double*, int, double*) {}
+  /// Called at a root: may reset x and mode and append events; returns true to stop the run.
+  virtual bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) = 0;
+  /// Projection onto the state manifold (e.g. unit quaternions) before every (re)start.
+  virtual void project(double*) {}
+  /// Label and detail of the last failed rhs() evaluation.
+  virtual std::string failure_kind() const { return "rhs_failure"; }
+  virtual std::string failure_detail() const { return ""; }
+};
+
+struct IntegratorOptions {
+  double t0 = 0, t_end = 1;
+  double output_dt = 1e-3;   ///< output grid spacing; every event time is added
+  double rtol = 1e-8, atol = 1e-10;
+  bool adams = false;        ///< CV_ADAMS instead of CV_BDF (Newton + dense direct solver both)
+  long max_steps = 2000000;
+  int max_events = 100;      ///< more events than this is a "zeno" failure
+  bool record = true;        ///< store the output grid (false: only the final state)
+};
+
+/// Integrator counters summed over all segments of a run (CVODES resets them on ReInit).
+struct IntegratorStats {
+  long steps = 0, rhs_evals = 0, rhs_evals_jac = 0, jac_evals = 0, lin_setups = 0;
+  long root_evals = 0, err_test_fails = 0, nonlin_iters = 0, nonlin_conv_fails = 0;
+  int restarts = 0;
+  double wall_time = 0;  ///< [s]
+  nlohmann::json to_json() const;
+};
+
+/// States on the output grid (plus event times, where the pre- and post-jump rows both appear).
+struct Trajectory {
+  int nx = 0, nq = 0;
+  std::vector<double> t;
+  std::vector<int> mode;
+  std::vector<double> x;  ///< row-major, t.size() × nx
+  std::vector<double> Q;  ///< quadratures, t.size() × nq
+  size_t rows() const { return t.size(); }
+  const double* state(size_t i) const { return x.data() + i * nx; }
+  const double* quad(size_t i) const { return Q.data() + i * nq; }
+};
+
+enum class RunOutcome { finished, failed };
+
+struct RunResult {
+  Trajectory traj;
+  std::vector<Event> events;
+  RunOutcome outcome = RunOutcome::finished;
+  std::string failure;        ///< kind of the terminal event, if any
+  double t_final = 0;
+  std::vector<double> x_final;
+  int mode_final = 0;
+  IntegratorStats stats;
+};
+
+/// Owns one CVODES instance; not thread-safe (use one per thread).
+class Integrator {
+ public:
+  Integrator();
+  ~Integrator();
+  Integrator(const Integrator&) = delete;
+  Integrator& operator=(const Integrator&) = delete;
+
+  RunResult run(HybridSystem& sys, const std::vector<double>& x0, int mode0, const IntegratorOptions& opt);
+
+  /// Number of times the CVODES memory was created (1 after many runs of one size: reuse works).
+  int creations() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vff
