@@ -79,7 +79,8 @@ bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
 
   // Estimator first (u_e is the direction in which ḡ_co moves).
   Vec6d e_hat_e;
-  w.min_depth_est = value_of(estimate_error<double>(P, gbar, f_meas_, e_hat_e, &w.image_info));
+  LsqQR image_qr;
+  w.min_depth_est = value_of(estimate_error<double>(P, gbar, f_meas_, e_hat_e, &w.image_info, &image_qr));
   if (!w.image_info.full_rank()) {
     fail_kind_ = "image_jacobian_rank_drop";
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
@@ -93,7 +94,7 @@ bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
   Vec6d Ve;
   Ve << w.u_e;
   const Pose<AD1> gbar_ad = dual_pose(gbar, Ve);
-  const ControlSignals<AD1> sig = control_law<AD1>(P, q_ad, gbar_ad, dual(F, 0.0), f_meas_, project_now(mode));
+  const ControlSignals<AD1> sig = control_law<AD1>(P, q_ad, gbar_ad, dual(F, 0.0), f_meas_, project_now(mode), &image_qr);
   if (!sig.jb_info.full_rank()) {
     fail_kind_ = "kinematic_singularity";
     fail_detail_ = "J_b lost rank";
@@ -235,16 +236,34 @@ void LoopB::root_directions(int* dir) const {
 }
 
 void LoopB::roots(double, const double* x, int mode, double* g) {
-  EvalB& w = ws_;
-  if (!evaluate(x, mode, w)) {
-    for (int i = 0; i < num_roots(); ++i) g[i] = 1.0;
-    return;
-  }
+  // Free flight needs no dynamics: kinematics and the estimator give every root there.
+  // In contact the separation root needs λ, hence the full evaluation.
   const bool rigid = model_.plant.contact.kind == ContactParams::Kind::rigid;
-  g[0] = mode != Mode::contact ? w.cg.phi : 1.0;
-  g[1] = mode == Mode::contact ? (rigid ? w.lambda : w.f_raw) : 1.0;
-  g[2] = sigma_min_sq(w.kin.J_b) - model_.plant.robot.singularity_tol * model_.plant.robot.singularity_tol;
-  g[3] = 1.0 - w.eR_norm2;
+  const Mat6N<double>* J_b = nullptr;
+  double eR_norm2 = 0;
+  Kinematics<double> kin;
+  if (mode == Mode::contact) {
+    EvalB& w = ws_;
+    if (!evaluate(x, mode, w)) {
+      for (int i = 0; i < num_roots(); ++i) g[i] = 1.0;
+      return;
+    }
+    g[0] = 1.0;
+    g[1] = rigid ? w.lambda : w.f_raw;
+    J_b = &w.kin.J_b;
+    eR_norm2 = w.eR_norm2;
+  } else {
+    kin = forward_kinematics<double>(model_.plant.robot, Eigen::Map<const VecNd>(x, n_));
+    g[0] = model_.plant.surface.n.dot(kin.g_wh.p) - model_.plant.surface.d;
+    g[1] = 1.0;
+    J_b = &kin.J_b;
+    Vec6d e_hat_e;
+    LsqInfo info;
+    estimate_error<double>(model_.ctrl, estimate(x), f_meas_, e_hat_e, &info);
+    eR_norm2 = e_hat_e.tail<3>().squaredNorm();
+  }
+  g[2] = sigma_min_sq(*J_b) - model_.plant.robot.singularity_tol * model_.plant.robot.singularity_tol;
+  g[3] = 1.0 - eR_norm2;
   const Pose<double> gbar = estimate(x);
   const double zmin = model_.plant.camera.z_min;
   for_each_depth(model_.ctrl.features, gbar, [&](size_t i, double z) { g[4 + i] = z - zmin; });

@@ -53,15 +53,17 @@ template <class S> struct ControlSignals {
 };
 
 /// ê_e = J†(ḡ_co)(f − f(ḡ_co)) (7). f_meas: measured image (2m). Returns min estimated depth.
+/// image_qr: if given and already factored (by a double call at the same ḡ_co), reused;
+/// a double call with image_qr stores its factorisation there.
 template <class S>
 S estimate_error(const ControllerParams& P, const Pose<S>& gbar_co, const VecImg<double>& f_meas,
-                 Vec6<S>& e_hat_e, LsqInfo* info) {
+                 Vec6<S>& e_hat_e, LsqInfo* info, LsqQR* image_qr = nullptr) {
   VecImg<S> fbar;
   const S zmin = project_features(P.camera, P.features, gbar_co, fbar);
   const MatImg6<S> J = image_jacobian(P.camera, P.features, gbar_co);
   const LsqVecR<S> r = f_meas.cast<S>() - fbar;
   const LsqMat<S> Jm = J;
-  const LsqVecC<S> x = lsq_solve(Jm, r, info);
+  const LsqVecC<S> x = lsq_solve(Jm, r, info, image_qr);
   for (int i = 0; i < 6; ++i) e_hat_e(i) = x(i);
   return zmin;
 }
@@ -89,14 +91,14 @@ template <class S> Mat3<S> rotation_from_eR(const Vec3<S>& e_in, double* norm2_o
 /// The control law up to q̇_r (§6). q: joint angles; gbar_co: estimate; F_e: force integral;
 /// f_meas: measured image; project: apply Q_φ (false only before the first contact when
 /// controller.project_in_free_flight is false). Precondition: image Jacobian and J_b of full
-/// column rank (reported in image_info / jb_info, never asserted).
+/// column rank (reported in image_info / jb_info, never asserted). image_qr: see estimate_error.
 template <class S>
 ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const Pose<S>& gbar_co, const S& F_e,
-                              const VecImg<double>& f_meas, bool project) {
+                              const VecImg<double>& f_meas, bool project, LsqQR* image_qr = nullptr) {
   ControlSignals<S> c;
   c.kin = forward_kinematics<S>(P.robot, q);
   c.cg = constraint_geometry<S>(P.surface, c.kin);
-  estimate_error<S>(P, gbar_co, f_meas, c.e_hat_e, &c.image_info);
+  estimate_error<S>(P, gbar_co, f_meas, c.e_hat_e, &c.image_info, image_qr);
   c.g_hat_ee.p = c.e_hat_e.template head<3>();
   c.g_hat_ee.R = rotation_from_eR<S>(Vec3<S>(c.e_hat_e.template tail<3>()), &c.eR_norm2, &c.clamped);
   c.gbar_ho = c.kin.g_wh.inverse() * P.camera.g_wc.cast<S>() * gbar_co;

@@ -32,28 +32,38 @@ struct LsqInfo {
 
 using LsqQR = Eigen::ColPivHouseholderQR<LsqMat<double>>;
 
+inline void lsq_factor_info(const LsqQR& qr, int cols, LsqInfo* info) {
+  info->cols = cols;
+  info->rank = static_cast<int>(qr.rank());
+  const auto d = qr.matrixQR().diagonal().cwiseAbs();
+  info->sigma_ratio = d.maxCoeff() > 0 ? d.minCoeff() / d.maxCoeff() : 0.0;
+}
+
 inline void lsq_factor(LsqQR& qr, const LsqMat<double>& A, LsqInfo* info) {
   qr.compute(A);
   qr.setThreshold(std::numeric_limits<double>::epsilon() * std::max(A.rows(), A.cols()));
-  if (info) {
-    info->cols = static_cast<int>(A.cols());
-    info->rank = static_cast<int>(qr.rank());
-    const auto d = qr.matrixQR().diagonal().cwiseAbs();
-    info->sigma_ratio = d.maxCoeff() > 0 ? d.minCoeff() / d.maxCoeff() : 0.0;
-  }
+  if (info) lsq_factor_info(qr, static_cast<int>(A.cols()), info);
 }
 
-/// x = A† b (double).
-inline LsqVecC<double> lsq_solve(const LsqMat<double>& A, const LsqVecR<double>& b, LsqInfo* info = nullptr) {
+/// x = A† b (double). If `factored` is given it must hold the factorisation of A (reused).
+inline LsqVecC<double> lsq_solve(const LsqMat<double>& A, const LsqVecR<double>& b, LsqInfo* info = nullptr,
+                                 LsqQR* factored = nullptr) {
+  if (factored) {
+    lsq_factor(*factored, A, info);
+    return factored->solve(b);
+  }
   LsqQR qr;
   lsq_factor(qr, A, info);
   return qr.solve(b);
 }
 
-/// x = A† b (AutoDiffScalar, exact derivative for full column rank).
+/// x = A† b (AutoDiffScalar, exact derivative for full column rank). If `factored` is
+/// given, it already holds the factorisation of A's value (computed by a double solve
+/// at the same point) and is reused instead of factoring again.
 template <class D>
 LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D>>& A,
-                                            const LsqVecR<Eigen::AutoDiffScalar<D>>& b, LsqInfo* info = nullptr) {
+                                            const LsqVecR<Eigen::AutoDiffScalar<D>>& b, LsqInfo* info = nullptr,
+                                            LsqQR* factored = nullptr) {
   using AD = Eigen::AutoDiffScalar<D>;
   const int m = static_cast<int>(A.rows()), k = static_cast<int>(A.cols());
   LsqMat<double> A0(m, k);
@@ -67,8 +77,10 @@ LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D
       nd = std::max<int>(nd, static_cast<int>(A(i, j).derivatives().size()));
     }
   }
-  LsqQR qr;
-  lsq_factor(qr, A0, info);
+  LsqQR local;
+  LsqQR& qr = factored ? *factored : local;
+  if (!factored) lsq_factor(qr, A0, info);
+  else if (info) lsq_factor_info(qr, k, info);
   const LsqVecC<double> x0 = qr.solve(b0);
   const LsqVecR<double> r0 = b0 - A0 * x0;
   LsqVecC<AD> x(k);

@@ -11,6 +11,51 @@ using ADN = Eigen::AutoDiffScalar<DerN>;
 
 void dynamics(const Chain& chain, const VecNd& q, Dynamics& out) {
   const int n = chain.dof();
+  out.M.setZero(n, n);
+  out.g.setZero(n);
+  for (int k = 0; k < n; ++k) out.dM[k].setZero(n, n);
+  Pose<double> T = chain.base;
+  Mat3N<double> o(3, n), z(3, n);
+  Mat3N<double> Jc(3, n), Jw(3, n), dJc(3, n), dJw(3, n);
+  for (int i = 0; i < n; ++i) {
+    const Joint& jt = chain.joints[i];
+    T.p += T.R * jt.offset;
+    o.col(i) = T.p;
+    z.col(i) = T.R * jt.axis;
+    T.R = T.R * rot_axis<double>(jt.axis, q(i));
+    const Vec3d c = T.p + T.R * jt.com;
+    Jc.setZero();
+    Jw.setZero();
+    for (int j = 0; j <= i; ++j) {
+      Jc.col(j) = z.col(j).cross(c - o.col(j));
+      Jw.col(j) = z.col(j);
+    }
+    const Mat3d Iw = T.R * jt.inertia * T.R.transpose();
+    const Mat3N<double> IJw = Iw * Jw;
+    out.M.noalias() += jt.mass * (Jc.transpose() * Jc) + Jw.transpose() * IJw;
+    out.g.noalias() -= jt.mass * (Jc.transpose() * chain.gravity);
+    for (int k = 0; k <= i; ++k) {
+      const Vec3d zk = z.col(k);
+      const Vec3d ck = c - o.col(k);
+      dJc.setZero();
+      dJw.setZero();
+      for (int j = 0; j <= i; ++j) {
+        if (k <= j)  // z_j and c − o_j both turn with joint k
+          dJc.col(j) = zk.cross(Vec3d(Jc.col(j)));
+        else  // only c moves
+          dJc.col(j) = z.col(j).cross(zk.cross(ck));
+        if (k < j) dJw.col(j) = zk.cross(Vec3d(z.col(j)));
+      }
+      const Mat3d Zk = hat(zk);
+      const Mat3d dIw = Zk * Iw - Iw * Zk;
+      const MatNd a = jt.mass * (dJc.transpose() * Jc) + dJw.transpose() * IJw;
+      out.dM[k].noalias() += a + a.transpose() + Jw.transpose() * dIw * Jw;
+    }
+  }
+}
+
+void dynamics_ad(const Chain& chain, const VecNd& q, Dynamics& out) {
+  const int n = chain.dof();
   VecN<ADN> qa(n);
   for (int i = 0; i < n; ++i) qa(i) = ADN(q(i), n, i);
   VecN<ADN> ga;

@@ -134,7 +134,7 @@ template <class S> MatN<S> mass_matrix(const Chain& chain, const VecN<S>& q, Vec
   return M;
 }
 
-/// ∂M/∂q: dM[k] = ∂M/∂q_k (exact, forward-mode AD of mass_matrix).
+/// ∂M/∂q: dM[k] = ∂M/∂q_k (exact, from dynamics()).
 std::vector<MatNd> mass_matrix_derivatives(const Chain& chain, const VecNd& q);
 
 /// Mass matrix, gravity and ∂M/∂q in one pass (what the right-hand side needs).
@@ -143,7 +143,12 @@ struct Dynamics {
   VecNd g;
   MatNd dM[kMaxDof];  ///< dM[k] = ∂M/∂q_k
 };
+/// Closed-form derivation: joint k turns every distal point x by z_k × (x − o_k), every
+/// distal direction u by z_k × u and every distal inertia I by [hat(z_k), I]; this is
+/// differentiated through M = Σ m Jcᵀ Jc + Jωᵀ I Jω column by column (exact, no AD).
 void dynamics(const Chain& chain, const VecNd& q, Dynamics& out);
+/// The same quantities by forward-mode AD of mass_matrix<> (an independent route, for tests).
+void dynamics_ad(const Chain& chain, const VecNd& q, Dynamics& out);
 
 /// Christoffel matrix C(q, q̇)_ij = Σ_k Γ_ijk q̇_k, Γ_ijk = ½(∂_k M_ij + ∂_j M_ik − ∂_i M_jk),
 /// so that Ṁ − 2C is skew (§3). dM from dynamics() or mass_matrix_derivatives().

@@ -1,0 +1,117 @@
+// vff_bench — what one right-hand side and one paper-scenario simulation cost.
+//
+//   vff_bench [SCENARIO] [--runs N]
+// Reports medians over N runs (default 7) of: one loop-(B) right-hand side (free flight and
+// contact), one root-function and one §8 diagnostics evaluation, and whole simulations with
+// BDF and Adams (3 s, rtol from the scenario, output every 1 ms) with their step and
+// evaluation counts, and the accuracy of each against an rtol = 1e-11 reference.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "closed_loop/loop_b.hpp"
+#include "closed_loop/simulate.hpp"
+#include "scenario/scenario.hpp"
+
+using namespace vff;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+template <class F> double time_per_call(F&& f, int calls, int runs) {
+  std::vector<double> t;
+  for (int r = 0; r < runs; ++r) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < calls; ++i) f();
+    t.push_back(std::chrono::duration<double>(Clock::now() - t0).count() / calls);
+  }
+  return median(t);
+}
+
+/// Largest difference of q over the output grid between two runs (grid rows only).
+double grid_error(const SimulationResult& a, const SimulationResult& b, int n) {
+  double worst = 0;
+  size_t j = 0;
+  for (size_t i = 0; i < a.run.traj.rows(); ++i) {
+    while (j < b.run.traj.rows() && b.run.traj.t[j] < a.run.traj.t[i] - 1e-12) ++j;
+    if (j >= b.run.traj.rows() || std::abs(b.run.traj.t[j] - a.run.traj.t[i]) > 1e-12) continue;
+    for (int k = 0; k < n; ++k) worst = std::max(worst, std::abs(a.run.traj.state(i)[k] - b.run.traj.state(j)[k]));
+  }
+  return worst;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
+  int runs = 7;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else file = argv[i];
+  }
+  Model m;
+  try {
+    m = load_scenario(file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  m.sim.loop = LoopKind::B;
+  const int n = m.plant.robot.dof();
+  Integrator integ;
+  Model ref_model = m;
+  ref_model.sim.rtol = 1e-11;
+  ref_model.sim.atol = 1e-13;
+  const SimulationResult ref = simulate(ref_model, integ, false);
+
+  // Right-hand side at a free-flight and a contact state of the reference run.
+  LoopB loop(m);
+  std::vector<double> xdot(loop.size()), g(loop.num_roots());
+  std::printf("vff_bench: %s, median of %d runs\n\n", m.name.c_str(), runs);
+  std::printf("%-34s %12s\n", "evaluation", "time [us]");
+  for (double t_at : {0.1, 1.0}) {
+    size_t i = 0;
+    while (i + 1 < ref.run.traj.rows() && ref.run.traj.t[i] < t_at) ++i;
+    const std::vector<double> x(ref.run.traj.state(i), ref.run.traj.state(i) + loop.size());
+    const int mode = ref.run.traj.mode[i];
+    const char* where = mode == Mode::contact ? "contact" : "free flight";
+    const double t_rhs = time_per_call([&] { loop.rhs(t_at, x.data(), mode, xdot.data()); }, 20000, runs);
+    const double t_root = time_per_call([&] { loop.roots(t_at, x.data(), mode, g.data()); }, 20000, runs);
+    const double t_diag = time_per_call([&] { (void)loop.diagnose(t_at, x.data(), mode); }, 5000, runs);
+    std::printf("rhs (B), %-25s %12.3f\n", where, 1e6 * t_rhs);
+    std::printf("root functions (B), %-14s %12.3f\n", where, 1e6 * t_root);
+    std::printf("diagnostics §8 (B), %-14s %12.3f\n", where, 1e6 * t_diag);
+  }
+
+  std::printf("\n%-8s %10s %10s %8s %8s %8s %8s %8s %12s\n", "method", "wall [ms]", "+diag [ms]", "steps", "rhs",
+              "rhs(jac)", "jacs", "roots", "max|dq| ref");
+  for (Method meth : {Method::bdf, Method::adams}) {
+    Model mm = m;
+    mm.sim.method = meth;
+    std::vector<double> wall, wall_diag;
+    SimulationResult last;
+    for (int r = 0; r < runs; ++r) {
+      const auto t0 = Clock::now();
+      last = simulate(mm, integ, false);
+      wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    for (int r = 0; r < std::max(1, runs / 2); ++r) {
+      const auto t0 = Clock::now();
+      (void)simulate(mm, integ, true);
+      wall_diag.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    const auto& s = last.run.stats;
+    std::printf("%-8s %10.2f %10.2f %8ld %8ld %8ld %8ld %8ld %12.2e   %s\n", meth == Method::bdf ? "bdf" : "adams",
+                1e3 * median(wall), 1e3 * median(wall_diag), s.steps, s.rhs_evals, s.rhs_evals_jac, s.jac_evals,
+                s.root_evals, grid_error(last, ref, n), last.outcome().c_str());
+  }
+  std::printf("\nreference rtol 1e-11: %ld steps, %s\n", ref.run.stats.steps, ref.outcome().c_str());
+  return 0;
+}
