@@ -1,0 +1,98 @@
+// The vff command as a user meets it: outputs, exit statuses, one-line errors.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Run {
+  int status;
+  std::string err;
+};
+
+/// Run `vff ARGS`, capturing stderr; working directory is the test's binary dir.
+Run vff(const std::string& args, const std::string& tag) {
+  const std::string err_file = "cli_" + tag + ".stderr";
+  const std::string cmd = std::string(VFF_CLI) + " " + args + " > /dev/null 2> " + err_file;
+  const int rc = std::system(cmd.c_str());
+  std::ifstream f(err_file);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+}
+
+std::string model(const char* name) { return std::string(VFF_SOURCE_DIR) + "/models/" + name; }
+
+size_t lines(const std::string& s) {
+  size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+}  // namespace
+
+TEST_CASE("vff simulate writes trajectory.csv and summary.json, exit 0", "[cli]") {
+  fs::remove_all("cli_ok");
+  const Run r = vff("simulate " + model("paper_fig4.yaml") + " --out cli_ok --t-end 0.5", "ok");
+  REQUIRE(r.status == 0);
+  std::ifstream csv("cli_ok/trajectory.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* col : {"t [s]", "q1 [rad]", "qd3 [rad/s]", "mode", "phi [m]", "lambda", "f_n [N]", "F_e", "s1",
+                          "e_c_px", "e_e_wz", "ehat_c_px", "ehat_e_wz", "V [1]", "nuKnu", "r_est", "r_feas", "r_free",
+                          "r_w", "r_model", "Vdot"})
+    CHECK(header.find(col) != std::string::npos);
+  size_t rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  CHECK(rows >= 500);  // 1 ms grid over 0.5 s plus the impact rows
+  std::ifstream js("cli_ok/summary.json");
+  const auto s = nlohmann::json::parse(js);
+  CHECK(s["outcome"] == "finished");
+  CHECK(s["scenario"]["simulation"]["t_end"].get<double>() == 0.5);  // the override is echoed
+  CHECK(s["scenario"]["controller"]["K_e"].size() == 6);
+  CHECK(s["integrator"]["steps"].get<long>() > 0);
+  CHECK(s["events"].size() == 1);
+  CHECK(s["events"][0]["kind"] == "impact");
+}
+
+TEST_CASE("a run ending in a failure event exits 3 and still writes its outputs", "[cli]") {
+  fs::remove_all("cli_fail");
+  const Run r = vff("simulate " + model("paper_text_estimate.yaml") + " --out cli_fail", "fail");
+  CHECK(r.status == 3);
+  std::ifstream js("cli_fail/summary.json");
+  REQUIRE(js.good());
+  const auto s = nlohmann::json::parse(js);
+  CHECK(s["outcome"] == "failed:kinematic_singularity");
+  CHECK(s["events"].back()["terminal"] == true);
+  CHECK(fs::exists("cli_fail/trajectory.csv"));
+}
+
+TEST_CASE("bad input exits 2 with one line naming the file and key", "[cli]") {
+  {
+    std::ofstream f("cli_bad.yaml");
+    f << "controller:\n  K_c: [40, 40, -3, 20, 20, 40]\n";
+  }
+  const Run r = vff("simulate cli_bad.yaml --out cli_bad", "bad");
+  CHECK(r.status == 2);
+  CHECK(lines(r.err) == 1);
+  CHECK(r.err.find("cli_bad.yaml") != std::string::npos);
+  CHECK(r.err.find("controller.K_c[2]") != std::string::npos);
+  CHECK(r.err.find("-3") != std::string::npos);
+
+  const Run opt = vff("simulate " + model("paper_fig4.yaml") + " --method rk4", "opt");
+  CHECK(opt.status == 2);
+  CHECK(lines(opt.err) == 1);
+  CHECK(opt.err.find("--method") != std::string::npos);
+
+  const Run missing = vff("simulate no_such_file.yaml", "missing");
+  CHECK(missing.status == 2);
+  CHECK(lines(missing.err) == 1);
+  CHECK(missing.err.find("no_such_file.yaml") != std::string::npos);
+}
