@@ -354,18 +354,17 @@ class Loader {
   }
 
   /// A gain: a positive scalar broadcast to `count` entries or a list of `count` positive numbers.
-  template <class V> V gain(const Section& s, const std::string& key, const V& def, int count) const {
+  /// `out` holds the default on entry (sized `count`) and is left alone if the key is absent.
+  template <class V> void gain(const Section& s, const std::string& key, int count, V& out) const {
     const auto n = s.get(key);
-    if (!n) return def;
-    V out(count);
+    if (!n) return;
     if (n->IsScalar()) {
       out.setConstant(check(number(*n, s.at(key)), Rule::positive, s.at(key)));
-      return out;
+      return;
     }
     const std::string c = std::to_string(count);
     const auto v = numbers(*n, s.at(key), count, count, "a number or a list of " + c + " numbers", Rule::positive);
     for (int i = 0; i < count; ++i) out(i) = v[i];
-    return out;
   }
 
   /// A unit 3-vector (joint axis, surface normal): non-zero, then unit to kUnitTol.
@@ -632,13 +631,14 @@ Model Loader::build(const YAML::Node& root) {
                                                "xi_theta_d", "quat_d", "project_in_free_flight", "model"});
   ControllerParams& ctrl = model.ctrl;
   Gains& gains = ctrl.gains;
-  gains.K_s = gain<VecNd>(gs, "K_s", VecNd::Constant(n, 10.0), n);
+  gains.K_s.setConstant(n, 10.0);
+  gain(gs, "K_s", n, gains.K_s);
   gains.k_F = scalar(gs, "k_F", 25.0, Rule::positive);
   gains.alpha = scalar(gs, "alpha", 1.0, Rule::positive);
-  Vec6d K_c_def;
-  K_c_def << 40, 40, 20, 20, 20, 40;
-  gains.K_c = gain<Vec6d>(gs, "K_c", K_c_def, 6);
-  gains.K_e = gain<Vec6d>(gs, "K_e", Vec6d::Constant(50.0), 6);
+  gains.K_c << 40, 40, 20, 20, 20, 40;
+  gain(gs, "K_c", 6, gains.K_c);
+  gains.K_e.setConstant(50.0);
+  gain(gs, "K_e", 6, gains.K_e);
   if (gs.has("lambda_d") && gs.has("f_n_d"))
     fail(gs.at("f_n_d"), "give either lambda_d or f_n_d, not both, got " + show(*gs.get("f_n_d")));
   const bool force_in_newton = gs.has("f_n_d");
@@ -749,7 +749,7 @@ Model Loader::build(const YAML::Node& root) {
   if (const auto nq = is.get("q")) {
     init.q = joint_vector(*nq, is.at("q"), n, per_joint);
   } else if (n == kDefaultLinks) {
-    init.q = VecNd(3);
+    init.q.resize(3);
     init.q << -std::numbers::pi / 2, std::numbers::pi / 2, std::numbers::pi / 2;
   } else {
     fail(is.at("q"), "must be given when the robot does not have 3 joints, got nothing");

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace vff {
@@ -35,6 +36,9 @@ struct Integrator::Impl {
   int n = -1, nroots = -1, nquad = -1;
   bool adams = false;
   int creations = 0;
+  std::vector<double> scales;
+  bool own_jacobian = false;
+  long jac_rhs_evals = 0;
   // per run
   HybridSystem* sys = nullptr;
   int mode = 0;
@@ -69,6 +73,32 @@ struct Integrator::Impl {
     self->sys->roots(t, N_VGetArrayPointer(y), self->mode, gout);
     return 0;
   }
+  /// Forward-difference Jacobian with increments h_j = √ε · max(|y_j|, scale_j).
+  /// CVODES's built-in quotient uses √ε · max(|y_j|, rtol |y_j| + atol): once a velocity
+  /// has decayed to the atol level its increment is ~1e-18 and the column is round-off,
+  /// which on the paper scenario costs hundreds of Newton failures after convergence.
+  static int jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* ud, N_Vector tmp1, N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(ud);
+    const int n = self->n;
+    double* yv = N_VGetArrayPointer(y);
+    const double* f0 = N_VGetArrayPointer(fy);
+    double* f1 = N_VGetArrayPointer(tmp1);
+    const double sqrt_eps = std::sqrt(std::numeric_limits<double>::epsilon());
+    for (int j = 0; j < n; ++j) {
+      const double yj = yv[j];
+      const double h = sqrt_eps * std::max(std::abs(yj), self->scales[j]);
+      yv[j] = yj + h;
+      const double hh = yv[j] - yj;  // the increment actually represented
+      const bool ok = self->sys->rhs(t, yv, self->mode, f1);
+      yv[j] = yj;
+      if (!ok) return 1;  // recoverable: CVODES retries with a smaller step
+      double* col = SUNDenseMatrix_Column(J, j);
+      for (int i = 0; i < n; ++i) col[i] = (f1[i] - f0[i]) / hh;
+    }
+    self->jac_rhs_evals += n;
+    return 0;
+  }
+
   static void err_handler(int, const char*, const char* function, char* msg, void* ud) {
     static_cast<Impl*>(ud)->last_error = std::string(function) + ": " + msg;
   }
@@ -115,6 +145,9 @@ struct Integrator::Impl {
         check(CVodeQuadReInit(mem, yQ), "CVodeQuadReInit");
       }
     }
+    scales.assign(n, 1.0);
+    own_jacobian = s.state_scales(scales.data());
+    check(CVodeSetJacFn(mem, own_jacobian ? jac : nullptr), "CVodeSetJacFn");
     check(CVodeSStolerances(mem, o.rtol, o.atol), "CVodeSStolerances");
     if (nquad > 0) {
       check(CVodeQuadSStolerances(mem, o.rtol, o.atol), "CVodeQuadSStolerances");
@@ -128,7 +161,8 @@ struct Integrator::Impl {
     long v = 0;
     CVodeGetNumSteps(mem, &v); st.steps += v;
     CVodeGetNumRhsEvals(mem, &v); st.rhs_evals += v;
-    CVodeGetNumLinRhsEvals(mem, &v); st.rhs_evals_jac += v;
+    CVodeGetNumLinRhsEvals(mem, &v); st.rhs_evals_jac += v + jac_rhs_evals;
+    jac_rhs_evals = 0;
     CVodeGetNumJacEvals(mem, &v); st.jac_evals += v;
     CVodeGetNumLinSolvSetups(mem, &v); st.lin_setups += v;
     CVodeGetNumGEvals(mem, &v); st.root_evals += v;
@@ -165,17 +199,63 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
   m.start(sys, o, o.t0, x.data());
   record(o.t0, x.data(), mode0);
 
+  // One step at a time; the output grid is filled by CVODES's interpolant (CVodeGetDky), so
+  // that an output point costs neither a step nor a root-function evaluation.
   const long n_grid = std::max<long>(1, static_cast<long>(std::ceil((o.t_end - o.t0) / o.output_dt - 1e-9)));
+  auto grid_time = [&](long k) { return k >= n_grid ? o.t_end : o.t0 + static_cast<double>(k) * o.output_dt; };
+  N_Vector ytmp = N_VClone(m.y), qtmp = nq > 0 ? N_VClone(m.yQ) : nullptr;
   long k = 1;
   double t = o.t0;
   int n_events = 0;
-  while (true) {
-    const double tout = k >= n_grid ? o.t_end : o.t0 + static_cast<double>(k) * o.output_dt;
-    const int flag = CVode(m.mem, tout, m.y, &t, CV_NORMAL);
+  auto fail = [&](double tf, const std::string& kind) {
+    Event ev;
+    ev.t = tf;
+    ev.kind = kind;
+    ev.terminal = true;
+    ev.mode_before = ev.mode_after = m.mode;
+    res.events.push_back(ev);
+    res.outcome = RunOutcome::failed;
+    res.failure = kind;
+    return &res.events.back();
+  };
+  bool done = false;
+  while (!done) {
+    const int flag = CVode(m.mem, o.t_end, m.y, &t, CV_ONE_STEP);
+    if (flag < 0) {
+      sunrealtype tc = t;
+      CVodeGetCurrentTime(m.mem, &tc);
+      t = tc;
+      if (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
+        fail(tc, sys.failure_kind())->data["detail"] = sys.failure_detail();
+      } else {
+        Event* ev = fail(tc, "integrator_failure");
+        ev->data["flag"] = CVodeGetReturnFlagName(flag);
+        ev->data["detail"] = m.last_error;
+      }
+      break;
+    }
+    // Grid points passed by this step (up to the root time on a root return).
+    while (k <= n_grid && grid_time(k) <= t) {
+      const double tk = grid_time(k);
+      CVodeGetDky(m.mem, tk, 0, ytmp);
+      if (nq > 0) {
+        CVodeGetQuadDky(m.mem, tk, 0, qtmp);
+        std::copy(N_VGetArrayPointer(qtmp), N_VGetArrayPointer(qtmp) + nq, qv.begin());
+      }
+      const double* yk = N_VGetArrayPointer(ytmp);
+      if (!std::all_of(yk, yk + nx, [](double v) { return std::isfinite(v); })) {
+        fail(tk, "non_finite_state");
+        done = true;
+        break;
+      }
+      record(tk, yk, m.mode);
+      ++k;
+    }
+    if (done) break;
     double* y = N_VGetArrayPointer(m.y);
-    if (nq > 0 && flag >= 0) {
+    if (nq > 0) {
       sunrealtype tq;
-      CVodeGetQuad(m.mem, &tq, m.yQ);
+      CVodeGetQuad(m.mem, &tq, m.yQ);  // at t (the root time on a root return)
       std::copy(N_VGetArrayPointer(m.yQ), N_VGetArrayPointer(m.yQ) + nq, qv.begin());
     }
     if (flag == CV_ROOT_RETURN) {
@@ -187,14 +267,10 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
       bool terminal = sys.on_roots(t, y, mode, found.data(), res.events);
       n_events += static_cast<int>(res.events.size() - before);
       if (!terminal && n_events > o.max_events) {
-        Event ev;
-        ev.t = t;
-        ev.kind = "zeno";
-        ev.terminal = true;
-        ev.mode_before = ev.mode_after = mode;
-        ev.data["events"] = n_events;
-        ev.data["max_events"] = o.max_events;
-        res.events.push_back(ev);
+        Event* ev = fail(t, "zeno");
+        ev->mode_before = ev->mode_after = mode;
+        ev->data["events"] = n_events;
+        ev->data["max_events"] = o.max_events;
         terminal = true;
       }
       m.mode = mode;
@@ -210,49 +286,13 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
       ++res.stats.restarts;
       for (int i = 0; i < nq; ++i) q_offset[i] += qv[i];
       std::fill(qv.begin(), qv.end(), 0.0);
-      IntegratorOptions o2 = o;
-      m.start(sys, o2, t, y);
+      m.start(sys, o, t, y);
       continue;
     }
-    if (flag < 0) {
-      sunrealtype tc = t;
-      CVodeGetCurrentTime(m.mem, &tc);
-      Event ev;
-      ev.t = tc;
-      ev.terminal = true;
-      ev.mode_before = ev.mode_after = m.mode;
-      if (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
-        ev.kind = sys.failure_kind();
-        ev.data["detail"] = sys.failure_detail();
-      } else {
-        ev.kind = "integrator_failure";
-        ev.data["flag"] = CVodeGetReturnFlagName(flag);
-        ev.data["detail"] = m.last_error;
-      }
-      res.events.push_back(ev);
-      res.outcome = RunOutcome::failed;
-      res.failure = ev.kind;
-      t = tc;
-      break;
-    }
-    // CV_SUCCESS or CV_TSTOP_RETURN
-    bool finite = true;
-    for (int i = 0; i < nx; ++i) finite = finite && std::isfinite(y[i]);
-    if (!finite) {
-      Event ev;
-      ev.t = t;
-      ev.kind = "non_finite_state";
-      ev.terminal = true;
-      ev.mode_before = ev.mode_after = m.mode;
-      res.events.push_back(ev);
-      res.outcome = RunOutcome::failed;
-      res.failure = ev.kind;
-      break;
-    }
-    record(t, y, m.mode);
-    if (k >= n_grid || t >= o.t_end) break;
-    ++k;
+    done = flag == CV_TSTOP_RETURN || t >= o.t_end;
   }
+  N_VDestroy(ytmp);
+  if (qtmp) N_VDestroy(qtmp);
   m.accumulate(res.stats);
   for (int i = 0; i < nq; ++i) q_offset[i] += qv[i];
   res.t_final = t;

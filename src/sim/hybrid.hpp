@@ -39,6 +39,9 @@ class HybridSystem {
   virtual void roots(double, const double*, int, double*) {}
   /// Called at a root: may reset x and mode and append events; returns true to stop the run.
   virtual bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) = 0;
+  /// Typical magnitude of each state component (for the difference-quotient Jacobian's
+  /// increments); false leaves CVODES's own difference quotients in charge.
+  virtual bool state_scales(double*) const { return false; }
   /// Projection onto the state manifold (e.g. unit quaternions) before every (re)start.
   virtual void project(double*) {}
   /// Label and detail of the last failed rhs() evaluation.
