@@ -10,46 +10,47 @@ using ADN = Eigen::AutoDiffScalar<DerN>;
 }  // namespace
 
 void dynamics(const Chain& chain, const VecNd& q, Dynamics& out) {
+  // Fixed-size 3-vectors per joint: this runs in every right-hand side.
   const int n = chain.dof();
   out.M.setZero(n, n);
   out.g.setZero(n);
   for (int k = 0; k < n; ++k) out.dM[k].setZero(n, n);
   Pose<double> T = chain.base;
-  Mat3N<double> o(3, n), z(3, n);
-  Mat3N<double> Jc(3, n), Jw(3, n), dJc(3, n), dJw(3, n);
+  Vec3d o[kMaxDof], z[kMaxDof], jc[kMaxDof], Ijw[kMaxDof], djc[kMaxDof], djw[kMaxDof];
   for (int i = 0; i < n; ++i) {
     const Joint& jt = chain.joints[i];
     T.p += T.R * jt.offset;
-    o.col(i) = T.p;
-    z.col(i) = T.R * jt.axis;
+    o[i] = T.p;
+    z[i] = T.R * jt.axis;
     T.R = T.R * rot_axis<double>(jt.axis, q(i));
     const Vec3d c = T.p + T.R * jt.com;
-    Jc.setZero();
-    Jw.setZero();
-    for (int j = 0; j <= i; ++j) {
-      Jc.col(j) = z.col(j).cross(c - o.col(j));
-      Jw.col(j) = z.col(j);
-    }
     const Mat3d Iw = T.R * jt.inertia * T.R.transpose();
-    const Mat3N<double> IJw = Iw * Jw;
-    out.M.noalias() += jt.mass * (Jc.transpose() * Jc) + Jw.transpose() * IJw;
-    out.g.noalias() -= jt.mass * (Jc.transpose() * chain.gravity);
+    for (int j = 0; j <= i; ++j) {
+      jc[j] = z[j].cross(c - o[j]);
+      Ijw[j] = Iw * z[j];
+    }
+    const double m = jt.mass;
+    for (int a = 0; a <= i; ++a) {
+      out.g(a) -= m * jc[a].dot(chain.gravity);
+      for (int b = 0; b <= i; ++b) out.M(a, b) += m * jc[a].dot(jc[b]) + z[a].dot(Ijw[b]);
+    }
     for (int k = 0; k <= i; ++k) {
-      const Vec3d zk = z.col(k);
-      const Vec3d ck = c - o.col(k);
-      dJc.setZero();
-      dJw.setZero();
+      const Vec3d& zk = z[k];
+      const Vec3d zk_ck = zk.cross(c - o[k]);
       for (int j = 0; j <= i; ++j) {
-        if (k <= j)  // z_j and c − o_j both turn with joint k
-          dJc.col(j) = zk.cross(Vec3d(Jc.col(j)));
-        else  // only c moves
-          dJc.col(j) = z.col(j).cross(zk.cross(ck));
-        if (k < j) dJw.col(j) = zk.cross(Vec3d(z.col(j)));
+        djc[j] = k <= j ? zk.cross(jc[j]) : z[j].cross(zk_ck);  // z_j and c − o_j turn, or only c
+        djw[j] = k < j ? zk.cross(z[j]) : Vec3d::Zero();
       }
       const Mat3d Zk = hat(zk);
       const Mat3d dIw = Zk * Iw - Iw * Zk;
-      const MatNd a = jt.mass * (dJc.transpose() * Jc) + dJw.transpose() * IJw;
-      out.dM[k].noalias() += a + a.transpose() + Jw.transpose() * dIw * Jw;
+      MatNd& dM = out.dM[k];
+      for (int a = 0; a <= i; ++a)
+        for (int b = 0; b <= a; ++b) {
+          const double v = m * (djc[a].dot(jc[b]) + jc[a].dot(djc[b])) + djw[a].dot(Ijw[b]) + Ijw[a].dot(djw[b]) +
+                           z[a].dot(dIw * z[b]);
+          dM(a, b) += v;
+          if (a != b) dM(b, a) += v;
+        }
     }
   }
 }
