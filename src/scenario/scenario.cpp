@@ -326,7 +326,7 @@ class Loader {
 
   // ---- lists --------------------------------------------------------------------------
 
-  /// A list of numbers; `count` 0 accepts any length in [lo, hi].
+  /// A list of lo..hi numbers, each checked against `rule`; `what` describes the expected shape.
   std::vector<double> numbers(const YAML::Node& n, const std::string& path, std::size_t lo, std::size_t hi,
                               const std::string& what, Rule rule = Rule::any) const {
     if (!n.IsSequence() || n.size() < lo || n.size() > hi) fail(path, "must be " + what + ", got " + show(n));
@@ -345,7 +345,7 @@ class Loader {
     return n ? vec3(*n, s.at(key)) : def;
   }
 
-  /// A list of `count` numbers (`count` = 0: as many as given) for joint-space vectors.
+  /// A joint-space vector: exactly `count` numbers.
   VecNd joint_vector(const YAML::Node& n, const std::string& path, int count, const std::string& per) const {
     const auto v = numbers(n, path, count, count, "a list of " + std::to_string(count) + " numbers (" + per + ")");
     VecNd out(count);

@@ -1,0 +1,74 @@
+# The paper's scenario with the initial estimate of its TEXT, p_ee(0) = (0.53, +0.95, 0),
+# instead of Fig. 6's caption (-0.95). MODEL.md §11: with this value the model does not
+# converge; the hand turns the wrong way (the oblique projection of MODEL.md §6) and the arm
+# reaches the elbow singularity in free flight, about 0.11 s in. A test of singularity handling.
+# Everything else is paper_fig4.yaml.
+name: paper_text_estimate
+description: >-
+  Paper §IV with the text's initial estimate p_ee(0) = (0.53, 0.95, 0); expected to end in
+  the elbow singularity at about 0.11 s (MODEL.md §11).
+
+robot:
+  kind: planar                # MODEL.md §3: joint axes along world z, motion in the x-y plane
+  lengths: [0.2, 0.2, 0.1]    # l1, l2, l3 [m] (paper §IV)
+  masses: [1.0, 1.0, 0.5]     # [kg]; not in the paper: uniform thin rods (MODEL.md §3)
+  base:
+    p: [0, 0, 0]              # base at the world origin [m]
+    xi_theta: [0, 0, 0]       # [rad]
+  gravity: [0, 0, -9.81]      # normal to the plane of motion, so g(q) = 0 [m/s^2]
+  singularity_tol: 1.0e-3     # sigma_min of the (v_x, v_y, w_z) Jacobian below this is an event
+
+camera:
+  p_wc: [0.47, 0.05, 1.0]     # [m] (paper §IV)
+  xi_theta_wc: [pi, 0, 0]     # Rx(pi): the paper's 0 puts the target behind a +z camera (MODEL.md §11)
+  focal: 1.0                  # lambda_f; not in the paper (MODEL.md §11)
+  z_min: 1.0e-3               # "feature behind camera" below this depth [m] (MODEL.md §4)
+
+target:
+  p_wo: [0.47, 0.05, 0]       # [m] (paper §IV)
+  xi_theta_wo: [0, 0, 0]      # [rad]
+  features:                   # object frame [m]; not in the paper: a 6 cm square (MODEL.md §11)
+    - [0.03, 0.03, 0]
+    - [-0.03, 0.03, 0]
+    - [-0.03, -0.03, 0]
+    - [0.03, -0.03, 0]
+
+contact:
+  model: rigid                # MODEL.md §5
+  normal: [-1, 0, 0]          # world frame, into free space (x_w < 0.44 is free)
+  offset: -0.44               # d of n^T x = d [m]: with n = (-1, 0, 0) this is the plane x_w = +0.44
+  baumgarte_zeta: 1.0         # Baumgarte damping ratio (MODEL.md §5)
+  baumgarte_omega: 50.0       # Baumgarte frequency [rad/s]
+  restitution: 0.0            # inelastic impact
+  impact_map: plant           # actuators deliver no impulse (MODEL.md §5)
+  integrate_impulse: true     # F_e jumps by the generalised impulse at an impact
+  max_events: 100             # more contact events in one run is a "Zeno" failure
+  stiffness: 1.0e+5           # compliant model only [N/m]
+  damping: 1.0e+3             # compliant model only [N s/m]
+
+controller:
+  K_s: [10, 10, 10]           # K_s = 10 I_3 (paper §IV)
+  k_F: 25
+  alpha: 1.0
+  K_c: [40, 40, 20, 20, 20, 40]
+  K_e: [50, 50, 50, 50, 50, 50]
+  lambda_d: 5                 # generalised set point; f_n -> 36.8 N at the goal (MODEL.md §5)
+  p_d: [0.03, 0, 0]           # desired g_ho: the hand 3 cm in front of the target [m]
+  xi_theta_d: [0, 0, 0]
+  project_in_free_flight: true  # the paper applies Q_phi before the first contact too (MODEL.md §6)
+
+initial:
+  q: [-pi/2, pi/2, pi/2]      # [rad] (paper §IV)
+  qd: [0, 0, 0]               # [rad/s]
+  F_e: 0
+  p_ee: [0.53, 0.95, 0]       # the paper's text (Fig. 6's caption has -0.95; MODEL.md §11)
+  xi_theta_ee: [0, 0, pi/4]
+
+simulation:
+  model: B                    # the physical closed loop (MODEL.md §7)
+  t_end: 3.0                  # [s] (paper §IV)
+  rtol: 1.0e-8
+  atol: 1.0e-10
+  output_dt: 1.0e-3           # [s]
+  method: bdf
+  max_steps: 2000000
