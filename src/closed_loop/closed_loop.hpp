@@ -47,13 +47,22 @@ class ClosedLoop : public HybridSystem {
   virtual Diagnostics diagnose(double t, const double* x, int mode) = 0;
   /// Names of the state components (for reports).
   virtual std::vector<std::string> state_names() const = 0;
+  /// Every state component of both loops is O(1) in SI units (rad, rad/s, m, unit
+  /// quaternion, F_e): the Jacobian's difference increments scale with 1.
+  bool state_scales(double* s) const override {
+    for (int i = 0; i < size(); ++i) s[i] = 1.0;
+    return true;
+  }
 
  protected:
   const Model& model_;
 };
 
-class LoopB;
-class LoopA;
+/// Rate of a unit quaternion (w, x, y, z) with body angular velocity ω, plus a pull
+/// k (1 − |q|²) q that keeps | |q| − 1 | at round-off level between restarts (MODEL.md §7).
+void quaternion_rate(const double* quat, const Vec3d& w_body, double* quat_dot);
+/// Normalise a quaternion stored at quat[0..3] in place.
+void normalize_quaternion(double* quat);
 
 /// Build the loop the model asks for (MODEL.md §7).
 std::unique_ptr<ClosedLoop> make_closed_loop(const Model& m);

@@ -7,8 +7,6 @@
 namespace vff {
 
 namespace {
-constexpr double kQuatGain = 10.0;
-
 Pose<double> pose_at(const double* x) {
   Pose<double> g;
   g.p = Vec3d(x[0], x[1], x[2]);
@@ -22,12 +20,9 @@ void write_pose(const Pose<double>& g, double* x) {
 }
 /// Pose rate for body velocity V into x (ṗ = R v, quaternion rate with norm pull).
 void pose_rate(const double* x, const Vec6d& V, double* xdot) {
-  const Pose<double> g = pose_at(x);
-  const Vec3d pd = g.R * V.head<3>();
-  const Vec4<double> qt(x[3], x[4], x[5], x[6]);
-  const Vec4<double> qd = quat_rate_body<double>(qt, Vec3d(V.tail<3>())) + kQuatGain * (1.0 - qt.squaredNorm()) * qt;
+  const Vec3d pd = pose_at(x).R * V.head<3>();
   for (int i = 0; i < 3; ++i) xdot[i] = pd(i);
-  for (int i = 0; i < 4; ++i) xdot[3 + i] = qd(i);
+  quaternion_rate(x + 3, Vec3d(V.tail<3>()), xdot + 3);
 }
 template <class S> Pose<S> pose_of(const Vec3<S>& p, const Vec4<S>& qt) {
   Pose<S> g;
@@ -68,10 +63,8 @@ std::vector<std::string> LoopA::state_names() const {
 }
 
 void LoopA::project(double* x) {
-  for (double* qt : {x + 2 * n_ + 4, x + 2 * n_ + 11}) {
-    const double nrm = std::sqrt(qt[0] * qt[0] + qt[1] * qt[1] + qt[2] * qt[2] + qt[3] * qt[3]);
-    for (int i = 0; i < 4; ++i) qt[i] /= nrm;
-  }
+  normalize_quaternion(x + 2 * n_ + 4);
+  normalize_quaternion(x + 2 * n_ + 11);
 }
 
 bool LoopA::evaluate(const double* x, EvalA& w) {

@@ -7,7 +7,6 @@
 namespace vff {
 
 namespace {
-constexpr double kQuatGain = 10.0;  ///< pull of |quat| towards 1 in the quaternion rate [1/s]
 
 double sigma_min_sq(const Mat6N<double>& J) {
   const MatNd JtJ = J.transpose() * J;
@@ -20,6 +19,18 @@ template <class F> void for_each_depth(const std::vector<Vec3d>& s, const Pose<d
   for (size_t i = 0; i < s.size(); ++i) fn(i, g_co.act(s[i])(2));
 }
 }  // namespace
+
+void quaternion_rate(const double* quat, const Vec3d& w_body, double* quat_dot) {
+  constexpr double kQuatGain = 10.0;  // [1/s]
+  const Eigen::Map<const Vec4<double>> qt(quat);
+  Eigen::Map<Vec4<double>> out(quat_dot);
+  out = quat_rate_body<double>(Vec4<double>(qt), w_body) + kQuatGain * (1.0 - qt.squaredNorm()) * qt;
+}
+
+void normalize_quaternion(double* quat) {
+  Eigen::Map<Vec4<double>> qt(quat);
+  qt /= qt.norm();
+}
 
 LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static_cast<int>(m.plant.target.features.size())) {
   g_co_ = m.g_co();
@@ -62,11 +73,7 @@ std::vector<std::string> LoopB::state_names() const {
   return v;
 }
 
-void LoopB::project(double* x) {
-  double* qt = x + 2 * n_ + 3;
-  const double nrm = std::sqrt(qt[0] * qt[0] + qt[1] * qt[1] + qt[2] * qt[2] + qt[3] * qt[3]);
-  for (int i = 0; i < 4; ++i) qt[i] /= nrm;
-}
+void LoopB::project(double* x) { normalize_quaternion(x + 2 * n_ + 3); }
 
 bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
   const Model& M = model_;
@@ -219,10 +226,8 @@ bool LoopB::rhs(double, const double* x, int mode, double* xdot) {
   }
   const Pose<double> gbar = estimate(x);
   const Vec3d pdot = gbar.R * w.u_e.head<3>();
-  const Vec4<double> qt(x[2 * n + 3], x[2 * n + 4], x[2 * n + 5], x[2 * n + 6]);
-  const Vec4<double> qdot = quat_rate_body<double>(qt, Vec3d(w.u_e.tail<3>())) + kQuatGain * (1.0 - qt.squaredNorm()) * qt;
   for (int i = 0; i < 3; ++i) xdot[2 * n + i] = pdot(i);
-  for (int i = 0; i < 4; ++i) xdot[2 * n + 3 + i] = qdot(i);
+  quaternion_rate(x + 2 * n + 3, Vec3d(w.u_e.tail<3>()), xdot + 2 * n + 3);
   xdot[2 * n + 7] = w.e_lambda;
   return true;
 }

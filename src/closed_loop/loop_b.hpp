@@ -44,11 +44,6 @@ class LoopB final : public ClosedLoop {
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
   void project(double* x) override;
-  /// Every component is O(1) in SI units (rad, rad/s, m, unit quaternion, F_e).
-  bool state_scales(double* s) const override {
-    for (int i = 0; i < size(); ++i) s[i] = 1.0;
-    return true;
-  }
   std::string failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }
 
