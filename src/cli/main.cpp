@@ -23,36 +23,36 @@ struct SimulateArgs {
   std::string method;
 };
 
-/// Apply command-line overrides to the loaded model, echoing them into the scenario record.
-void apply_overrides(vff::Model& m, const SimulateArgs& a) {
-  if (!a.model.empty()) {
-    m.sim.loop = a.model == "A" ? vff::LoopKind::A : vff::LoopKind::B;
-    m.echo["simulation"]["model"] = a.model;
+/// Apply command-line overrides to the completed scenario and validate the result again,
+/// so that an override is checked exactly like a key in the file (e.g. --model A needs a
+/// start on the constraint) and the echo stays a valid scenario.
+vff::Model load_with_overrides(const SimulateArgs& a) {
+  vff::Model m = vff::load_scenario(a.scenario);
+  nlohmann::json e = m.echo;
+  bool changed = false;
+  if (!a.model.empty() && e["simulation"]["model"] != a.model) {
+    e["simulation"]["model"] = a.model;
+    e["initial"].erase(a.model == "A" ? "qd" : "s");  // the other loop's initial velocity key
+    changed = true;
   }
-  if (a.t_end > 0) {
-    m.sim.t_end = a.t_end;
-    m.echo["simulation"]["t_end"] = a.t_end;
-  }
-  if (a.rtol > 0) {
-    m.sim.rtol = a.rtol;
-    m.echo["simulation"]["rtol"] = a.rtol;
-  }
-  if (a.atol > 0) {
-    m.sim.atol = a.atol;
-    m.echo["simulation"]["atol"] = a.atol;
-  }
+  auto set = [&](const char* key, double v) {
+    if (v > 0) {
+      e["simulation"][key] = v;
+      changed = true;
+    }
+  };
+  set("t_end", a.t_end);
+  set("rtol", a.rtol);
+  set("atol", a.atol);
   if (!a.method.empty()) {
-    m.sim.method = a.method == "adams" ? vff::Method::adams : vff::Method::bdf;
-    m.echo["simulation"]["method"] = a.method;
+    e["simulation"]["method"] = a.method;
+    changed = true;
   }
+  return changed ? vff::load_scenario_string(e.dump(), a.scenario) : m;
 }
 
 int run_simulate(const SimulateArgs& a) {
-  vff::Model m = vff::load_scenario(a.scenario);
-  apply_overrides(m, a);
-  if (m.sim.output_dt > m.sim.t_end)
-    throw vff::ScenarioError("--t-end: must be >= simulation.output_dt (" + std::to_string(m.sim.output_dt) + "), got " +
-                             std::to_string(m.sim.t_end));
+  const vff::Model m = load_with_overrides(a);
   vff::Integrator integ;
   const vff::SimulationResult r = vff::simulate(m, integ);
   vff::reports::ensure_directory(a.out);

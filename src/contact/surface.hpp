@@ -8,7 +8,7 @@ namespace vff {
 /// Plane in the world frame; n is unit and points into free space (φ > 0 is free).
 struct Surface {
   Vec3d n{-1, 0, 0};
-  double d = 0.44;  ///< [m]
+  double d = -0.44;  ///< [m]; the paper's plane x_w = 0.44 with n = (−1, 0, 0) is nᵀx = −0.44
 };
 
 /// Gradient data of φ(q) = nᵀ p_wh(q) − d at one configuration.
