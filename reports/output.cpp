@@ -100,7 +100,7 @@ nlohmann::json run_metrics(const Model& m, const SimulationResult& r) {
     max_quat = std::max(max_quat, d.quat_norm_err);
     min_V = std::min(min_V, d.V);
     max_identity = std::max(max_identity, std::abs(d.Vdot + d.nuKnu));
-    const double closure = std::abs(d.Vdot - (-d.nuKnu + d.r_sum()));
+    const double closure = std::abs(d.Vdot - d.budget_Vdot());
     max_closure_abs = std::max(max_closure_abs, closure);
     max_closure_rel = std::max(max_closure_rel, closure / std::max(d.nuKnu, floor));
   }

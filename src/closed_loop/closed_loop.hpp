@@ -1,6 +1,7 @@
 // The two closed loops of MODEL.md §7 as hybrid systems, and the §8 quantities along them.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -30,10 +31,14 @@ struct Diagnostics {
   double V = 0, nuKnu = 0;
   double r_est = 0, r_feas = 0, r_free = 0, r_w = 0, r_model = 0;
   double Vdot = 0;         ///< forward-mode derivative of V(state) along ẋ, independent of the r's
+  double u_ext_nu = 0;     ///< u_extᵀν, the excitation's supply (0 without excitation)
+  double supply = 0;       ///< uᵀν with the actual u = (u_s, u_F, Ad_{g_d⁻¹}u_h, u_e) and the true ν
   double eR_norm = 0;      ///< |ê_R| before clamping
   double quat_norm_err = 0;///< max over state quaternions of | |quat| − 1 |
   double sigma_min = 0;    ///< σ_min(J_b) of the plant
   double r_sum() const { return r_est + r_feas + r_free + r_w + r_model; }
+  /// What the budget says V̇ is: −νᵀKν + Σ r + u_extᵀν (MODEL.md §8).
+  double budget_Vdot() const { return -nuKnu + r_sum() + u_ext_nu; }
 };
 
 /// Common interface of loops (A) and (B).
@@ -47,6 +52,19 @@ class ClosedLoop : public HybridSystem {
   virtual Diagnostics diagnose(double t, const double* x, int mode) = 0;
   /// Names of the state components (for reports).
   virtual std::vector<std::string> state_names() const = 0;
+  /// Integrate the §8 quantities as CVODES quadratures: [νᵀKν, r_est, r_feas, r_free,
+  /// r_w, r_model, u_extᵀν, uᵀν] (for the certificate's integral balance).
+  void enable_quadratures(bool on) { quadratures_ = on; }
+  int num_quadratures() const override { return quadratures_ ? kQuadratures : 0; }
+  static constexpr int kQuadratures = 8;
+  bool quadrature_rhs(double t, const double* x, int mode, double* qdot) override {
+    const Diagnostics d = budget(t, x, mode);
+    const double v[kQuadratures] = {d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.u_ext_nu, d.supply};
+    for (int i = 0; i < kQuadratures; ++i) qdot[i] = v[i];
+    return std::isfinite(d.nuKnu);
+  }
+  /// The §8 quantities without V̇ (cheap: what the quadratures need).
+  virtual Diagnostics budget(double t, const double* x, int mode) = 0;
   /// Every state component of both loops is O(1) in SI units (rad, rad/s, m, unit
   /// quaternion, F_e): the Jacobian's difference increments scale with 1.
   bool state_scales(double* s) const override {
@@ -56,6 +74,7 @@ class ClosedLoop : public HybridSystem {
 
  protected:
   const Model& model_;
+  bool quadratures_ = false;
 };
 
 /// Rate of a unit quaternion (w, x, y, z) with body angular velocity ω, plus a pull

@@ -38,6 +38,8 @@ class LoopA final : public ClosedLoop {
 
   std::vector<double> initial_state(int& mode) const override;
   Diagnostics diagnose(double t, const double* x, int mode) override;
+  /// (A) has no residuals; its budget is its diagnosis.
+  Diagnostics budget(double t, const double* x, int mode) override { return diagnose(t, x, mode); }
   std::vector<std::string> state_names() const override;
   bool evaluate(const double* x, EvalA& w);
 

@@ -75,7 +75,7 @@ std::vector<std::string> LoopB::state_names() const {
 
 void LoopB::project(double* x) { normalize_quaternion(x + 2 * n_ + 3); }
 
-bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
+bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
   const Model& M = model_;
   const ControllerParams& P = M.ctrl;
   const Plant& pl = M.plant;
@@ -93,7 +93,25 @@ bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
     return false;
   }
-  w.u_e = P.gains.K_e.cwiseProduct(e_hat_e);
+  // Excitation u_ext(t) (certificate check 4) and its rate, [u_s; u_F; u_c; u_e].
+  const int n_ch = n + 13;
+  double u_ext[2 * kMaxDof + 13], u_ext_dot[2 * kMaxDof + 13];
+  const bool excited = P.excitation.enabled;
+  if (excited) {
+    P.excitation.eval(t, u_ext, u_ext_dot);
+    w.u_ext_s = Eigen::Map<const VecNd>(u_ext, n);
+    w.u_ext_F = u_ext[n];
+    w.u_ext_c = Eigen::Map<const Vec6d>(u_ext + n + 1);
+    w.u_ext_e = Eigen::Map<const Vec6d>(u_ext + n + 7);
+  } else {
+    w.u_ext_s = VecNd::Zero(n);
+    w.u_ext_F = 0;
+    w.u_ext_c.setZero();
+    w.u_ext_e.setZero();
+  }
+  (void)n_ch;
+  const double e_sign = P.fault == Fault::flip_u_e ? -1.0 : 1.0;
+  w.u_e = e_sign * P.gains.K_e.cwiseProduct(e_hat_e) + w.u_ext_e;
 
   // Controller with one tangent: d/dt along (q̇, ḡ_co û_e), F_e held (its rate enters via α J_φ e_λ).
   VecN<AD1> q_ad(n);
@@ -101,7 +119,10 @@ bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
   Vec6d Ve;
   Ve << w.u_e;
   const Pose<AD1> gbar_ad = dual_pose(gbar, Ve);
-  const ControlSignals<AD1> sig = control_law<AD1>(P, q_ad, gbar_ad, dual(F, 0.0), f_meas_, project_now(mode), &image_qr);
+  Vec6<AD1> u_c_ad;
+  for (int i = 0; i < 6; ++i) u_c_ad(i) = dual(w.u_ext_c(i), excited ? u_ext_dot[n + 1 + i] : 0.0);
+  const ControlSignals<AD1> sig =
+      control_law<AD1>(P, q_ad, gbar_ad, dual(F, 0.0), f_meas_, project_now(mode), &image_qr, excited ? &u_c_ad : nullptr);
   if (!sig.jb_info.full_rank()) {
     fail_kind_ = "kinematic_singularity";
     fail_detail_ = "J_b lost rank";
@@ -162,13 +183,19 @@ bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
     gc = &dyn_c.g;
     Jb_c = values(sig.kin.J_b);
   }
+  if (P.fault == Fault::non_christoffel_coriolis) {  // C' = Ṁ: a Coriolis matrix with Ṁ − 2C' not skew
+    const Dynamics& dc = M.same_robot ? w.dyn : dyn_c;
+    C_c = MatNd::Zero(n, n);
+    for (int k = 0; k < n; ++k) C_c += dc.dM[k] * qd(k);
+    Cc = &C_c;
+  }
 
   // Controller torque (18), affine in the measured λ: τ = τ0 + α M̂ Ĵ_φ λ.
   w.s = qd - w.qd_r;
-  const VecNd u_s = -P.gains.K_s.cwiseProduct(w.s);
-  w.u_F = alpha * P.gains.k_F * F;
-  const Vec6d wrench = Ad_transpose_apply(P.g_d.inverse(), w.e_hat_c);
-  const VecNd tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * P.lambda_d + u_s +
+  w.u_s = -P.gains.K_s.cwiseProduct(w.s) + w.u_ext_s;
+  w.u_F = alpha * P.gains.k_F * F + w.u_ext_F;
+  const Vec6d wrench = P.fault == Fault::drop_wrench_term ? Vec6d::Zero() : Ad_transpose_apply(P.g_d.inverse(), w.e_hat_c);
+  const VecNd tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * P.lambda_d + w.u_s +
                      w.J_phi_c * w.u_F;
   const VecNd tau_lambda = alpha * ((*Mc) * w.J_phi_c);
 
@@ -216,9 +243,9 @@ bool LoopB::evaluate(const double* x, int mode, EvalB& w) {
   return true;
 }
 
-bool LoopB::rhs(double, const double* x, int mode, double* xdot) {
+bool LoopB::rhs(double t, const double* x, int mode, double* xdot) {
   EvalB& w = ws_;
-  if (!evaluate(x, mode, w)) return false;
+  if (!evaluate(t, x, mode, w)) return false;
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     xdot[i] = x[n + i];
@@ -240,7 +267,7 @@ void LoopB::root_directions(int* dir) const {
   for (int i = 0; i < 2 * m_; ++i) dir[4 + i] = -1;
 }
 
-void LoopB::roots(double, const double* x, int mode, double* g) {
+void LoopB::roots(double t, const double* x, int mode, double* g) {
   // Free flight needs no dynamics: kinematics and the estimator give every root there.
   // In contact the separation root needs λ, hence the full evaluation.
   const bool rigid = model_.plant.contact.kind == ContactParams::Kind::rigid;
@@ -249,7 +276,7 @@ void LoopB::roots(double, const double* x, int mode, double* g) {
   Kinematics<double> kin;
   if (mode == Mode::contact) {
     EvalB& w = ws_;
-    if (!evaluate(x, mode, w)) {
+    if (!evaluate(t, x, mode, w)) {
       for (int i = 0; i < num_roots(); ++i) g[i] = 1.0;
       return;
     }
@@ -275,9 +302,9 @@ void LoopB::roots(double, const double* x, int mode, double* g) {
   for_each_depth(model_.plant.target.features, g_co_, [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
 }
 
-double LoopB::contact_lambda(const double* x) {
+double LoopB::contact_lambda(double t, const double* x) {
   EvalB w;
-  if (!evaluate(x, Mode::contact, w)) return -1.0;
+  if (!evaluate(t, x, Mode::contact, w)) return -1.0;
   return model_.plant.contact.kind == ContactParams::Kind::rigid ? w.lambda : w.f_raw;
 }
 
@@ -296,7 +323,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     return &events.back();
   };
   EvalB w;
-  evaluate(x, mode, w);
+  evaluate(t, x, mode, w);
   if (found[2]) {
     Event* e = add("kinematic_singularity", true, mode);
     e->data["sigma_min"] = std::sqrt(std::max(0.0, sigma_min_sq(w.kin.J_b)));
@@ -342,7 +369,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
       }
       if (pl.contact.integrate_impulse) F += Lambda;
       // Stick only if the wall must push (λ ≥ 0) and the hand does not bounce (e_r = 0).
-      const double lam = er == 0.0 ? contact_lambda(x) : -1.0;
+      const double lam = er == 0.0 ? contact_lambda(t, x) : -1.0;
       const int after = lam >= 0 ? Mode::contact : Mode::free_touched;
       e = add("impact", false, after);
       e->data["impulse_P_N_s"] = P;

@@ -31,6 +31,10 @@ struct EvalB {
   // closed loop
   VecNd s, tau, qdd;
   double lambda = 0, e_lambda = 0, u_F = 0, f_raw = 0;
+  VecNd u_s;
+  Vec6d u_ext_c = Vec6d::Zero(), u_ext_e = Vec6d::Zero();
+  VecNd u_ext_s;
+  double u_ext_F = 0;
   double min_depth_est = 0, min_depth_true = 0;
 };
 
@@ -49,16 +53,19 @@ class LoopB final : public ClosedLoop {
 
   std::vector<double> initial_state(int& mode) const override;
   Diagnostics diagnose(double t, const double* x, int mode) override;
+  Diagnostics budget(double t, const double* x, int mode) override;
   std::vector<std::string> state_names() const override;
 
   /// Full evaluation at (x, mode) into ws; false on numerical trouble (fail_kind_ set).
-  bool evaluate(const double* x, int mode, EvalB& ws);
+  bool evaluate(double t, const double* x, int mode, EvalB& ws);
   /// λ the rigid contact would need at x (for the sticking test after an impact).
-  double contact_lambda(const double* x);
+  double contact_lambda(double t, const double* x);
   const VecImg<double>& measured_image() const { return f_meas_; }
   Pose<double> estimate(const double* x) const;
 
  private:
+  /// The budget part of diagnose() from an evaluation w at (t, x).
+  void fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d) const;
   bool project_now(int mode) const {
     return model_.ctrl.project_in_free_flight || mode != Mode::free_untouched;
   }

@@ -7,11 +7,23 @@ namespace vff {
 
 namespace {
 
+template <class S> S make_time_dual(double v, double rate);
+template <> AD1 make_time_dual<AD1>(double v, double rate) { return dual(v, rate); }
+
 /// V(state) of (29) with true errors, on any scalar (the AD route to V̇).
 template <class S>
 S lyapunov_B(const Model& M, const VecImg<double>& f_meas, const Pose<double>& g_co, const VecN<S>& q, const VecN<S>& qd,
-             const Pose<S>& gbar, const S& F, bool project) {
-  const ControlSignals<S> sig = control_law<S>(M.ctrl, q, gbar, F, f_meas, project);
+             const Pose<S>& gbar, const S& F, bool project, double t) {
+  // q̇_r depends on t through the excitation on Ad_{g_d⁻¹} u_h: seed its rate too.
+  const int n = M.plant.robot.dof();
+  Vec6<S> u_c;
+  const bool excited = M.ctrl.excitation.enabled;
+  if (excited) {
+    double u[2 * kMaxDof + 13], ud[2 * kMaxDof + 13];
+    M.ctrl.excitation.eval(t, u, ud);
+    for (int i = 0; i < 6; ++i) u_c(i) = make_time_dual<S>(u[n + 1 + i], ud[n + 1 + i]);
+  }
+  const ControlSignals<S> sig = control_law<S>(M.ctrl, q, gbar, F, f_meas, project, nullptr, excited ? &u_c : nullptr);
   const VecN<S> s = qd - sig.qd_r;
   const MatN<S> Mq = mass_matrix<S>(M.plant.robot, q);
   const Pose<S> g_wh = hand_pose<S>(M.plant.robot, q);
@@ -22,26 +34,15 @@ S lyapunov_B(const Model& M, const VecImg<double>& f_meas, const Pose<double>& g
 
 }  // namespace
 
-Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
+void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d) const {
   const Model& M = model_;
   const ControllerParams& P = M.ctrl;
   const int n = n_;
-  Diagnostics d;
-  d.t = t;
-  d.mode = mode;
-  EvalB w;
-  std::vector<double> xdot(size());
-  if (!evaluate(x, mode, w)) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    d.V = d.Vdot = d.nuKnu = nan;
-    return d;
-  }
-  rhs(t, x, mode, xdot.data());
   const Eigen::Map<const VecNd> q(x, n), qd(x + n, n);
   const double F = x[2 * n + 7];
   const Pose<double> gbar = estimate(x);
   const Gains& G = P.gains;
-
+  d.mode = mode;
   d.q = q;
   d.qd = qd;
   d.s = w.s;
@@ -55,12 +56,7 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   d.e_hat_c = w.e_hat_c;
   d.e_hat_e = w.e_hat_e;
   d.eR_norm = std::sqrt(w.eR_norm2);
-  {
-    const Eigen::Map<const Vec4<double>> qt(x + 2 * n + 3);
-    d.quat_norm_err = std::abs(qt.norm() - 1.0);
-    Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(w.kin.J_b.transpose() * w.kin.J_b), Eigen::EigenvaluesOnly);
-    d.sigma_min = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
-  }
+  d.quat_norm_err = std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 3).norm() - 1.0);
 
   // True errors (analysis only).
   const Pose<double> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo;
@@ -75,36 +71,67 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   d.nuKnu = w.s.dot(G.K_s.cwiseProduct(w.s)) + G.k_F * alpha * alpha * F * F + d.e_c.dot(G.K_c.cwiseProduct(d.e_c)) +
             d.e_e.dot(G.K_e.cwiseProduct(d.e_e));
 
-  // Residual budget (§8) with the plant's true J_b, J_φ, M, C, g.
+  // Residual budget (§8) with the plant's true J_b, J_φ, M, C, g. r_est assumes (33)'s
+  // u = −K ν̂: a controller that does not implement it breaks the closure (check 1).
   const Pose<double> gd_inv = P.g_d.inverse();
   const Vec6d dc = w.e_hat_c - d.e_c, de = w.e_hat_e - d.e_e;
-  const Vec6d Jb_s = w.kin.J_b * w.s;
-  d.r_est = Ad_apply(gd_inv, Jb_s).dot(w.e_hat_c - d.e_c) - d.e_c.dot(G.K_c.cwiseProduct(dc)) -
+  d.r_est = Ad_apply(gd_inv, Vec6d(w.kin.J_b * w.s)).dot(dc) - d.e_c.dot(G.K_c.cwiseProduct(dc)) -
             d.e_e.dot(G.K_e.cwiseProduct(de));
-  const Vec6d feas = w.kin.J_b * w.qd_r - w.u_h;
-  d.r_feas = -d.e_c.dot(Ad_apply(gd_inv, feas));
+  d.r_feas = -d.e_c.dot(Ad_apply(gd_inv, Vec6d(w.kin.J_b * w.qd_r - w.u_h)));
   d.r_free = (w.cg.J_phi.dot(w.s) + alpha * F) * (w.e_lambda + w.u_F);
   d.r_w = 0.0;  // static target: w = V_wo^b = 0
   const VecNd qdd_r = w.a0 + alpha * w.J_phi_c * w.lambda;
-  const VecNd u_s = -G.K_s.cwiseProduct(w.s);
   const VecNd tau_star = w.dyn.M * qdd_r + w.C * w.qd_r + w.dyn.g +
-                         w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_hat_c) - w.cg.J_phi * P.lambda_d + u_s +
+                         w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_hat_c) - w.cg.J_phi * P.lambda_d + w.u_s +
                          w.cg.J_phi * w.u_F;
   d.r_model = w.s.dot(w.tau - tau_star);
+  // Supplies: ν = (s, −α F_e, −e_c, −e_e).
+  d.u_ext_nu = w.u_ext_s.dot(w.s) - alpha * F * w.u_ext_F - w.u_ext_c.dot(d.e_c) - w.u_ext_e.dot(d.e_e);
+  d.supply = w.u_s.dot(w.s) - alpha * F * w.u_F - Ad_apply(gd_inv, w.u_h).dot(d.e_c) - w.u_e.dot(d.e_e);
+  Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(w.kin.J_b.transpose() * w.kin.J_b), Eigen::EigenvaluesOnly);
+  d.sigma_min = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+}
 
-  // V̇ independently of the budget algebra: d/dε V(x + ε ẋ).
+Diagnostics LoopB::budget(double t, const double* x, int mode) {
+  Diagnostics d;
+  d.t = t;
+  EvalB w;
+  if (!evaluate(t, x, mode, w)) {
+    d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
+    return d;
+  }
+  fill_budget(x, mode, w, d);
+  return d;
+}
+
+Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
+  const Model& M = model_;
+  const int n = n_;
+  Diagnostics d;
+  d.t = t;
+  EvalB w;
+  std::vector<double> xdot(size());
+  if (!evaluate(t, x, mode, w) || !rhs(t, x, mode, xdot.data())) {
+    d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
+    return d;
+  }
+  fill_budget(x, mode, w, d);
+
+  // V̇ independently of the budget algebra: d/dε V(x + ε ẋ), ḡ_co straight from the state
+  // vector (position and raw quaternion) seeded with ẋ.
+  const Eigen::Map<const VecNd> q(x, n), qd(x + n, n);
   VecN<AD1> q_ad(n), qd_ad(n);
   for (int i = 0; i < n; ++i) {
     q_ad(i) = dual(q(i), xdot[i]);
     qd_ad(i) = dual(qd(i), xdot[n + i]);
   }
-  // ḡ_co straight from the state vector (position and raw quaternion), seeded with ẋ.
   Pose<AD1> gbar_ad;
   Vec4<AD1> qt_ad;
   for (int i = 0; i < 3; ++i) gbar_ad.p(i) = dual(x[2 * n + i], xdot[2 * n + i]);
   for (int i = 0; i < 4; ++i) qt_ad(i) = dual(x[2 * n + 3 + i], xdot[2 * n + 3 + i]);
   gbar_ad.R = R_from_quat<AD1>(qt_ad);
-  const AD1 V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, q_ad, qd_ad, gbar_ad, dual(F, xdot[2 * n + 7]), project_now(mode));
+  const AD1 V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, q_ad, qd_ad, gbar_ad, dual(x[2 * n + 7], xdot[2 * n + 7]),
+                                   project_now(mode), t);
   d.Vdot = V_ad.derivatives()(0);
   return d;
 }

@@ -21,6 +21,35 @@ struct Gains {
   Vec6d K_e = Vec6d::Constant(50);
 };
 
+/// Test excitation u_ext(t) added to u = −Kν (MODEL.md §8 check 4): per input channel
+/// (u_s: n, u_F: 1, Ad_{g_d⁻¹} u_h: 6, u_e: 6) a sum of `sines` sinusoids
+/// a sin(2π f t + ϕ), with f uniform in [f_min, f_max] Hz, ϕ uniform in [0, 2π) and
+/// a = amplitude_group / sines, all drawn from a std::mt19937_64 seeded with `seed`.
+struct Excitation {
+  bool enabled = false;
+  unsigned long long seed = 1;
+  int sines = 3;
+  double f_min = 0.5, f_max = 5.0;                          ///< [Hz]
+  double amp_s = 0, amp_F = 0, amp_c = 0, amp_e = 0;         ///< per-channel amplitude (SI of the channel)
+  struct Term { int channel; double a, w, phase; };
+  std::vector<Term> terms;                                   ///< built by build(n)
+  int n = 0;                                                 ///< joints (channel layout)
+
+  /// Draw the sinusoids for an n-joint arm (deterministic in seed).
+  void build(int n_joints);
+  /// u_ext(t) and its time derivative, stacked [u_s (n); u_F; u_c (6); u_e (6)].
+  void eval(double t, double* u, double* udot) const;
+  int channels() const { return n + 13; }
+};
+
+/// Deliberately broken controllers, to show that the certificate can fail (never for use).
+enum class Fault {
+  none,
+  drop_wrench_term,         ///< (18) without J_bᵀ Ad_{g_d⁻¹}ᵀ ê_c
+  flip_u_e,                 ///< u_e = −K_e ê_e
+  non_christoffel_coriolis  ///< the controller uses C' = Ṁ (so Ṁ − 2C' is not skew)
+};
+
 /// The controller's own copy of the model (it may differ from the plant's) and its law.
 struct ControllerParams {
   Chain robot;                     ///< kinematics and inertias the controller believes
@@ -32,6 +61,8 @@ struct ControllerParams {
   double lambda_d = 5;             ///< generalised force set point (the paper's λ_d)
   double goal_grad_norm = 0;       ///< |∇φ| at the goal configuration: f_n_d = λ_d / |∇φ| [m/rad]
   bool project_in_free_flight = true;  ///< the paper: Q_φ also before the first contact
+  Excitation excitation;               ///< off by default
+  Fault fault = Fault::none;
 };
 
 /// Everything the law computes on the way to q̇_r (frames in the names).
@@ -92,9 +123,11 @@ template <class S> Mat3<S> rotation_from_eR(const Vec3<S>& e_in, double* norm2_o
 /// f_meas: measured image; project: apply Q_φ (false only before the first contact when
 /// controller.project_in_free_flight is false). Precondition: image Jacobian and J_b of full
 /// column rank (reported in image_info / jb_info, never asserted). image_qr: see estimate_error.
+/// u_c_ext: excitation added to Ad_{g_d⁻¹} u_h = K_c ê_c (MODEL.md §8 check 4).
 template <class S>
 ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const Pose<S>& gbar_co, const S& F_e,
-                              const VecImg<double>& f_meas, bool project, LsqQR* image_qr = nullptr) {
+                              const VecImg<double>& f_meas, bool project, LsqQR* image_qr = nullptr,
+                              const Vec6<S>* u_c_ext = nullptr) {
   ControlSignals<S> c;
   c.kin = forward_kinematics<S>(P.robot, q);
   c.cg = constraint_geometry<S>(P.surface, c.kin);
@@ -104,7 +137,9 @@ ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const
   c.gbar_ho = c.kin.g_wh.inverse() * P.camera.g_wc.cast<S>() * gbar_co;
   c.g_hat_ec = P.g_d.inverse().cast<S>() * c.gbar_ho * c.g_hat_ee;
   c.e_hat_c = err(c.g_hat_ec);
-  c.u_h = Ad_apply<S>(P.g_d.cast<S>(), Vec6<S>(P.gains.K_c.cast<S>().cwiseProduct(c.e_hat_c)));
+  Vec6<S> u_c = P.gains.K_c.cast<S>().cwiseProduct(c.e_hat_c);  // Ad_{g_d⁻¹} u_h
+  if (u_c_ext) u_c += *u_c_ext;
+  c.u_h = Ad_apply<S>(P.g_d.cast<S>(), u_c);
   c.u_e = P.gains.K_e.cast<S>().cwiseProduct(c.e_hat_e);
   const LsqMat<S> Jb = c.kin.J_b;
   c.Jb_pinv_uh = lsq_solve(Jb, LsqVecR<S>(c.u_h), &c.jb_info);

@@ -69,11 +69,11 @@ TEST_CASE("q̈_r is the exact time derivative of q̇_r along loop (B)", "[closed
     std::vector<double> xdot(x.size());
     REQUIRE(loop.rhs(t_at, x.data(), mode, xdot.data()));
     EvalB w;
-    REQUIRE(loop.evaluate(x.data(), mode, w));
+    REQUIRE(loop.evaluate(t_at, x.data(), mode, w));
     const VecNd qdd_r = w.a0 + m.ctrl.gains.alpha * w.J_phi_c * w.lambda;
     auto qd_r = [&](double h) {
       EvalB wh;
-      loop.evaluate(axpy(x, h, xdot).data(), mode, wh);
+      loop.evaluate(t_at, axpy(x, h, xdot).data(), mode, wh);
       return Eigen::VectorXd(wh.qd_r);
     };
     const Eigen::VectorXd fd = test::fd_derivative(qd_r, 0.0, 1e-7);
@@ -90,7 +90,7 @@ TEST_CASE("rigid contact solve holds the Baumgarte acceleration and the plant eq
   const auto [x, mode] = state_at(r, 0.5);
   REQUIRE(mode == Mode::contact);
   EvalB w;
-  REQUIRE(loop.evaluate(x.data(), mode, w));
+  REQUIRE(loop.evaluate(0.5, x.data(), mode, w));
   const int n = m.plant.robot.dof();
   const Eigen::Map<const VecNd> q(x.data(), n), qd(x.data() + n, n);
   // J̇_φ by finite differences of J_φ(q + h q̇), independent of the AD route.
@@ -123,7 +123,7 @@ TEST_CASE("impact maps: J_φᵀq̇⁺ = −e_r J_φᵀq̇⁻ and no kinetic ener
   m.plant.contact.restitution = er;
   LoopB loop(m);
   EvalB w;
-  REQUIRE(loop.evaluate(x_pre.data(), mode_pre, w));
+  REQUIRE(loop.evaluate(t_imp, x_pre.data(), mode_pre, w));
   const int n = m.plant.robot.dof();
   std::vector<double> x = x_pre;
   int mode = mode_pre;
@@ -171,7 +171,7 @@ TEST_CASE("paper scenario (B): one impact, convergence, contact held", "[closed_
   // Budget closure at every output point (MODEL.md §8 check 1).
   const double floor = kClosureFloor * max_nuKnu;
   double worst = 0;
-  for (const auto& d : r.diag) worst = std::max(worst, std::abs(d.Vdot - (-d.nuKnu + d.r_sum())) / std::max(d.nuKnu, floor));
+  for (const auto& d : r.diag) worst = std::max(worst, std::abs(d.Vdot - d.budget_Vdot()) / std::max(d.nuKnu, floor));
   CHECK(worst <= kClosure);
 }
 
