@@ -60,6 +60,7 @@ controller:
   p_d: [0.03, 0, 0]
   xi_theta_d: [0, 0, 0]
   project_in_free_flight: true
+  fault: none                 # a deliberately broken controller for certificate tests (models/README.md)
 
 initial:
   q: [-0.60899439483174411, 0.86618458130428977, -0.85719018647254563]   # [rad], on the surface
@@ -76,3 +77,22 @@ simulation:
   output_dt: 1.0e-3
   method: bdf
   max_steps: 2000000
+
+excitation:                   # test input u_ext(t) of the certificate's passivity check (MODEL.md §8)
+  enabled: false              # vff simulate applies it only when true
+  seed: 1
+  sines: 3                    # sinusoids per input channel
+  f_min: 0.5                  # [Hz]
+  f_max: 5.0                  # [Hz]
+  amplitude_s: 1.0            # [N m] per u_s channel
+  amplitude_F: 1.0            # u_F
+  amplitude_c: 0.05           # per channel of Ad_{g_d^-1} u_h [m/s, rad/s]
+  amplitude_e: 0.05           # per channel of u_e [m/s, rad/s]
+
+certificate:                  # tolerances of vff certify (MODEL.md §8)
+  closure_tol: 1.0e-8
+  identity_tol: 1.0e-6
+  identity_tol_loose: 1.0e-2
+  floor: 1.0e-9               # x max nuKnu
+  integral_tol: 1.0e-6
+  convergence_tol: 1.0e-6

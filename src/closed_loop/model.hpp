@@ -42,12 +42,23 @@ struct InitialState {
   Pose<double> g_ee;         ///< initial estimation error, ḡ_co(0) = g_co g_ee(0)⁻¹
 };
 
+/// Tolerances of the certificate's checks (MODEL.md §8); `floor` is relative to max νᵀKν.
+struct CertificateOptions {
+  double closure_tol = 1e-8;         ///< check 1: |V̇ − budget| ≤ tol · max(νᵀKν, floor)
+  double identity_tol = 1e-6;        ///< check 2: |V̇ + νᵀKν| ≤ tol · (νᵀKν + floor)
+  double identity_tol_loose = 1e-2;  ///< check 2 again at a stated looser level
+  double floor = 1e-9;               ///< × max νᵀKν
+  double integral_tol = 1e-6;        ///< check 3/4: balance error ≤ tol · (V(0) + ∫νᵀKν)
+  double convergence_tol = 1e-6;     ///< check 5: |e_c(T)|, |e_e(T)|, |λ(T) − λ_d|
+};
+
 struct Model {
   std::string name;
   Plant plant;
   ControllerParams ctrl;
   InitialState init;
   SimOptions sim;
+  CertificateOptions cert;
   bool same_robot = true;    ///< controller's chain equals the plant's (a fast path)
   std::string source;        ///< scenario file it was loaded from (for messages)
   nlohmann::json echo;       ///< the completed scenario (every key, defaults filled in)

@@ -535,7 +535,7 @@ Model Loader::build(const YAML::Node& root) {
   Model model;
   model.source = src_;
   const Section top = section(root, "", {"name", "description", "robot", "camera", "target", "contact", "controller",
-                                         "initial", "simulation", "derived"});
+                                         "initial", "simulation", "excitation", "certificate", "derived"});
   // `derived` is output only (the echo writes it); its content is ignored on input.
 
   // ---- name ---------------------------------------------------------------------------
@@ -628,7 +628,7 @@ Model Loader::build(const YAML::Node& root) {
 
   // ---- controller ---------------------------------------------------------------------
   const Section gs = child(top, "controller", {"K_s", "k_F", "alpha", "K_c", "K_e", "lambda_d", "f_n_d", "p_d",
-                                               "xi_theta_d", "quat_d", "project_in_free_flight", "model"});
+                                               "xi_theta_d", "quat_d", "project_in_free_flight", "model", "fault"});
   ControllerParams& ctrl = model.ctrl;
   Gains& gains = ctrl.gains;
   gains.K_s.setConstant(n, 10.0);
@@ -648,6 +648,12 @@ Model Loader::build(const YAML::Node& root) {
   const Rotation rot_d = rotation(gs, "xi_theta_d", "quat_d", Vec3d::Zero());
   ctrl.g_d = pose_from(p_d, rot_d);
   ctrl.project_in_free_flight = boolean(gs, "project_in_free_flight", true);
+  const std::string fault =
+      choice(gs, "fault", "none", {"none", "drop_wrench_term", "flip_u_e", "non_christoffel_coriolis"});
+  ctrl.fault = fault == "none"               ? Fault::none
+               : fault == "drop_wrench_term" ? Fault::drop_wrench_term
+               : fault == "flip_u_e"         ? Fault::flip_u_e
+                                             : Fault::non_christoffel_coriolis;
 
   // the controller's own copy of the model: the plant's, overridden key by key
   ctrl.robot = robot;
@@ -738,6 +744,34 @@ Model Loader::build(const YAML::Node& root) {
   const std::string method = choice(ss, "method", "bdf", {"bdf", "adams"});
   sim.method = method == "bdf" ? Method::bdf : Method::adams;
   sim.max_steps = integer(ss, "max_steps", 2000000, 1);
+
+  // ---- excitation (certificate check 4) -----------------------------------------------
+  const Section xs = child(top, "excitation", {"enabled", "seed", "sines", "f_min", "f_max", "amplitude_s",
+                                               "amplitude_F", "amplitude_c", "amplitude_e"});
+  Excitation& ex = model.ctrl.excitation;
+  ex.enabled = boolean(xs, "enabled", false);
+  ex.seed = static_cast<unsigned long long>(integer(xs, "seed", 1, 0));
+  ex.sines = static_cast<int>(integer(xs, "sines", 3, 1));
+  ex.f_min = scalar(xs, "f_min", 0.5, Rule::positive);
+  ex.f_max = scalar(xs, "f_max", 5.0, Rule::positive);
+  if (!(ex.f_max >= ex.f_min))
+    fail(xs.at("f_max"), "must be >= excitation.f_min (" + shortest(ex.f_min) + "), got " + shortest(ex.f_max));
+  ex.amp_s = scalar(xs, "amplitude_s", 1.0, Rule::nonneg);
+  ex.amp_F = scalar(xs, "amplitude_F", 1.0, Rule::nonneg);
+  ex.amp_c = scalar(xs, "amplitude_c", 0.05, Rule::nonneg);
+  ex.amp_e = scalar(xs, "amplitude_e", 0.05, Rule::nonneg);
+  ex.build(n);
+
+  // ---- certificate tolerances ---------------------------------------------------------
+  const Section ces = child(top, "certificate", {"closure_tol", "identity_tol", "identity_tol_loose", "floor",
+                                                 "integral_tol", "convergence_tol"});
+  CertificateOptions& cert = model.cert;
+  cert.closure_tol = scalar(ces, "closure_tol", 1e-8, Rule::positive);
+  cert.identity_tol = scalar(ces, "identity_tol", 1e-6, Rule::positive);
+  cert.identity_tol_loose = scalar(ces, "identity_tol_loose", 1e-2, Rule::positive);
+  cert.floor = scalar(ces, "floor", 1e-9, Rule::positive);
+  cert.integral_tol = scalar(ces, "integral_tol", 1e-6, Rule::positive);
+  cert.convergence_tol = scalar(ces, "convergence_tol", 1e-6, Rule::positive);
 
   // ---- initial ------------------------------------------------------------------------
   const bool model_a = sim.loop == LoopKind::A;
@@ -856,6 +890,7 @@ Model Loader::build(const YAML::Node& root) {
   jg["p_d"] = jvec(p_d);
   rot_d.echo(jg, "xi_theta_d", "quat_d");
   jg["project_in_free_flight"] = ctrl.project_in_free_flight;
+  jg["fault"] = fault;
   if (has_ctrl_model) jg["model"] = ctrl_model_echo;
   e["controller"] = jg;
 
@@ -873,6 +908,13 @@ Model Loader::build(const YAML::Node& root) {
   e["simulation"] = {{"model", loop},         {"t_end", sim.t_end},   {"rtol", sim.rtol},
                      {"atol", sim.atol},      {"output_dt", sim.output_dt}, {"method", method},
                      {"max_steps", sim.max_steps}};
+
+  e["excitation"] = {{"enabled", ex.enabled},       {"seed", ex.seed},         {"sines", ex.sines},
+                     {"f_min", ex.f_min},           {"f_max", ex.f_max},       {"amplitude_s", ex.amp_s},
+                     {"amplitude_F", ex.amp_F},     {"amplitude_c", ex.amp_c}, {"amplitude_e", ex.amp_e}};
+  e["certificate"] = {{"closure_tol", cert.closure_tol},         {"identity_tol", cert.identity_tol},
+                      {"identity_tol_loose", cert.identity_tol_loose}, {"floor", cert.floor},
+                      {"integral_tol", cert.integral_tol},       {"convergence_tol", cert.convergence_tol}};
 
   e["derived"] = {{"n_dof", n},
                   {"q_goal", jvec(q_goal)},
