@@ -55,8 +55,8 @@ controller:
   lambda_d: 5                 # generalised set point; f_n -> 36.8 N at the goal (MODEL.md §5)
   p_d: [0.03, 0, 0]           # desired g_ho: the hand 3 cm in front of the target [m]
   xi_theta_d: [0, 0, 0]
-  project_in_free_flight: true
-  fault: none                 # a deliberately broken controller for certificate tests (models/README.md)  # the paper applies Q_phi before the first contact too (MODEL.md §6)
+  project_in_free_flight: true  # the paper applies Q_phi before the first contact too (MODEL.md §6)
+  fault: none                 # a deliberately broken controller for certificate tests (models/README.md)
 
 initial:
   q: [-pi/2, pi/2, pi/2]      # [rad] (paper §IV)
