@@ -93,6 +93,6 @@ certificate:                  # tolerances of vff certify (MODEL.md §8)
   closure_tol: 1.0e-8
   identity_tol: 1.0e-6
   identity_tol_loose: 1.0e-2
-  floor: 1.0e-9               # x max nuKnu
+  floor: 1.0e-15              # x max nuKnu; rows below it are round-off, not assessed
   integral_tol: 1.0e-6
   convergence_tol: 1.0e-6

@@ -38,9 +38,9 @@ std::vector<std::string> trajectory_columns(const Model& m) {
   std::vector<std::string> c{"t [s]"};
   for (int i = 1; i <= n; ++i) c.push_back("q" + std::to_string(i) + " [rad]");
   for (int i = 1; i <= n; ++i) c.push_back("qd" + std::to_string(i) + " [rad/s]");
-  c.push_back("mode [0 free,1 contact,2 free after contact]");
+  c.push_back("mode [0 free; 1 contact; 2 free after contact]");
   c.push_back("phi [m]");
-  c.push_back("lambda [generalised, paper]");
+  c.push_back("lambda [generalised]");
   c.push_back("f_n [N]");
   c.push_back("F_e [generalised s]");
   for (int i = 1; i <= n; ++i) c.push_back("s" + std::to_string(i) + " [rad/s]");

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "certificate/certificate.hpp"
 #include "closed_loop/simulate.hpp"
 #include "output.hpp"
 #include "scenario/scenario.hpp"
@@ -12,6 +13,7 @@
 namespace {
 
 constexpr int kExitOk = 0;
+constexpr int kExitCheckFailed = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitFailureEvent = 3;
 
@@ -21,6 +23,7 @@ struct SimulateArgs {
   std::string out = "vff-out";
   double t_end = 0, rtol = 0, atol = 0;
   std::string method;
+  std::string excite;  ///< certify: excitation spec key=value,...
 };
 
 /// Apply command-line overrides to the completed scenario and validate the result again,
@@ -73,6 +76,27 @@ int run_simulate(const SimulateArgs& a) {
   return r.failed() ? kExitFailureEvent : kExitOk;
 }
 
+int run_certify(const SimulateArgs& a) {
+  vff::Model m = load_with_overrides(a);
+  if (!a.excite.empty()) {
+    try {
+      vff::apply_excitation_spec(m, a.excite);
+    } catch (const std::invalid_argument& e) {
+      throw vff::ScenarioError(e.what());
+    }
+  }
+  vff::Integrator integ;
+  const vff::CertificateResult c = vff::certify(m, integ);
+  vff::reports::ensure_directory(a.out);
+  vff::reports::write_trajectory_csv(a.out + "/trajectory.csv", m, c.run);
+  vff::reports::write_json(a.out + "/certificate.json", c.certificate);
+  std::fputs(c.brief().c_str(), stdout);
+  std::printf("\nwrote %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),
+              c.certificate["wall_time_s"].get<double>());
+  if (c.failed_run) return kExitFailureEvent;
+  return c.pass ? kExitOk : kExitCheckFailed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -89,6 +113,14 @@ int main(int argc, char** argv) {
   sim->add_option("--rtol", sa.rtol, "relative tolerance")->check(CLI::Range(1e-14, 1e-2));
   sim->add_option("--atol", sa.atol, "absolute tolerance")->check(CLI::PositiveNumber);
   sim->add_option("--method", sa.method, "bdf or adams")->check(CLI::IsMember({"bdf", "adams"}));
+  SimulateArgs ca;
+  ca.out = "vff-out";
+  CLI::App* cert = app.add_subcommand("certify", "simulate and check the paper's claims (MODEL.md §8); writes certificate.json, report.html");
+  cert->add_option("scenario", ca.scenario, "scenario YAML file")->required()->check(CLI::ExistingFile);
+  cert->add_option("--model", ca.model, "closed loop: A or B")->check(CLI::IsMember({"A", "B"}));
+  cert->add_option("--out", ca.out, "output directory (created)")->capture_default_str();
+  cert->add_option("--excite", ca.excite,
+                   "excitation of the passivity check, key=value,... (seed, sines, f_min, f_max, amplitude_s, amplitude_F, amplitude_c, amplitude_e)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -103,6 +135,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*sim) return run_simulate(sa);
+    if (*cert) return run_certify(ca);
   } catch (const vff::ScenarioError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return kExitBadInput;

@@ -67,7 +67,7 @@ void LoopA::project(double* x) {
   normalize_quaternion(x + 2 * n_ + 11);
 }
 
-bool LoopA::evaluate(const double* x, EvalA& w) {
+bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   const Model& M = model_;
   const ControllerParams& P = M.ctrl;
   const Gains& G = P.gains;
@@ -78,8 +78,22 @@ bool LoopA::evaluate(const double* x, EvalA& w) {
   w.g_ee = pose_at(x + 2 * n + 8);
   w.e_c = err(w.g_ec);
   w.e_e = err(w.g_ee);
-  w.u_h = Ad_apply(P.g_d, Vec6d(G.K_c.cwiseProduct(w.e_c)));
-  w.u_e = G.K_e.cwiseProduct(w.e_e);
+  // u = −Kν + u_ext(t) (the excitation of the certificate's passivity check).
+  w.u_ext_s = VecNd::Zero(n);
+  w.u_ext_F = 0;
+  w.u_ext_c.setZero();
+  w.u_ext_e.setZero();
+  if (P.excitation.enabled) {
+    double u[2 * kMaxDof + 13], ud[2 * kMaxDof + 13];
+    P.excitation.eval(t, u, ud);
+    w.u_ext_s = Eigen::Map<const VecNd>(u, n);
+    w.u_ext_F = u[n];
+    w.u_ext_c = Eigen::Map<const Vec6d>(u + n + 1);
+    w.u_ext_e = Eigen::Map<const Vec6d>(u + n + 7);
+  }
+  w.u_c = G.K_c.cwiseProduct(w.e_c) + w.u_ext_c;
+  w.u_h = Ad_apply(P.g_d, w.u_c);
+  w.u_e = G.K_e.cwiseProduct(w.e_e) + w.u_ext_e;
 
   // q̇_r = Q_φ J_b† u_h + α J_φ F_e from the true e_c (the paper's model always projects).
   w.kin = forward_kinematics<double>(M.plant.robot, q);
@@ -102,8 +116,9 @@ bool LoopA::evaluate(const double* x, EvalA& w) {
 
   dynamics(M.plant.robot, q, w.dyn);
   w.C = christoffel(w.dyn.dM, n, w.qd);
-  const VecNd u_s = -G.K_s.cwiseProduct(s);
-  w.u_F = alpha * G.k_F * F;
+  w.u_s = -G.K_s.cwiseProduct(s) + w.u_ext_s;
+  const VecNd& u_s = w.u_s;
+  w.u_F = alpha * G.k_F * F + w.u_ext_F;
   const Pose<double> gd_inv = P.g_d.inverse();
   const VecNd rhs_s = -w.C * s + w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_c) + u_s + w.cg.J_phi * w.u_F;
   Eigen::LDLT<MatNd> ldlt(w.dyn.M);
@@ -119,9 +134,9 @@ bool LoopA::evaluate(const double* x, EvalA& w) {
   return true;
 }
 
-bool LoopA::rhs(double, const double* x, int, double* xdot) {
+bool LoopA::rhs(double t, const double* x, int, double* xdot) {
   EvalA& w = ws_;
-  if (!evaluate(x, w)) return false;
+  if (!evaluate(t, x, w)) return false;
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     xdot[i] = w.qd(i);
@@ -160,7 +175,7 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
   d.t = t;
   d.mode = mode;
   EvalA w;
-  if (!evaluate(x, w)) {
+  if (!evaluate(t, x, w)) {
     d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
     return d;
   }

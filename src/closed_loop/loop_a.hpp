@@ -22,6 +22,9 @@ struct EvalA {
   Dynamics dyn;
   MatNd C;
   Vec6d V_ec, V_ee;
+  VecNd u_s, u_ext_s;
+  double u_ext_F = 0;
+  Vec6d u_c, u_ext_c, u_ext_e;  ///< u_c = Ad_{g_d⁻¹} u_h
 };
 
 class LoopA final : public ClosedLoop {
@@ -41,7 +44,7 @@ class LoopA final : public ClosedLoop {
   /// (A) has no residuals; its budget is its diagnosis.
   Diagnostics budget(double t, const double* x, int mode) override { return diagnose(t, x, mode); }
   std::vector<std::string> state_names() const override;
-  bool evaluate(const double* x, EvalA& w);
+  bool evaluate(double t, const double* x, EvalA& w);
 
  private:
   int n_;

@@ -47,7 +47,7 @@ struct CertificateOptions {
   double closure_tol = 1e-8;         ///< check 1: |V̇ − budget| ≤ tol · max(νᵀKν, floor)
   double identity_tol = 1e-6;        ///< check 2: |V̇ + νᵀKν| ≤ tol · (νᵀKν + floor)
   double identity_tol_loose = 1e-2;  ///< check 2 again at a stated looser level
-  double floor = 1e-9;               ///< × max νᵀKν
+  double floor = 1e-15;              ///< × max νᵀKν: below it V̇ and νᵀKν are round-off
   double integral_tol = 1e-6;        ///< check 3/4: balance error ≤ tol · (V(0) + ∫νᵀKν)
   double convergence_tol = 1e-6;     ///< check 5: |e_c(T)|, |e_e(T)|, |λ(T) − λ_d|
 };

@@ -15,9 +15,10 @@ IntegratorOptions integrator_options(const Model& m) {
   return o;
 }
 
-SimulationResult simulate(const Model& m, Integrator& integ, bool diagnostics) {
+SimulationResult simulate(const Model& m, Integrator& integ, bool diagnostics, bool quadratures) {
   SimulationResult r;
   auto loop = make_closed_loop(m);
+  loop->enable_quadratures(quadratures);
   int mode0 = 0;
   const std::vector<double> x0 = loop->initial_state(mode0);
   IntegratorOptions o = integrator_options(m);

@@ -19,6 +19,8 @@ IntegratorOptions integrator_options(const Model& m);
 
 /// Simulate m with the given integrator (its CVODES memory is reused across calls).
 /// diagnostics: evaluate §8 at every output row (costs about one V̇ AD pass per row).
-SimulationResult simulate(const Model& m, Integrator& integ, bool diagnostics = true);
+/// quadratures: integrate [νᵀKν, r_est, r_feas, r_free, r_w, r_model, u_extᵀν, uᵀν] with
+/// CVODES (run.traj.Q, one row per output row; continuous across events).
+SimulationResult simulate(const Model& m, Integrator& integ, bool diagnostics = true, bool quadratures = false);
 
 }  // namespace vff

@@ -769,7 +769,7 @@ Model Loader::build(const YAML::Node& root) {
   cert.closure_tol = scalar(ces, "closure_tol", 1e-8, Rule::positive);
   cert.identity_tol = scalar(ces, "identity_tol", 1e-6, Rule::positive);
   cert.identity_tol_loose = scalar(ces, "identity_tol_loose", 1e-2, Rule::positive);
-  cert.floor = scalar(ces, "floor", 1e-9, Rule::positive);
+  cert.floor = scalar(ces, "floor", 1e-15, Rule::positive);
   cert.integral_tol = scalar(ces, "integral_tol", 1e-6, Rule::positive);
   cert.convergence_tol = scalar(ces, "convergence_tol", 1e-6, Rule::positive);
 
