@@ -1,0 +1,189 @@
+// Least squares of src/control/lsq.hpp: values against an SVD pseudo-inverse, the AD
+// overload's derivative dx = A†(db − dA x) + (AᵀA)⁻¹ dAᵀ r against finite differences of the
+// double solve (with a residual large enough that the (AᵀA)⁻¹ dAᵀ r term is visible), and the
+// rank report (MODEL.md §1: rank drop reported, the paper's image Jacobian not truncated).
+#include <catch2/catch.hpp>
+
+#include <Eigen/Core>
+#include <unsupported/Eigen/AutoDiff>  // after Eigen/Core: it does not include it itself
+#include <Eigen/SVD>
+#include <random>
+
+#include "control/lsq.hpp"
+#include "support/fd.hpp"
+#include "support/matchers.hpp"
+
+using namespace vff;
+using namespace vff::test;
+
+namespace {
+
+using ADX = Eigen::AutoDiffScalar<Eigen::VectorXd>;
+constexpr int kDirections = 2;  // derivatives along t and s at once
+constexpr int kTrials = 10;
+
+/// A(t, s) = A0 + t A1 + s A2 and b(t, s) = b0 + t b1 + s b2, all entries random.
+struct Family {
+  Eigen::MatrixXd A[3];
+  Eigen::VectorXd b[3];
+  LsqMat<double> A_at(double t, double s) const { return A[0] + t * A[1] + s * A[2]; }
+  LsqVecR<double> b_at(double t, double s) const { return b[0] + t * b[1] + s * b[2]; }
+};
+
+Family random_family(std::mt19937_64& rng, int m, int k) {
+  Family f;
+  for (int i = 0; i < 3; ++i) {
+    f.A[i] = random_vector<Eigen::Dynamic>(rng, 1.0, m * k).reshaped(m, k);
+    f.b[i] = random_vector<Eigen::Dynamic>(rng, 1.0, m);
+  }
+  return f;
+}
+
+/// A and b as AD values at (t0, s0), seeded with d/dt (index 0) and d/ds (index 1).
+void seed_family(const Family& f, double t0, double s0, LsqMat<ADX>& A, LsqVecR<ADX>& b) {
+  const LsqMat<double> A0 = f.A_at(t0, s0);
+  const LsqVecR<double> b0 = f.b_at(t0, s0);
+  A.resize(A0.rows(), A0.cols());
+  b.resize(b0.size());
+  for (Eigen::Index i = 0; i < A0.rows(); ++i) {
+    b(i) = ADX(b0(i), Eigen::Vector2d(f.b[1](i), f.b[2](i)));
+    for (Eigen::Index j = 0; j < A0.cols(); ++j) A(i, j) = ADX(A0(i, j), Eigen::Vector2d(f.A[1](i, j), f.A[2](i, j)));
+  }
+}
+
+Eigen::VectorXd pinv_solve(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(A, Eigen::ComputeThinU | Eigen::ComputeThinV).solve(b);
+}
+
+}  // namespace
+
+TEST_CASE("control: lsq_solve (double) equals the SVD pseudo-inverse solution", "[control][lsq]") {
+  std::mt19937_64 rng(555);
+  for (auto [m, k] : {std::pair{8, 6}, std::pair{6, 3}, std::pair{6, 6}, std::pair{32, 7}}) {
+    for (int trial = 0; trial < kTrials; ++trial) {
+      const Family f = random_family(rng, m, k);
+      LsqInfo info;
+      const LsqVecC<double> x = lsq_solve(f.A_at(0, 0), f.b_at(0, 0), &info);
+      CAPTURE(m, k, trial);
+      REQUIRE(info.full_rank());
+      REQUIRE(info.cols == k);
+      REQUIRE_THAT(x, IsNear(pinv_solve(f.A[0], f.b[0]), kConditioned));
+      // Normal equations: Aᵀ(b − A x) = 0.
+      REQUIRE_THAT(f.A[0].transpose() * (f.b[0] - f.A[0] * x), IsNear(Eigen::VectorXd::Zero(k), kConditioned));
+    }
+  }
+}
+
+TEST_CASE("control: lsq_solve (AD) gives the derivative of the double solve, residual term included", "[control][lsq][ad]") {
+  std::mt19937_64 rng(777);
+  for (auto [m, k] : {std::pair{8, 6}, std::pair{6, 3}}) {
+    for (int trial = 0; trial < kTrials; ++trial) {
+      const Family f = random_family(rng, m, k);
+      const double t0 = uniform(rng, -0.1, 0.1), s0 = uniform(rng, -0.1, 0.1);
+      CAPTURE(m, k, trial, t0, s0);
+      LsqMat<ADX> A;
+      LsqVecR<ADX> b;
+      seed_family(f, t0, s0, A, b);
+      LsqInfo info;
+      const LsqVecC<ADX> x = lsq_solve(A, b, &info);
+      REQUIRE(info.full_rank());
+
+      Eigen::VectorXd x_val(k);
+      Eigen::MatrixXd dx_ad(k, kDirections);
+      for (int j = 0; j < k; ++j) {
+        x_val(j) = x(j).value();
+        REQUIRE(x(j).derivatives().size() == kDirections);
+        dx_ad.row(j) = x(j).derivatives().transpose();
+      }
+      const LsqMat<double> A0 = f.A_at(t0, s0);
+      const LsqVecR<double> b0 = f.b_at(t0, s0);
+      REQUIRE_THAT(x_val, IsNear(lsq_solve(A0, b0), kTight));
+
+      // Central differences of the double solve along t and along s.
+      const auto x_of_t = [&](double t) { return Eigen::VectorXd(lsq_solve(f.A_at(t, s0), f.b_at(t, s0))); };
+      const auto x_of_s = [&](double s) { return Eigen::VectorXd(lsq_solve(f.A_at(t0, s), f.b_at(t0, s))); };
+      Eigen::MatrixXd dx_fd(k, kDirections);
+      dx_fd.col(0) = fd_derivative(x_of_t, t0);
+      dx_fd.col(1) = fd_derivative(x_of_s, s0);
+      REQUIRE_THAT(dx_ad, IsNear(dx_fd, kFd));
+
+      // The residual is non-zero (overdetermined, b generic) and its term matters: the
+      // derivative without (AᵀA)⁻¹ dAᵀ r differs from FD by far more than FD's own error.
+      const Eigen::VectorXd r = b0 - A0 * x_val;
+      Eigen::MatrixXd dx_no_residual(k, kDirections);
+      for (int d = 0; d < kDirections; ++d)
+        dx_no_residual.col(d) = pinv_solve(A0, f.b[d + 1] - f.A[d + 1] * x_val);
+      if (m > k) {
+        REQUIRE(rejects(IsSmall(kDetectFactor * kFd), r.norm()));
+        REQUIRE(rejects(IsNear(dx_fd, kDetectFactor * kFd), dx_no_residual));
+      } else {
+        // Square and invertible: r = 0 and the residual term vanishes.
+        REQUIRE_THAT(r, IsNear(Eigen::VectorXd::Zero(m), kConditioned));
+      }
+    }
+  }
+}
+
+TEST_CASE("control: a factorisation stored by the double solve and reused by the AD solve changes nothing", "[control][lsq][ad]") {
+  std::mt19937_64 rng(4321);
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const Family f = random_family(rng, 8, 6);
+    LsqMat<ADX> A;
+    LsqVecR<ADX> b;
+    seed_family(f, 0.0, 0.0, A, b);
+    LsqInfo info_fresh, info_double, info_reused;
+    const LsqVecC<ADX> x_fresh = lsq_solve(A, b, &info_fresh);
+    LsqQR qr;
+    const LsqVecC<double> x_double = lsq_solve(f.A_at(0, 0), f.b_at(0, 0), &info_double, &qr);
+    const LsqVecC<ADX> x_reused = lsq_solve(A, b, &info_reused, &qr);
+    CAPTURE(trial);
+    REQUIRE(info_reused.rank == info_fresh.rank);
+    REQUIRE(info_double.rank == info_fresh.rank);
+    REQUIRE_THAT(info_reused.sigma_ratio, IsCloseRel(info_fresh.sigma_ratio, kTight));
+    for (int j = 0; j < 6; ++j) {
+      REQUIRE_THAT(x_reused(j).value(), IsClose(x_fresh(j).value(), kTight));
+      REQUIRE_THAT(x_double(j), IsClose(x_fresh(j).value(), kTight));
+      REQUIRE_THAT(x_reused(j).derivatives(), IsNear(x_fresh(j).derivatives(), kTight));
+    }
+  }
+}
+
+TEST_CASE("control: LsqInfo reports a rank drop", "[control][lsq][rank]") {
+  std::mt19937_64 rng(999);
+  for (int trial = 0; trial < kTrials; ++trial) {
+    Eigen::MatrixXd A = random_vector<Eigen::Dynamic>(rng, 1.0, 8 * 6).reshaped(8, 6);
+    const Eigen::VectorXd c = random_vector<Eigen::Dynamic>(rng, 1.0, 5);
+    A.col(5) = A.leftCols(5) * c;  // column 5 in the span of the others
+    LsqInfo info;
+    lsq_solve(LsqMat<double>(A), LsqVecR<double>(random_vector<Eigen::Dynamic>(rng, 1.0, 8)), &info);
+    CAPTURE(trial, info.sigma_ratio);
+    REQUIRE(info.cols == 6);
+    REQUIRE(info.rank == 5);
+    REQUIRE_FALSE(info.full_rank());
+    REQUIRE_THAT(info.sigma_ratio, IsSmall(kTight));
+  }
+}
+
+TEST_CASE("control: the paper's image Jacobian (cond ~ 1100) is not truncated", "[control][lsq][rank][paper]") {
+  Camera cam;
+  cam.g_wc.p = Vec3d(0.47, 0.05, 1);
+  cam.g_wc.R = Vec3d(1, -1, -1).asDiagonal();
+  const std::vector<Vec3d> s{Vec3d(0.03, 0.03, 0), Vec3d(-0.03, 0.03, 0), Vec3d(-0.03, -0.03, 0), Vec3d(0.03, -0.03, 0)};
+  Pose<double> g_wo;
+  g_wo.p = Vec3d(0.47, 0.05, 0);
+  const LsqMat<double> J = image_jacobian<double>(cam, s, cam.g_wc.inverse() * g_wo);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
+  const double cond = svd.singularValues()(0) / svd.singularValues()(5);
+  CAPTURE(cond);
+  REQUIRE_THAT(round_sig(cond, kTwoDigits), IsCloseRel(1100.0, kTight));  // 2 / 0.0018 = 1111
+
+  LsqInfo info;
+  std::mt19937_64 rng(1100);
+  const Eigen::VectorXd x_true = random_vector<6>(rng);
+  const LsqVecC<double> x = lsq_solve(J, LsqVecR<double>(J * x_true), &info);
+  CAPTURE(info.sigma_ratio);
+  REQUIRE(info.rank == 6);
+  REQUIRE(info.full_rank());
+  // Every component, including p_z, θ_x, θ_y (the small singular directions), comes back.
+  REQUIRE_THAT(x, IsNear(x_true, kConditioned));
+}
