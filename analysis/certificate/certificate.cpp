@@ -26,6 +26,13 @@ double residual(const Diagnostics& d, int k) {
   return r[k];
 }
 
+/// s padded with spaces to `width` displayed characters (UTF-8 code points, not bytes).
+std::string pad(const std::string& s, size_t width) {
+  size_t cps = 0;
+  for (unsigned char c : s) cps += (c & 0xC0) != 0x80;
+  return cps >= width ? s + " " : s + std::string(width - cps, ' ');
+}
+
 std::string fmt(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3g", v);
@@ -555,9 +562,8 @@ std::string CertificateResult::brief() const {
      << "; certificate " << C["verdict"].get<std::string>() << "\n\n";
   os << "The paper's claims on this trajectory:\n";
   for (const auto& c : C["claims"]) {
-    char head[160];
-    std::snprintf(head, sizeof head, "  %-44s %-15s ", c["claim"].get<std::string>().c_str(), c["holds"].get<std::string>().c_str());
-    os << head << c["text"].get<std::string>() << "\n";
+    os << "  " << pad(c["claim"].get<std::string>(), 44) << pad(c["holds"].get<std::string>(), 15)
+       << c["text"].get<std::string>() << "\n";
   }
   os << "\nChecks:\n";
   for (const auto& c : C["checks"]) {

@@ -119,6 +119,10 @@ int main(int argc, char** argv) {
   cert->add_option("scenario", ca.scenario, "scenario YAML file")->required()->check(CLI::ExistingFile);
   cert->add_option("--model", ca.model, "closed loop: A or B")->check(CLI::IsMember({"A", "B"}));
   cert->add_option("--out", ca.out, "output directory (created)")->capture_default_str();
+  cert->add_option("--t-end", ca.t_end, "horizon [s]")->check(CLI::PositiveNumber);
+  cert->add_option("--rtol", ca.rtol, "relative tolerance")->check(CLI::Range(1e-14, 1e-2));
+  cert->add_option("--atol", ca.atol, "absolute tolerance")->check(CLI::PositiveNumber);
+  cert->add_option("--method", ca.method, "bdf or adams")->check(CLI::IsMember({"bdf", "adams"}));
   cert->add_option("--excite", ca.excite,
                    "excitation of the passivity check, key=value,... (seed, sines, f_min, f_max, amplitude_s, amplitude_F, amplitude_c, amplitude_e)");
   try {

@@ -124,7 +124,11 @@ bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   Eigen::LDLT<MatNd> ldlt(w.dyn.M);
   const VecNd a = ldlt.solve(rhs_s);
   const VecNd Minv_J = ldlt.solve(w.cg.J_phi);
-  w.e_lambda = -(w.Jphi_dot_s + w.cg.J_phi.dot(a)) / (alpha + w.cg.J_phi.dot(Minv_J));
+  // e_λ keeps (26): d/dt (J_φᵀ s + α F_e) = −ω_b (J_φᵀ s + α F_e). MODEL.md §7 prints the
+  // ω_b = 0 form; the pull only removes the integrator's drift of the invariant, which
+  // would otherwise stay as a constant input and stall V at the drift level.
+  const double inv = w.cg.J_phi.dot(s) + alpha * F;
+  w.e_lambda = -(w.Jphi_dot_s + w.cg.J_phi.dot(a) + M.plant.contact.omega_b * inv) / (alpha + w.cg.J_phi.dot(Minv_J));
   w.sdot = a + Minv_J * w.e_lambda;
 
   const Pose<double> g_ho = P.g_d * w.g_ec;
@@ -202,7 +206,11 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
   d.V = 0.5 * s.dot(w.dyn.M * s) + 0.5 * alpha * F * F + energy(w.g_ec) + energy(w.g_ee);
   d.nuKnu = s.dot(G.K_s.cwiseProduct(s)) + G.k_F * alpha * alpha * F * F + w.e_c.dot(G.K_c.cwiseProduct(w.e_c)) +
             w.e_e.dot(G.K_e.cwiseProduct(w.e_e));
-  // (A) has no residual by construction; (26) drift shows up as d.drift.
+  // (A) has no residual by construction, except through the integrator's violation of the
+  // invariant (26) J_φᵀ s = −α F_e: then V̇ + νᵀKν = (J_φᵀ s + α F_e)(e_λ + u_F), kept as r_free.
+  d.r_free = d.drift * (w.e_lambda + w.u_F);
+  d.u_ext_nu = w.u_ext_s.dot(s) - alpha * F * w.u_ext_F - w.u_ext_c.dot(w.e_c) - w.u_ext_e.dot(w.e_e);
+  d.supply = w.u_s.dot(s) - alpha * F * w.u_F - w.u_c.dot(w.e_c) - w.u_e.dot(w.e_e);
   d.tau = VecNd::Zero(n);
   {
     Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(w.kin.J_b.transpose() * w.kin.J_b), Eigen::EigenvaluesOnly);

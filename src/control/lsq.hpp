@@ -45,7 +45,8 @@ inline void lsq_factor(LsqQR& qr, const LsqMat<double>& A, LsqInfo* info) {
   if (info) lsq_factor_info(qr, static_cast<int>(A.cols()), info);
 }
 
-/// x = A† b (double). If `factored` is given it must hold the factorisation of A (reused).
+/// x = A† b (double). If `factored` is given, the factorisation of A is stored there (for a
+/// later AD solve at the same point to reuse).
 inline LsqVecC<double> lsq_solve(const LsqMat<double>& A, const LsqVecR<double>& b, LsqInfo* info = nullptr,
                                  LsqQR* factored = nullptr) {
   if (factored) {
