@@ -15,7 +15,10 @@ foreach(area IN LISTS VFF_TEST_AREAS)
   target_compile_definitions(test_${area} PRIVATE
     VFF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VFF_CLI="$<TARGET_FILE:vff>")
   add_dependencies(test_${area} vff)
-  catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 60)
+  # A test that cannot run here (e.g. no headless browser) prints "VFF_SKIPPED: <reason>" and
+  # passes; ctest then reports it as Skipped (Catch2 v2 has no skip of its own).
+  catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES TIMEOUT 60 SKIP_REGULAR_EXPRESSION "VFF_SKIPPED: ")
 endforeach()
 
 if(VFF_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
