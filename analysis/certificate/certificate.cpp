@@ -300,6 +300,9 @@ CertificateResult certify(const Model& m_in, Integrator& integ) {
       "identity", "Theorem 1's identity V̇ = −νᵀKν", true, id_ok, worst_id, co.identity_tol,
       id_ok ? "" : "fails on " + fmt(100 * (1 - frac)) + " % of the assessed horizon (rows with νᵀKν ≥ floor)",
       {{"holds_fraction", frac},
+       {"tolerance", co.identity_tol},
+       {"floor", floor},
+       {"ratio", "max |V̇ + νᵀKν| / (νᵀKν + floor) over the interval"},
        {"intervals", intervals},
        {"dominant_residuals_where_failing", dom_json},
        {"contact_max_ratio", contact_ratio},
@@ -491,6 +494,8 @@ CertificateResult certify(const Model& m_in, Integrator& integ) {
   C["seed"] = mx.ctrl.excitation.seed;
   C["outcome"] = R.outcome();
   C["verdict"] = all ? "pass" : "fail";
+  C["set_point"] = {{"lambda_d", m.ctrl.lambda_d},
+                    {"f_n_d_N", m.ctrl.goal_grad_norm > 0 ? m.ctrl.lambda_d / m.ctrl.goal_grad_norm : 0.0}};
   C["claims"] = claims;
   C["checks"] = checks;
   C["phases"] = phases_of(D);

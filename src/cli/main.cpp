@@ -7,6 +7,7 @@
 
 #include "certificate/certificate.hpp"
 #include "closed_loop/simulate.hpp"
+#include "certificate_report.hpp"
 #include "output.hpp"
 #include "scenario/scenario.hpp"
 
@@ -90,9 +91,10 @@ int run_certify(const SimulateArgs& a) {
   vff::reports::ensure_directory(a.out);
   vff::reports::write_trajectory_csv(a.out + "/trajectory.csv", m, c.run);
   vff::reports::write_json(a.out + "/certificate.json", c.certificate);
+  vff::reports::write_certificate_report(a.out, c.certificate, c.series);
   std::fputs(c.brief().c_str(), stdout);
-  std::printf("\nwrote %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),
-              c.certificate["wall_time_s"].get<double>());
+  std::printf("\nwrote %s/report.html, %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),
+              a.out.c_str(), c.certificate["wall_time_s"].get<double>());
   if (c.failed_run) return kExitFailureEvent;
   return c.pass ? kExitOk : kExitCheckFailed;
 }
