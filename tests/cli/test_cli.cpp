@@ -96,3 +96,36 @@ TEST_CASE("bad input exits 2 with one line naming the file and key", "[cli]") {
   CHECK(lines(missing.err) == 1);
   CHECK(missing.err.find("no_such_file.yaml") != std::string::npos);
 }
+
+TEST_CASE("vff certify: exit 0 on loop (A), 1 on the paper's physical loop; certificate.json meets its schema", "[cli][certificate]") {
+  fs::remove_all("cli_cert_a");
+  fs::remove_all("cli_cert_b");
+  const Run a = vff("certify " + model("paper_model_a.yaml") + " --out cli_cert_a", "cert_a");
+  CHECK(a.status == 0);
+  const Run b = vff("certify " + model("paper_fig4.yaml") + " --out cli_cert_b", "cert_b");
+  CHECK(b.status == 1);
+  for (const char* dir : {"cli_cert_a", "cli_cert_b"}) {
+    INFO(dir);
+    CHECK(fs::exists(std::string(dir) + "/report.html"));
+    CHECK(fs::exists(std::string(dir) + "/trajectory.csv"));
+    std::ifstream js(std::string(dir) + "/certificate.json");
+    REQUIRE(js.good());
+    const auto c = nlohmann::json::parse(js);
+    CHECK(c["schema"] == "vff.certificate/1");
+    CHECK(c["scenario"]["certificate"]["closure_tol"].is_number());  // the scenario is echoed
+  }
+  // the real documents against reports/schema/certificate.schema.json (Debian's python3-jsonschema)
+  const std::string schema = std::string(VFF_SOURCE_DIR) + "/reports/schema/certificate.schema.json";
+  const std::string py =
+      "/usr/bin/python3 -c \"import sys, json\ntry:\n import jsonschema\nexcept ImportError:\n sys.exit(4)\n"
+      "s = json.load(open(sys.argv[1]))\nfor f in sys.argv[2:]:\n jsonschema.validate(json.load(open(f)), s)\n\" " +
+      schema + " cli_cert_a/certificate.json cli_cert_b/certificate.json 2> cli_schema.stderr";
+  const int rc = std::system(py.c_str());
+  const int status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  if (status == 4) {
+    std::printf("VFF_SKIPPED: python3-jsonschema is not installed\n");
+    WARN("VFF_SKIPPED: python3-jsonschema is not installed");
+    return;
+  }
+  CHECK(status == 0);
+}
