@@ -1,5 +1,13 @@
 # One test program per source area (tests/<area>/test_*.cpp), registered with CTest by
 # catch_discover_tests. tests/support holds shared matchers and finite-difference helpers.
+# Per-test time limit: a Release test takes seconds; Debug builds with sanitizers run the same
+# integrations 20-50x slower.
+if(VFF_SANITIZE OR CMAKE_BUILD_TYPE STREQUAL "Debug")
+  set(VFF_TEST_TIMEOUT 1800)
+else()
+  set(VFF_TEST_TIMEOUT 60)
+endif()
+
 file(GLOB VFF_TEST_AREAS LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(area IN LISTS VFF_TEST_AREAS)
   if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${area} OR area STREQUAL "support" OR area STREQUAL "bench")
@@ -18,7 +26,7 @@ foreach(area IN LISTS VFF_TEST_AREAS)
   # A test that cannot run here (e.g. no headless browser) prints "VFF_SKIPPED: <reason>" and
   # passes; ctest then reports it as Skipped (Catch2 v2 has no skip of its own).
   catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       PROPERTIES TIMEOUT 60 SKIP_REGULAR_EXPRESSION "VFF_SKIPPED: ")
+                       PROPERTIES TIMEOUT ${VFF_TEST_TIMEOUT} SKIP_REGULAR_EXPRESSION "VFF_SKIPPED: ")
 endforeach()
 
 if(VFF_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
