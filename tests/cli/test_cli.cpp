@@ -97,7 +97,7 @@ TEST_CASE("bad input exits 2 with one line naming the file and key", "[cli]") {
   CHECK(missing.err.find("no_such_file.yaml") != std::string::npos);
 }
 
-TEST_CASE("vff certify: exit 0 on loop (A), 1 on the paper's physical loop; certificate.json meets its schema", "[cli][certificate]") {
+TEST_CASE("vff certify: exit 0 on loop (A), 1 on the paper's physical loop, and certificate.json meets its schema", "[cli][certificate]") {
   fs::remove_all("cli_cert_a");
   fs::remove_all("cli_cert_b");
   const Run a = vff("certify " + model("paper_model_a.yaml") + " --out cli_cert_a", "cert_a");

@@ -203,7 +203,7 @@ TEST_CASE("V̇ by AD is the derivative of V along ẋ", "[closed_loop][derivativ
   }
 }
 
-TEST_CASE("the text's initial estimate ends in a labelled singularity; without Q_φ in free flight it reaches the wall",
+TEST_CASE("the text's initial estimate ends in a labelled singularity, and without Q_φ in free flight it reaches the wall",
           "[closed_loop][paper][acceptance]") {
   Model m = paper("paper_text_estimate.yaml");
   Integrator integ;
@@ -219,7 +219,7 @@ TEST_CASE("the text's initial estimate ends in a labelled singularity; without Q
   CHECK(impact);
 }
 
-TEST_CASE("loop (A): Theorem 1's identity to integrator accuracy; the arm ends off the goal", "[closed_loop][A]") {
+TEST_CASE("loop (A): Theorem 1's identity to integrator accuracy, and the arm ends off the goal", "[closed_loop][A]") {
   const Model m = paper("paper_model_a.yaml");
   REQUIRE(m.sim.loop == LoopKind::A);
   Integrator integ;
@@ -266,7 +266,7 @@ class FreeArm final : public HybridSystem {
 };
 }  // namespace
 
-TEST_CASE("energy of the unforced, undamped arm is conserved; the integrator is reused", "[closed_loop][energy]") {
+TEST_CASE("energy of the unforced, undamped arm is conserved and the integrator is reused", "[closed_loop][energy]") {
   Chain c = planar_arm({0.2, 0.2, 0.1}, {1.0, 1.0, 0.5});
   c.gravity = Vec3d::Zero();
   FreeArm arm(c);
