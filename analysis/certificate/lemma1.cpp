@@ -4,15 +4,6 @@
 
 namespace vff {
 
-namespace {
-Pose<double> pose_at(const double* x) {
-  Pose<double> g;
-  g.p = Vec3d(x[0], x[1], x[2]);
-  g.R = R_from_quat(Vec4<double>(x[3], x[4], x[5], x[6]));
-  return g;
-}
-}  // namespace
-
 void VisualSubsystem::inputs(double t, Vec6d& u_c, Vec6d& u_e) const {
   double u[2 * kMaxDof + 13], ud[2 * kMaxDof + 13];
   ex_.eval(t, u, ud);
@@ -26,7 +17,7 @@ bool VisualSubsystem::rhs(double t, const double* x, int, double* xdot) {
   const double* xs[2] = {x, x + 7};
   const Vec6d* us[2] = {&u_c, &u_e};
   for (int k = 0; k < 2; ++k) {
-    const Pose<double> g = pose_at(xs[k]);
+    const Pose<double> g = pose_from_state(xs[k]);
     const Vec6d V = -Ad_apply(g.inverse(), *us[k]);
     const Vec3d pd = g.R * V.head<3>();
     for (int i = 0; i < 3; ++i) xdot[7 * k + i] = pd(i);
@@ -38,7 +29,7 @@ bool VisualSubsystem::rhs(double t, const double* x, int, double* xdot) {
 bool VisualSubsystem::quadrature_rhs(double t, const double* x, int, double* q) {
   Vec6d u_c, u_e;
   inputs(t, u_c, u_e);
-  q[0] = -u_c.dot(err(pose_at(x))) - u_e.dot(err(pose_at(x + 7)));  // u_ceᵀ ν_ce, ν_ce = −e
+  q[0] = -u_c.dot(err(pose_from_state(x))) - u_e.dot(err(pose_from_state(x + 7)));  // u_ceᵀ ν_ce, ν_ce = −e
   return true;
 }
 
@@ -52,16 +43,12 @@ bool VisualSubsystem::state_scales(double* s) const {
   return true;
 }
 
-double VisualSubsystem::storage(const double* x) { return energy(pose_at(x)) + energy(pose_at(x + 7)); }
+double VisualSubsystem::storage(const double* x) { return energy(pose_from_state(x)) + energy(pose_from_state(x + 7)); }
 
 std::vector<double> VisualSubsystem::state_of(const Pose<double>& g_ec, const Pose<double>& g_ee) {
   std::vector<double> x(14);
-  const Pose<double>* gs[2] = {&g_ec, &g_ee};
-  for (int k = 0; k < 2; ++k) {
-    const Vec4<double> qt = quat_from_R(gs[k]->R);
-    for (int i = 0; i < 3; ++i) x[7 * k + i] = gs[k]->p(i);
-    for (int i = 0; i < 4; ++i) x[7 * k + 3 + i] = qt(i);
-  }
+  pose_to_state(g_ec, x.data());
+  pose_to_state(g_ee, x.data() + 7);
   return x;
 }
 

@@ -82,6 +82,10 @@ class ClosedLoop : public HybridSystem {
 void quaternion_rate(const double* quat, const Vec3d& w_body, double* quat_dot);
 /// Normalise a quaternion stored at quat[0..3] in place.
 void normalize_quaternion(double* quat);
+/// A pose stored in a state vector as [p (3), quat (w, x, y, z) (4)] at x.
+Pose<double> pose_from_state(const double* x);
+/// Store g at x as [p (3), quat (4)].
+void pose_to_state(const Pose<double>& g, double* x);
 
 /// Build the loop the model asks for (MODEL.md §7).
 std::unique_ptr<ClosedLoop> make_closed_loop(const Model& m);

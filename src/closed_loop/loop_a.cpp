@@ -7,20 +7,9 @@
 namespace vff {
 
 namespace {
-Pose<double> pose_at(const double* x) {
-  Pose<double> g;
-  g.p = Vec3d(x[0], x[1], x[2]);
-  g.R = R_from_quat(Vec4<double>(x[3], x[4], x[5], x[6]));
-  return g;
-}
-void write_pose(const Pose<double>& g, double* x) {
-  const Vec4<double> qt = quat_from_R(g.R);
-  for (int i = 0; i < 3; ++i) x[i] = g.p(i);
-  for (int i = 0; i < 4; ++i) x[3 + i] = qt(i);
-}
 /// Pose rate for body velocity V into x (ṗ = R v, quaternion rate with norm pull).
 void pose_rate(const double* x, const Vec6d& V, double* xdot) {
-  const Vec3d pd = pose_at(x).R * V.head<3>();
+  const Vec3d pd = pose_from_state(x).R * V.head<3>();
   for (int i = 0; i < 3; ++i) xdot[i] = pd(i);
   quaternion_rate(x + 3, Vec3d(V.tail<3>()), xdot + 3);
 }
@@ -45,8 +34,8 @@ std::vector<double> LoopA::initial_state(int& mode) const {
   x[2 * n] = I.F_e;
   // Consistent with the arm: g_ec(0) = g_d⁻¹ g_ho(q0).
   const Pose<double> g_wh = hand_pose<double>(model_.plant.robot, I.q);
-  write_pose(model_.ctrl.g_d.inverse() * g_wh.inverse() * model_.plant.target.g_wo, x.data() + 2 * n + 1);
-  write_pose(I.g_ee, x.data() + 2 * n + 8);
+  pose_to_state(model_.ctrl.g_d.inverse() * g_wh.inverse() * model_.plant.target.g_wo, x.data() + 2 * n + 1);
+  pose_to_state(I.g_ee, x.data() + 2 * n + 8);
   mode = Mode::contact;
   return x;
 }
@@ -74,8 +63,8 @@ bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   const int n = n_;
   const Eigen::Map<const VecNd> q(x, n), s(x + n, n);
   const double F = x[2 * n];
-  w.g_ec = pose_at(x + 2 * n + 1);
-  w.g_ee = pose_at(x + 2 * n + 8);
+  w.g_ec = pose_from_state(x + 2 * n + 1);
+  w.g_ee = pose_from_state(x + 2 * n + 8);
   w.e_c = err(w.g_ec);
   w.e_e = err(w.g_ee);
   // u = −Kν + u_ext(t) (the excitation of the certificate's passivity check).

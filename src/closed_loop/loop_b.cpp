@@ -32,17 +32,25 @@ void normalize_quaternion(double* quat) {
   qt /= qt.norm();
 }
 
+Pose<double> pose_from_state(const double* x) {
+  Pose<double> g;
+  g.p = Vec3d(x[0], x[1], x[2]);
+  g.R = R_from_quat(Vec4<double>(x[3], x[4], x[5], x[6]));
+  return g;
+}
+
+void pose_to_state(const Pose<double>& g, double* x) {
+  const Vec4<double> qt = quat_from_R(g.R);
+  for (int i = 0; i < 3; ++i) x[i] = g.p(i);
+  for (int i = 0; i < 4; ++i) x[3 + i] = qt(i);
+}
+
 LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static_cast<int>(m.plant.target.features.size())) {
   g_co_ = m.g_co();
   project_features(m.plant.camera, m.plant.target.features, g_co_, f_meas_);
 }
 
-Pose<double> LoopB::estimate(const double* x) const {
-  Pose<double> g;
-  g.p = Vec3d(x[2 * n_], x[2 * n_ + 1], x[2 * n_ + 2]);
-  g.R = R_from_quat(Vec4<double>(x[2 * n_ + 3], x[2 * n_ + 4], x[2 * n_ + 5], x[2 * n_ + 6]));
-  return g;
-}
+Pose<double> LoopB::estimate(const double* x) const { return pose_from_state(x + 2 * n_); }
 
 std::vector<double> LoopB::initial_state(int& mode) const {
   const InitialState& I = model_.init;
@@ -51,10 +59,7 @@ std::vector<double> LoopB::initial_state(int& mode) const {
     x[i] = I.q(i);
     x[n_ + i] = I.qd(i);
   }
-  const Pose<double> gbar = g_co_ * I.g_ee.inverse();
-  const Vec4<double> qt = quat_from_R(gbar.R);
-  for (int i = 0; i < 3; ++i) x[2 * n_ + i] = gbar.p(i);
-  for (int i = 0; i < 4; ++i) x[2 * n_ + 3 + i] = qt(i);
+  pose_to_state(g_co_ * I.g_ee.inverse(), x.data() + 2 * n_);
   x[2 * n_ + 7] = I.F_e;
   // On the surface and not moving off it: start in contact (§7).
   const auto kin = forward_kinematics<double>(model_.plant.robot, I.q);
