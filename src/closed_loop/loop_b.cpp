@@ -92,14 +92,13 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
   // Estimator first (u_e is the direction in which ḡ_co moves).
   Vec6d e_hat_e;
   LsqQR image_qr;
-  w.min_depth_est = value_of(estimate_error<double>(P, gbar, f_meas_, e_hat_e, &w.image_info, &image_qr));
+  estimate_error<double>(P, gbar, f_meas_, e_hat_e, &w.image_info, &image_qr);
   if (!w.image_info.full_rank()) {
     fail_kind_ = "image_jacobian_rank_drop";
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
     return false;
   }
   // Excitation u_ext(t) (certificate check 4) and its rate, [u_s; u_F; u_c; u_e].
-  const int n_ch = n + 13;
   double u_ext[2 * kMaxDof + 13], u_ext_dot[2 * kMaxDof + 13];
   const bool excited = P.excitation.enabled;
   if (excited) {
@@ -114,7 +113,6 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
     w.u_ext_c.setZero();
     w.u_ext_e.setZero();
   }
-  (void)n_ch;
   const double e_sign = P.fault == Fault::flip_u_e ? -1.0 : 1.0;
   w.u_e = e_sign * P.gains.K_e.cwiseProduct(e_hat_e) + w.u_ext_e;
 
@@ -236,9 +234,6 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
   w.e_lambda = w.lambda - P.lambda_d;
   w.tau = tau0 + tau_lambda * w.lambda;
 
-  // Feature depths (estimated from the controller's view; true from the plant's).
-  w.min_depth_true = 1e300;
-  for_each_depth(pl.target.features, g_co_, [&](size_t, double z) { w.min_depth_true = std::min(w.min_depth_true, z); });
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(w.qdd(i))) {
       fail_kind_ = "non_finite_state";

@@ -35,7 +35,6 @@ struct EvalB {
   Vec6d u_ext_c = Vec6d::Zero(), u_ext_e = Vec6d::Zero();
   VecNd u_ext_s;
   double u_ext_F = 0;
-  double min_depth_est = 0, min_depth_true = 0;
 };
 
 class LoopB final : public ClosedLoop {
