@@ -300,3 +300,23 @@ TEST_CASE("runs are deterministic and reuse solver memory", "[closed_loop][deter
   CHECK(a.run.traj.x == b.run.traj.x);
   CHECK(a.run.stats.steps == b.run.stats.steps);
 }
+
+TEST_CASE("compliant contact: the spring carries λ_d at rest and the budget still closes", "[closed_loop][compliant]") {
+  Model m = paper();
+  m.plant.contact.kind = ContactParams::Kind::compliant;
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE(r.outcome() == "finished");
+  int contacts = 0;
+  for (const auto& e : r.run.events) contacts += e.kind == "contact";
+  CHECK(contacts == 1);
+  CHECK(r.final.mode == Mode::contact);
+  CHECK(std::abs(r.final.lambda - m.ctrl.lambda_d) < kConverged);
+  // at rest f_n = k δ with δ = −φ (the damper carries nothing)
+  CHECK(-r.final.phi * m.plant.contact.stiffness == Approx(r.final.f_n).epsilon(kFdRel));
+  double max_nuKnu = 0, worst = 0;
+  for (const auto& d : r.diag) max_nuKnu = std::max(max_nuKnu, d.nuKnu);
+  for (const auto& d : r.diag)
+    worst = std::max(worst, std::abs(d.Vdot - d.budget_Vdot()) / std::max(d.nuKnu, kClosureFloor * max_nuKnu));
+  CHECK(worst <= kClosure);
+}
