@@ -1,0 +1,55 @@
+// vff certify SCENARIO [--out DIR] [--excite key=value,...] [simulation overrides]
+#include <cstdio>
+#include <memory>
+
+#include "certificate/certificate.hpp"
+#include "certificate_report.hpp"
+#include "commands.hpp"
+#include "output.hpp"
+#include "scenario/scenario.hpp"
+
+namespace vff::cli {
+
+namespace {
+struct CertifyArgs {
+  ScenarioArgs sc;
+  std::string out = "vff-out";
+  std::string excite;  ///< excitation spec key=value,...
+};
+
+int run_certify(const CertifyArgs& a) {
+  Model m = load_with_overrides(a.sc);
+  if (!a.excite.empty()) {
+    try {
+      apply_excitation_spec(m, a.excite);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(e.what());
+    }
+  }
+  Integrator integ;
+  const CertificateResult c = certify(m, integ);
+  reports::ensure_directory(a.out);
+  reports::write_trajectory_csv(a.out + "/trajectory.csv", m, c.run);
+  reports::write_json(a.out + "/certificate.json", c.certificate);
+  reports::write_certificate_report(a.out, c.certificate, c.series);
+  std::fputs(c.brief().c_str(), stdout);
+  std::printf("\nwrote %s/report.html, %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),
+              a.out.c_str(), c.certificate["wall_time_s"].get<double>());
+  if (c.failed_run) return kExitFailureEvent;
+  return c.pass ? kExitOk : kExitCheckFailed;
+}
+}  // namespace
+
+void register_certify(CLI::App& app, Registry& r) {
+  auto a = std::make_shared<CertifyArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "certify", "simulate and check the paper's claims (MODEL.md §8); writes certificate.json, report.html");
+  add_scenario_options(*sub, a->sc);
+  sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
+  sub->add_option("--excite", a->excite,
+                  "excitation of the passivity check, key=value,... (seed, sines, f_min, f_max, amplitude_s, "
+                  "amplitude_F, amplitude_c, amplitude_e)");
+  r.push_back({sub, [a] { return run_certify(*a); }});
+}
+
+}  // namespace vff::cli

@@ -1,0 +1,48 @@
+// vff simulate SCENARIO [--model A|B] [--out DIR] [--t-end T] [--rtol R] [--atol A] [--method bdf|adams]
+#include <cstdio>
+#include <memory>
+
+#include "closed_loop/simulate.hpp"
+#include "commands.hpp"
+#include "output.hpp"
+
+namespace vff::cli {
+
+namespace {
+struct SimulateArgs {
+  ScenarioArgs sc;
+  std::string out = "vff-out";
+};
+
+int run_simulate(const SimulateArgs& a) {
+  const Model m = load_with_overrides(a.sc);
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  reports::ensure_directory(a.out);
+  reports::write_trajectory_csv(a.out + "/trajectory.csv", m, r);
+  const nlohmann::json s = reports::summary_json(m, r);
+  reports::write_json(a.out + "/summary.json", s);
+  const auto& mt = s["metrics"];
+  std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), s["loop"].get<std::string>().c_str(),
+              r.outcome().c_str(), r.run.t_final);
+  for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.kind.c_str(), e.t);
+  std::printf("  |e_c(T)| = %.3e  |e_e(T)| = %.3e  lambda(T) - lambda_d = %.3e  f_n(T) = %.6g N\n",
+              mt["final_norm_e_c"].get<double>(), mt["final_norm_e_e"].get<double>(),
+              mt["final_lambda_error"].get<double>(), mt["final_f_n_N"].get<double>());
+  std::printf("  budget closure max rel %.2e; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n",
+              mt["budget_closure_max_rel"].get<double>(), r.run.stats.steps, r.run.stats.rhs_evals,
+              r.run.stats.rhs_evals_jac, r.run.stats.jac_evals, r.run.stats.wall_time);
+  std::printf("  wrote %s/trajectory.csv, %s/summary.json\n", a.out.c_str(), a.out.c_str());
+  return r.failed() ? kExitFailureEvent : kExitOk;
+}
+}  // namespace
+
+void register_simulate(CLI::App& app, Registry& r) {
+  auto a = std::make_shared<SimulateArgs>();
+  CLI::App* sub = app.add_subcommand("simulate", "integrate the closed loop and write trajectory.csv, summary.json");
+  add_scenario_options(*sub, a->sc);
+  sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
+  r.push_back({sub, [a] { return run_simulate(*a); }});
+}
+
+}  // namespace vff::cli
