@@ -33,13 +33,16 @@
 //  3. Refinement. For each of the three smooth conditions separately, the
 //     refine_per_condition lowest-E, mutually distinct candidates start an Ipopt solve of
 //       min E(g)  s.t.  h(g) ≤ −margin,  E(g) ≥ e_min,
-//     with h = D/mean(K_e) (D<=0), 1 − |ê_R|² (|eR|>1), or depth_i − z_min of the feature i
-//     that is shallowest at the start (feature_behind_camera); g = (p, R_c exp(hat(w))) with
+//     with h = D/(2E·mean(K_e)) (D<=0), 1 − |ê_R|² (|eR|>1), or depth_i − z_min of the feature
+//     i that is shallowest at the start (feature_behind_camera); g = (p, R_c exp(hat(w))) with
 //     x = (p, w) ∈ R⁶ around the candidate's rotation R_c. Gradients are exact, by
 //     forward-mode AD (Eigen::AutoDiffScalar, 6 directions) through estimate_error and the
 //     exact derivative of the least-squares solve (control/lsq.hpp); the Hessian is
 //     Ipopt's limited-memory approximation. The margin makes the returned point violate
 //     strictly; it is re-evaluated in double and kept only if it does (`verified`).
+//     Dividing D by 2E (≈ |e_e|² near I, so h → 1 there) matters: D itself vanishes
+//     quadratically at g = I, where "D ≤ −margin" is violated by only the margin, and with
+//     h = D/mean(K_e) every D solve on paper_fig4 drifted towards I and stopped infeasible.
 //     A rank drop has no smooth constraint function at that threshold and is not refined:
 //     next to one, J† grows without bound and |ê_R| > 1 or D ≤ 0 are found by step 3 anyway.
 //  4. c* = the smallest E over all verified violating points, with the binding condition
