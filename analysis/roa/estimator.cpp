@@ -769,11 +769,11 @@ EstimatorSystem::EstimatorSystem(const Model& m) : model_(m) {
   sign_ = m.ctrl.fault == Fault::flip_u_e ? -1.0 : 1.0;
 }
 
-int EstimatorSystem::num_roots() const { return 1 + static_cast<int>(model_.ctrl.features.size()); }
+int EstimatorSystem::num_roots() const { return 2 + static_cast<int>(model_.ctrl.features.size()); }
 
 void EstimatorSystem::root_directions(int* dir) const {
   dir[0] = 0;
-  for (int i = 1; i < num_roots(); ++i) dir[i] = -1;
+  for (int i = 1; i < num_roots(); ++i) dir[i] = -1;  // depths, then the range
 }
 
 bool EstimatorSystem::rhs(double, const double* x, int, double* xdot) {
@@ -807,11 +807,24 @@ void EstimatorSystem::roots(double, const double* x, int, double* g) {
   const double z_min = model_.plant.camera.z_min;
   const auto& s = model_.ctrl.features;
   for (size_t i = 0; i < s.size(); ++i) g[1 + i] = gbar.act(s[i])(2) - z_min;
+  g[1 + s.size()] = estimate_range(g_co_) - gbar.p.norm();
 }
 
-bool EstimatorSystem::on_roots(double t, double*, int& mode, const int* found, std::vector<Event>& events) {
+bool EstimatorSystem::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {
   bool terminal = false;
-  for (int i = 1; i < num_roots(); ++i)
+  const int range_root = num_roots() - 1;
+  if (found[range_root]) {
+    Event e;
+    e.t = t;
+    e.kind = "estimate_diverged";
+    e.terminal = true;
+    e.mode_before = e.mode_after = mode;
+    e.data["p_bar_co_norm"] = pose_from_state(x).p.norm();
+    e.data["range"] = estimate_range(g_co_);
+    events.push_back(e);
+    terminal = true;
+  }
+  for (int i = 1; i < range_root; ++i)
     if (found[i]) {
       Event e;
       e.t = t;

@@ -202,7 +202,8 @@ nlohmann::json to_json(const EstimatorRoa& r);
 /// The estimator alone with a static target (MODEL.md §9), unexcited:
 /// state x = [p̄_co (3), quat(R̄_co) (w, x, y, z) (4)], V̄_co^b = u_e = ±K_e ê_e.
 /// Roots: 0 the small-angle domain 1 − |ê_R|² (both ways, not terminal), 1.. each estimated
-/// feature's depth − z_min ↓ (terminal "feature_behind_camera"). A rank drop of the image
+/// feature's depth − z_min ↓ (terminal "feature_behind_camera"), last the estimate's range
+/// estimate_range(g_co) − |p̄_co| ↓ (terminal "estimate_diverged"). A rank drop of the image
 /// Jacobian fails the run ("image_jacobian_rank_drop"). The model must outlive the system.
 class EstimatorSystem final : public HybridSystem {
  public:

@@ -1,6 +1,7 @@
 // The two closed loops of MODEL.md §7 as hybrid systems, and the §8 quantities along them.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -86,6 +87,13 @@ void normalize_quaternion(double* quat);
 Pose<double> pose_from_state(const double* x);
 /// Store g at x as [p (3), quat (4)].
 void pose_to_state(const Pose<double>& g, double* x);
+
+/// Distance [m] from the camera beyond which an estimate ḡ_co has diverged:
+/// kEstimateRange · max(1 m, |p_co|). Away from the small-angle regime the estimator can escape
+/// to infinity in finite time (J(ḡ_co)† grows as the estimated target recedes); loop (B) and
+/// the estimator-only system stop there with a terminal "estimate_diverged" event.
+inline constexpr double kEstimateRange = 100.0;
+inline double estimate_range(const Pose<double>& g_co) { return kEstimateRange * std::max(1.0, g_co.p.norm()); }
 
 /// Build the loop the model asks for (MODEL.md §7).
 std::unique_ptr<ClosedLoop> make_closed_loop(const Model& m);

@@ -236,8 +236,14 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
 
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(w.qdd(i))) {
-      fail_kind_ = "non_finite_state";
-      fail_detail_ = "q̈ is not finite";
+      // d/dt of (11)'s arcsine, ė/√(1 − |ê_R|²), is unbounded at the domain's edge |ê_R| = 1.
+      if (!w.a0.allFinite() && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
+        fail_kind_ = "small_angle_rebuild_singular";
+        fail_detail_ = "q̈_r is unbounded at |ê_R| = 1 (the derivative of (11)), |ê_R|² = " + std::to_string(w.eR_norm2);
+      } else {
+        fail_kind_ = "non_finite_state";
+        fail_detail_ = "q̈ is not finite";
+      }
       return false;
     }
   return true;
@@ -265,6 +271,7 @@ void LoopB::root_directions(int* dir) const {
   dir[2] = -1;
   dir[3] = 0;
   for (int i = 0; i < 2 * m_; ++i) dir[4 + i] = -1;
+  dir[4 + 2 * m_] = -1;
 }
 
 void LoopB::roots(double t, const double* x, int mode, double* g) {
@@ -300,7 +307,10 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
   const double zmin = model_.plant.camera.z_min;
   for_each_depth(model_.ctrl.features, gbar, [&](size_t i, double z) { g[4 + i] = z - zmin; });
   for_each_depth(model_.plant.target.features, g_co_, [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
+  g[4 + 2 * m_] = estimate_range() - gbar.p.norm();
 }
+
+double LoopB::estimate_range() const { return vff::estimate_range(g_co_); }
 
 double LoopB::contact_lambda(double t, const double* x) {
   EvalB w;
@@ -337,6 +347,12 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
       e->data["which"] = i < m_ ? "estimated" : "true";
       terminal = true;
     }
+  if (found[4 + 2 * m_]) {
+    Event* e = add("estimate_diverged", true, mode);
+    e->data["p_bar_co_norm"] = estimate(x).p.norm();
+    e->data["range"] = estimate_range();
+    terminal = true;
+  }
   if (found[3]) {
     const bool leaving = found[3] < 0;
     Event* e = add(leaving ? "small_angle_domain_left" : "small_angle_domain_reentered", false, mode);

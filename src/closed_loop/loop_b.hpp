@@ -5,7 +5,8 @@
 // Root functions (fixed set; inactive ones are constant 1):
 //   0 impact φ↓ (free), 1 separation λ↓ (rigid contact) or f_n↓ (compliant contact),
 //   2 singularity σ_min(J_b)² − tol² ↓, 3 small-angle domain 1 − |ê_R|² (both ways),
-//   4.. each estimated feature's depth − z_min ↓, then each true feature's depth − z_min ↓.
+//   4.. each estimated feature's depth − z_min ↓, then each true feature's depth − z_min ↓,
+//   4 + 2m estimate_range(g_co) − |p̄_co| ↓ (terminal "estimate_diverged", closed_loop.hpp).
 #pragma once
 
 #include "closed_loop/ad.hpp"
@@ -41,7 +42,7 @@ class LoopB final : public ClosedLoop {
  public:
   explicit LoopB(const Model& m);
   int size() const override { return 2 * n_ + 8; }
-  int num_roots() const override { return 4 + 2 * m_; }
+  int num_roots() const override { return 5 + 2 * m_; }
   void root_directions(int* dir) const override;
   bool rhs(double t, const double* x, int mode, double* xdot) override;
   void roots(double t, const double* x, int mode, double* g) override;
@@ -61,6 +62,8 @@ class LoopB final : public ClosedLoop {
   double contact_lambda(double t, const double* x);
   const VecImg<double>& measured_image() const { return f_meas_; }
   Pose<double> estimate(const double* x) const;
+  /// [m] distance of the estimate from the camera beyond which it has diverged.
+  double estimate_range() const;
 
  private:
   /// The budget part of diagnose() from an evaluation w at (t, x).

@@ -264,6 +264,7 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
       CVodeGetRootInfo(m.mem, found.data());
       const size_t before = res.events.size();
       int mode = m.mode;
+      const std::vector<double> y_before(y, y + nx);
       bool terminal = sys.on_roots(t, y, mode, found.data(), res.events);
       n_events += static_cast<int>(res.events.size() - before);
       if (!terminal && n_events > o.max_events) {
@@ -273,6 +274,10 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
         ev->data["max_events"] = o.max_events;
         terminal = true;
       }
+      // An event that changes neither the state nor the mode (e.g. the small-angle domain
+      // left) needs no restart: CVODES goes on from its own state past the root. A restart
+      // there would start on the root's zero, where round-off can report it again and again.
+      if (!terminal && mode == m.mode && std::equal(y_before.begin(), y_before.end(), y)) continue;
       m.mode = mode;
       sys.project(y);
       record(t, y, m.mode);
