@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   Registry commands;
   register_simulate(app, commands);
   register_certify(app, commands);
+  register_roa(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
