@@ -9,10 +9,14 @@ namespace vff::roa {
 
 namespace {
 
-/// Unit axis of a rotation (z when it is the identity).
+/// Unit axis of a rotation, oriented so that its largest component is positive (so that
+/// an angle axis means the same for Rz(−π/2) and Rz(π/4)); z when it is the identity.
 Vec3d rotation_axis(const Mat3<double>& R) {
   const Vec3d w = log_so3<double>(R);
-  return w.norm() > 1e-12 ? Vec3d(w / w.norm()) : Vec3d::UnitZ();
+  if (w.norm() <= 1e-12) return Vec3d::UnitZ();
+  Eigen::Index k;
+  w.cwiseAbs().maxCoeff(&k);
+  return w(k) > 0 ? Vec3d(w / w.norm()) : Vec3d(-w / w.norm());
 }
 
 /// Gain vectors and scalars an axis may name.

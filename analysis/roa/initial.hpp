@@ -1,13 +1,14 @@
 // Named initial-condition parameters of a region-of-attraction sweep (MODEL.md §9): what
 // an --axis NAME of `vff roa sweep` changes in the scenario before one sample runs.
 //
-//   theta_ee                 angle [rad] of g_ee(0) about the axis of the scenario's ξθ_ee
-//                            (z of the object frame when the scenario's ξθ_ee is 0)
+//   theta_ee                 angle [rad] of g_ee(0) about the axis of the scenario's ξθ_ee,
+//                            oriented so that its largest component is positive (z of the
+//                            object frame for the planar scenarios, and when ξθ_ee is 0)
 //   p_ee_x, p_ee_y, p_ee_z   components of p_ee(0) [m]
 //   p_ee_norm, p_ee_angle    polar coordinates of p_ee(0) in its x–y plane [m], [rad]; the
 //                            one not swept keeps the scenario's value (p_ee_z is kept)
 //   theta_ec                 angle [rad] of g_ec(0) = g_d⁻¹ g_ho(q(0)) about the axis of the
-//                            scenario's g_ec(0) rotation (z when it is the identity)
+//                            scenario's g_ec(0) rotation, oriented as for theta_ee (z)
 //   p_ec_x, p_ec_y, p_ec_z   components of p_ec(0) [m]
 //     (the e_c axes move the arm: q(0) is solved by Newton's method on the body Jacobian
 //      from the scenario's q(0), so the elbow branch of the scenario is kept; a pose the arm
