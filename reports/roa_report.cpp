@@ -121,7 +121,7 @@ Figure slice_map(const json& doc, const std::vector<json>& others) {
     if (it == by_label.end()) {
       Series s = make_series(gnuplot_literal(l), {}, {}, Style::points);
       s.color = label_color(l);
-      s.width = 0.6;
+      s.width = at(axes[0], "count").get<int>() > 20 ? 0.9 : 1.5;
       it = by_label.emplace(l, s).first;
     }
     it->second.x.push_back(number(map[xa][i]));
@@ -345,7 +345,9 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
     for (const json& v : at(doc, "variants")) variants.push_back(v);
 
   std::string axes_text;
-  for (const json& a : at(doc, "axes")) axes_text += (axes_text.empty() ? "" : " × ") + text(at(a, "spec"));
+  for (const json& a : at(doc, "axes"))
+    axes_text += (axes_text.empty() ? "" : " × ") + text(at(a, "name")) + " ∈ [" + fmt(number(at(a, "min"))) + ", " +
+                 fmt(number(at(a, "max"))) + "] (" + text(at(a, "count")) + ")";
   std::string body = "<header>\n<h1>Region of attraction: " + html::escape(text(at(doc, "scenario"))) + "</h1>\n";
   body += "<p class=\"meta\"><span>loop (B)</span><span>" + html::escape(axes_text) + "</span><span>horizon " +
           html::escape(text(at(doc, "horizon_s"))) + " s</span><span>tolerance " +
@@ -354,7 +356,7 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
   const bool sound = at(at(doc, "soundness"), "sound") == true;
   body += "<p class=\"verdict-line\">Estimator certificate: " +
           std::string(sound ? "<span class=\"badge pass\">SOUND</span>" : "<span class=\"badge fail\">VIOLATED</span>") +
-          " &nbsp; c* = " + html::escape(fmt(number(at(doc, "c_star")), "%.6g")) + " &nbsp; conservativeness " +
+          " &nbsp; c* = " + html::escape(fmt(number(at(doc, "c_star")), "%.6g")) + " &nbsp; conservativeness ratio " +
           html::escape(fmt(number(at(at(doc, "conservativeness"), "ratio")))) + "</p>\n";
   body += "<nav><a href=\"#map\">Slice map</a><a href=\"#labels\">Labels</a><a href=\"#regions\">Regions</a><a "
           "href=\"#estimator\">c*</a><a href=\"#soundness\">Soundness</a><a href=\"#throughput\">Throughput</a></nav>\n"

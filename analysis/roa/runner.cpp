@@ -51,6 +51,8 @@ LoopRunner::LoopRunner(const Model& base, std::vector<Axis> axes, LoopSweepOptio
   if (!(opt_.output_dt > 0)) throw std::invalid_argument("sweep output_dt must be > 0");
   tol_ = std::isnan(opt_.convergence_tol) ? base_.cert.convergence_tol : opt_.convergence_tol;
   base_.sim.output_dt = opt_.output_dt;
+  if (opt_.max_steps < 1) throw std::invalid_argument("sweep max_steps must be >= 1");
+  base_.sim.max_steps = std::min(base_.sim.max_steps, opt_.max_steps);
   for (int i = 0; i < std::max(threads, 1); ++i) ws_.push_back(std::make_unique<Workspace>());
 }
 
@@ -135,6 +137,13 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
     res.label = "failed:" + r.run.failure;
     for (const Event& e : r.run.events)
       if (e.terminal) res.reason = event_reason(e);
+    // A run that grinds to a halt where |ê_R| = 1 is at the edge of (11)'s domain, where
+    // d/dt asin|ê_R| and so q̈_r are unbounded: name that cause.
+    const std::string& kind = r.run.failure;
+    if ((kind == "integration_stalled" || kind == "too_many_steps") && std::abs(r.final.eR_norm - 1.0) < 1e-3) {
+      res.label = "failed:small_angle_rebuild_singular";
+      res.reason = kind + " at |ê_R| = " + std::to_string(r.final.eR_norm) + " (the edge of the (11) domain), " + res.reason;
+    }
   } else if (converged) {
     res.label = domain_left ? "converged_outside_domain" : "converged";
     res.t_converge = t_conv;

@@ -5,8 +5,9 @@
 //   converged_outside_domain  converged, but the small-angle domain |ê_R| ≤ 1 was left
 //   not_converged             finished the horizon without converging (reason says why)
 //   failed:<kind>             ended in a failure event (kinematic_singularity,
-//                             feature_behind_camera, zeno, integrator_failure, …) or could
-//                             not start (ik_unreachable)
+//                             feature_behind_camera, estimate_diverged,
+//                             small_angle_rebuild_singular, too_many_steps, zeno,
+//                             integrator_failure, …) or could not start (ik_unreachable)
 // tol is the scenario's certificate.convergence_tol (the certificate's check 5 uses it too).
 //
 // Besides the label, each sample records what the soundness check of the estimator
@@ -31,6 +32,11 @@ struct LoopSweepOptions {
   /// Convergence tolerance; NaN: the scenario's certificate.convergence_tol.
   double convergence_tol = std::numeric_limits<double>::quiet_NaN();
   bool estimator_run = true;  ///< also integrate the estimator alone (the estimator_* columns)
+  /// Integrator steps per run (at most the scenario's simulation.max_steps). Converging runs of
+  /// the paper scenario take 1100–2500; a run that grinds on (e.g. at the edge |ê_R| = 1 of the
+  /// (11) domain, where q̈_r is unbounded) ends as failed:too_many_steps instead of stalling
+  /// the sweep.
+  long max_steps = 20000;
 };
 
 /// The extra columns of samples.csv a LoopRunner fills:

@@ -39,6 +39,7 @@ struct RoaArgs {
   std::vector<std::string> compare;
   double c_star = std::numeric_limits<double>::quiet_NaN();
   double output_dt = 0.01;
+  long max_steps = 20000;
   bool no_resume = false;
   std::string progress = "auto";
   // merge
@@ -179,6 +180,7 @@ int run_sweep_cmd(const RoaArgs& a) {
     reports::ensure_directory(dir);
     roa::LoopSweepOptions lo;
     lo.output_dt = a.output_dt;
+    lo.max_steps = a.max_steps;
     roa::LoopRunner runner(m, axes, lo, threads);
     roa::SweepOptions so;
     so.axes = axes;
@@ -242,6 +244,7 @@ int run_merge(const RoaArgs& a) {
   const std::vector<roa::Sample> samples = roa::read_samples(csv, axes, roa::loop_extra_columns());
   roa::LoopSweepOptions lo;
   lo.output_dt = a.output_dt;
+  lo.max_steps = a.max_steps;
   const roa::LoopRunner runner(m, axes, lo, 1);
   const Level lvl = certified_level(m, a.c_star, a.seed, a.samples);
   return finish(a.out, summarise(m, axes, samples, lvl, runner, a.output_dt, "", nullptr), {});
@@ -260,6 +263,9 @@ void add_sweep_options(CLI::App& sub, RoaArgs& a) {
       ->required();
   sub.add_option("--c-star", a.c_star, "level of the certified set instead of estimating it (e.g. to test soundness)");
   sub.add_option("--output-dt", a.output_dt, "[s] grid on which each run is checked")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub.add_option("--max-steps", a.max_steps, "integrator steps per run (more: failed:too_many_steps)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
 }

@@ -219,7 +219,25 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
     return &res.events.back();
   };
   bool done = false;
+  long steps_taken = 0;  // CV_ONE_STEP: CVodeSetMaxNumSteps bounds one call, this the run
+  // Stall detection: the time reached kStallWindow steps ago (a ring buffer).
+  constexpr long kStallWindow = 500;
+  const double stall_advance = kStallWindow * 1e-10 * std::max(1.0, std::abs(o.t_end - o.t0));
+  std::vector<double> t_hist(kStallWindow, -std::numeric_limits<double>::infinity());
   while (!done) {
+    if (++steps_taken > o.max_steps) {
+      Event* ev = fail(t, "too_many_steps");
+      ev->data["max_steps"] = o.max_steps;
+      break;
+    }
+    double& t_then = t_hist[static_cast<size_t>(steps_taken % kStallWindow)];
+    if (t - t_then < stall_advance) {
+      Event* ev = fail(t, "integration_stalled");
+      ev->data["window_steps"] = kStallWindow;
+      ev->data["advance_s"] = t - t_then;
+      break;
+    }
+    t_then = t;
     const int flag = CVode(m.mem, o.t_end, m.y, &t, CV_ONE_STEP);
     if (flag < 0) {
       sunrealtype tc = t;

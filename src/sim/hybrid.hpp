@@ -54,6 +54,9 @@ struct IntegratorOptions {
   double output_dt = 1e-3;   ///< output grid spacing; every event time is added
   double rtol = 1e-8, atol = 1e-10;
   bool adams = false;        ///< CV_ADAMS instead of CV_BDF (Newton + dense direct solver both)
+  /// More steps than this in one run is a "too_many_steps" failure. Independently, a run
+  /// whose time advances less than 500 · 1e-10 · max(1, t_end − t0) over 500 steps fails as
+  /// "integration_stalled" (steps shrinking at a singularity of the vector field).
   long max_steps = 2000000;
   int max_events = 100;      ///< more events than this is a "zeno" failure
   bool record = true;        ///< store the output grid (false: only the final state)

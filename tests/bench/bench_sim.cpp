@@ -13,6 +13,8 @@
 
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
+#include "roa/estimator.hpp"
+#include "roa/runner.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace vff;
@@ -113,5 +115,32 @@ int main(int argc, char** argv) {
                 s.root_evals, grid_error(last, ref, n), last.outcome().c_str());
   }
   std::printf("\nreference rtol 1e-11: %ld steps, %s\n", ref.run.stats.steps, ref.outcome().c_str());
+
+  // One sample of `vff roa sweep` at the scenario's own start, and its parts: the loop-(B)
+  // run on the sweep's 10 ms grid, the estimator-only run, and the whole runner call (both
+  // runs plus the per-row checks).
+  {
+    const std::vector<roa::Axis> axes = {roa::parse_axis("theta_ee:0:1:2"), roa::parse_axis("p_ee_norm:0:1:2")};
+    roa::LoopRunner runner(m, axes, roa::LoopSweepOptions{}, 1);
+    const double angle = log_so3<double>(m.init.g_ee.R).norm();
+    const std::vector<double> at = {angle, std::hypot(m.init.g_ee.p(0), m.init.g_ee.p(1))};
+    const Model sm = runner.sample_model(at);
+    Integrator i1, i2;
+    std::vector<double> t_loop, t_est, t_all;
+    for (int r = 0; r < runs; ++r) {
+      auto t0 = std::chrono::steady_clock::now();
+      (void)simulate(sm, i1, false);
+      auto t1 = std::chrono::steady_clock::now();
+      (void)roa::simulate_estimator(sm, sm.init.g_ee, sm.sim.t_end, 0.01, i2);
+      auto t2 = std::chrono::steady_clock::now();
+      (void)runner.run(at, 0);
+      auto t3 = std::chrono::steady_clock::now();
+      t_loop.push_back(std::chrono::duration<double>(t1 - t0).count());
+      t_est.push_back(std::chrono::duration<double>(t2 - t1).count());
+      t_all.push_back(std::chrono::duration<double>(t3 - t2).count());
+    }
+    std::printf("\nroa sweep sample at the scenario's start [ms]: loop (B) %.2f, estimator alone %.2f, runner total %.2f\n",
+                1e3 * median(t_loop), 1e3 * median(t_est), 1e3 * median(t_all));
+  }
   return 0;
 }
