@@ -17,6 +17,7 @@
 
 #include "figure.hpp"
 #include "html.hpp"
+#include "output.hpp"
 
 namespace vff::reports {
 namespace {
@@ -476,9 +477,7 @@ std::string header(const json& cert) {
 }  // namespace
 
 void write_certificate_report(const std::string& out_dir, const json& certificate, const json& series) {
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) throw std::runtime_error(out_dir + ": cannot create directory: " + ec.message());
+  ensure_directory(out_dir);
 
   std::string body = header(certificate);
   body += "<section id=\"claims\">\n<h2>1. Which of the paper's claims hold on this trajectory</h2>\n";
@@ -507,11 +506,7 @@ void write_certificate_report(const std::string& out_dir, const json& certificat
           " document; figures drawn by gnuplot. Self-contained: no scripts, no external resources.</footer>\n";
 
   const std::string page = html::page("vff certificate: " + str(certificate, "name"), body);
-  const fs::path path = fs::path(out_dir) / "report.html";
-  std::ofstream f(path, std::ios::binary);
-  f << page;
-  f.close();
-  if (!f) throw std::runtime_error(path.string() + ": cannot write file");
+  write_text((fs::path(out_dir) / "report.html").string(), page);
 }
 
 }  // namespace vff::reports

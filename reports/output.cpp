@@ -171,6 +171,13 @@ void write_json(const std::string& path, const nlohmann::json& j) {
   if (!f) throw std::runtime_error(path + ": write failed");
 }
 
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+  f.close();
+  if (!f) throw std::runtime_error(path + ": cannot write file");
+}
+
 void ensure_directory(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

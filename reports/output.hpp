@@ -27,4 +27,7 @@ void write_json(const std::string& path, const nlohmann::json& j);
 /// Create a directory (and parents); throws std::runtime_error naming it on failure.
 void ensure_directory(const std::string& dir);
 
+/// Write `text` to `path` as is (a report page); throws std::runtime_error (one line).
+void write_text(const std::string& path, const std::string& text);
+
 }  // namespace vff::reports

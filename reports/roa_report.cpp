@@ -11,6 +11,7 @@
 
 #include "figure.hpp"
 #include "html.hpp"
+#include "output.hpp"
 
 namespace vff::reports {
 
@@ -100,8 +101,8 @@ Figure slice_map(const json& doc, const std::vector<json>& others) {
   f.y.min = number(at(axes[1], "min"));
   f.y.max = number(at(axes[1], "max"));
   f.legend = Legend::outside_right;
-  f.width = 900;
-  f.height = 520;
+  f.width = 1000;
+  f.height = 600;
   // A third axis: show the slice at its middle value.
   std::string za;
   double z_mid = kNaN;
@@ -337,9 +338,7 @@ std::string roa_brief(const json& doc) {
 }
 
 void write_roa_report(const std::string& out_dir, const json& doc) {
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) throw std::runtime_error(out_dir + ": cannot create directory: " + ec.message());
+  ensure_directory(out_dir);
   std::vector<json> variants;
   if (at(doc, "variants").is_array())
     for (const json& v : at(doc, "variants")) variants.push_back(v);
@@ -388,11 +387,7 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
   body += "<footer>Written by vff from a vff.roa/1 document (roa.json); figures drawn by gnuplot. Self-contained: no "
           "scripts, no external resources.</footer>\n";
   const std::string page = html::page("vff ROA: " + text(at(doc, "scenario")), body);
-  const fs::path path = fs::path(out_dir) / "roa.html";
-  std::ofstream f(path, std::ios::binary);
-  f << page;
-  f.close();
-  if (!f) throw std::runtime_error(path.string() + ": cannot write file");
+  write_text((fs::path(out_dir) / "roa.html").string(), page);
 }
 
 }  // namespace vff::reports
