@@ -211,10 +211,17 @@ std::string estimator_section(const json& doc) {
   t.header = {"quantity", "value"};
   auto row = [&](const char* k, const std::string& v) { t.rows.push_back({html::Cell(k), html::Cell(v)}); };
   row("binding condition", text(at(e, "binding")));
-  const json& gm = at(e, "g_min");
-  row("minimiser g_ee", gm.is_null() ? "—" : gm.dump());
+  const json& gm = at(e, "minimiser");
+  auto vec3 = [](const json& v) {
+    if (!v.is_array() || v.size() != 3) return std::string("—");
+    return "(" + fmt(number(v[0])) + ", " + fmt(number(v[1])) + ", " + fmt(number(v[2])) + ")";
+  };
+  row("minimiser g_ee: p [m]", vec3(at(gm, "p")));
+  row("minimiser g_ee: rotation vector [rad]", vec3(at(gm, "rotation_vector")));
+  row("minimiser: D, |ê_R|", text(at(at(gm, "point"), "D")) + ", " + text(at(at(gm, "point"), "eR_norm")));
+  row("c* is", text(at(e, "c_star_is")));
   row("design samples", text(at(e, "samples")));
-  row("Ipopt solves", std::to_string(at(e, "solves").is_array() ? at(e, "solves").size() : 0));
+  row("Ipopt solves", text(at(at(e, "ipopt"), "solves")));
   row("wall time [s]", text(at(e, "wall_time_s")));
   s += html::table(t);
   const json& pc = at(e, "per_condition");
@@ -222,7 +229,7 @@ std::string estimator_section(const json& doc) {
     html::Table c;
     c.header = {"condition", "smallest violating E", "found by", "violating points"};
     for (const json& p : pc)
-      c.rows.push_back({html::Cell(text(at(p, "condition"))), html::Cell(text(at(p, "E"))),
+      c.rows.push_back({html::Cell(text(at(p, "condition"))), html::Cell(text(at(p, "E_min"))),
                         html::Cell(text(at(p, "source"))), html::Cell(text(at(p, "violating_points")))});
     s += html::table(c);
   }
