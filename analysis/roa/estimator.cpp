@@ -812,37 +812,29 @@ void EstimatorSystem::roots(double, const double* x, int, double* g) {
 
 bool EstimatorSystem::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {
   bool terminal = false;
-  const int range_root = num_roots() - 1;
-  if (found[range_root]) {
+  auto add = [&](const char* kind, bool term) {
     Event e;
     e.t = t;
-    e.kind = "estimate_diverged";
-    e.terminal = true;
+    e.kind = kind;
+    e.terminal = term;
     e.mode_before = e.mode_after = mode;
-    e.data["p_bar_co_norm"] = pose_from_state(x).p.norm();
-    e.data["range"] = estimate_range(g_co_);
+    terminal = terminal || term;
     events.push_back(e);
-    terminal = true;
+    return &events.back();
+  };
+  const int range_root = num_roots() - 1;
+  if (found[range_root]) {
+    Event* e = add("estimate_diverged", true);
+    e->data["p_bar_co_norm"] = pose_from_state(x).p.norm();
+    e->data["range"] = estimate_range(g_co_);
   }
   for (int i = 1; i < range_root; ++i)
     if (found[i]) {
-      Event e;
-      e.t = t;
-      e.kind = "feature_behind_camera";
-      e.terminal = true;
-      e.mode_before = e.mode_after = mode;
-      e.data["feature"] = i - 1;
-      e.data["which"] = "estimated";
-      events.push_back(e);
-      terminal = true;
+      Event* e = add("feature_behind_camera", true);
+      e->data["feature"] = i - 1;
+      e->data["which"] = "estimated";
     }
-  if (found[0]) {
-    Event e;
-    e.t = t;
-    e.kind = found[0] < 0 ? "small_angle_domain_left" : "small_angle_domain_reentered";
-    e.mode_before = e.mode_after = mode;
-    events.push_back(e);
-  }
+  if (found[0]) add(found[0] < 0 ? "small_angle_domain_left" : "small_angle_domain_reentered", false);
   return terminal;
 }
 

@@ -116,12 +116,6 @@ Soundness check_soundness(const std::vector<Sample>& samples, double c, double h
   return s;
 }
 
-double initial_E_ee(const Model& base, const std::vector<Axis>& axes, const std::vector<double>& values) {
-  Model m = base;
-  apply_initial_conditions(m, axes, values, false);
-  return energy(m.init.g_ee);
-}
-
 RegionSummary certified_region(const Model& base, const std::vector<Axis>& axes, double c, int refine) {
   std::vector<Axis> fine = axes;
   for (Axis& a : fine) a.count = std::min((a.count - 1) * std::max(refine, 1) + 1, 401);

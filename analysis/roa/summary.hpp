@@ -48,9 +48,6 @@ struct Soundness {
 /// convergence tolerance.
 Soundness check_soundness(const std::vector<Sample>& samples, double c, double horizon, double tol);
 
-/// E(g_ee(0)) of the scenario with the axis values applied (no simulation, no IK).
-double initial_E_ee(const Model& base, const std::vector<Axis>& axes, const std::vector<double>& values);
-
 /// The certified set {E(g_ee(0)) < c} on a grid `refine` times finer than the sweep's (at
 /// most 401 per axis): its region (2-D: rings for drawing) and measure.
 RegionSummary certified_region(const Model& base, const std::vector<Axis>& axes, double c, int refine = 4);
