@@ -90,3 +90,23 @@ certificate:                  # tolerances of vff certify (MODEL.md §8)
   floor: 1.0e-15              # x max nuKnu; rows below it are round-off, not assessed
   integral_tol: 1.0e-6
   convergence_tol: 1.0e-6
+
+tuning:                       # vff tune: gain optimisation (MODEL.md §10); optional section
+  free: [K_s, k_F, alpha, K_c, K_e]  # gain groups that are tuned; the others stay frozen
+  lower: 0.5                  # lower bound of every tuned gain (> 0: passivity needs positive gains)
+  upper: 500                  # upper bound of every tuned gain
+  t_end: 1.0                  # horizon T of the objective [s] (the impact is at t = 0.289 s)
+  w_c: [1, 1, 1, 1, 1, 1]     # W_c (diagonal) on the pose error e_c
+  w_e: 1                      # weight of |e_e|^2
+  w_lambda: 1.0e-3            # weight of e_lambda^2 (= lambda_d^2 in free flight)
+  w_tau: 1.0e-4               # weight of |tau|^2 [1/(N m)^2]
+  tau_max: 400                # peak |tau_i| bound [N m] (the paper's gains reach 820 N m at t = 0)
+  overshoot: -1               # allowed relative overshoot of f_n; negative: no overshoot constraint
+  aggregate_p: 8              # the aggregates use the 16th power of the ratio
+  aggregate_window: 1.0e-4    # delta [s]; a peak wider than delta is bounded conservatively
+  initial_conditions: []      # further g_ee(0) (p_ee, xi_theta_ee) for robust tuning, summed
+  max_iterations: 30
+  tol: 1.0e-6                 # Ipopt's tol
+  rtol: 1.0e-8                # integration tolerances while tuning
+  atol: 1.0e-10
+  threads: 0                  # 0: one per initial condition, at most the hardware's

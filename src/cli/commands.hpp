@@ -41,5 +41,6 @@ Model load_with_overrides(const ScenarioArgs& a);
 void register_simulate(CLI::App& app, Registry& r);
 void register_certify(CLI::App& app, Registry& r);
 void register_roa(CLI::App& app, Registry& r);
+void register_tune(CLI::App& app, Registry& r);
 
 }  // namespace vff::cli

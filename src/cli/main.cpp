@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   register_simulate(app, commands);
   register_certify(app, commands);
   register_roa(app, commands);
+  register_tune(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -83,7 +83,20 @@ class ClosedLoop : public HybridSystem {
 void quaternion_rate(const double* quat, const Vec3d& w_body, double* quat_dot);
 /// Normalise a quaternion stored at quat[0..3] in place.
 void normalize_quaternion(double* quat);
+/// quaternion_rate on any scalar (the sensitivity right-hand side runs it on AD scalars).
+template <class S> void quaternion_rate_t(const S* quat, const Vec3<S>& w_body, S* quat_dot) {
+  constexpr double kQuatGain = 10.0;  // [1/s]
+  const Eigen::Map<const Vec4<S>> qt(quat);
+  Eigen::Map<Vec4<S>> out(quat_dot);
+  out = quat_rate_body<S>(Vec4<S>(qt), w_body) + S(kQuatGain) * (S(1.0) - qt.squaredNorm()) * qt;
+}
 /// A pose stored in a state vector as [p (3), quat (w, x, y, z) (4)] at x.
+template <class S> Pose<S> pose_from_state_t(const S* x) {
+  Pose<S> g;
+  g.p = Vec3<S>(x[0], x[1], x[2]);
+  g.R = R_from_quat(Vec4<S>(x[3], x[4], x[5], x[6]));
+  return g;
+}
 Pose<double> pose_from_state(const double* x);
 /// Store g at x as [p (3), quat (4)].
 void pose_to_state(const Pose<double>& g, double* x);

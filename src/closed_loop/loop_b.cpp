@@ -3,6 +3,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <optional>
+#include <type_traits>
 
 namespace vff {
 
@@ -21,10 +23,7 @@ template <class F> void for_each_depth(const std::vector<Vec3d>& s, const Pose<d
 }  // namespace
 
 void quaternion_rate(const double* quat, const Vec3d& w_body, double* quat_dot) {
-  constexpr double kQuatGain = 10.0;  // [1/s]
-  const Eigen::Map<const Vec4<double>> qt(quat);
-  Eigen::Map<Vec4<double>> out(quat_dot);
-  out = quat_rate_body<double>(Vec4<double>(qt), w_body) + kQuatGain * (1.0 - qt.squaredNorm()) * qt;
+  quaternion_rate_t<double>(quat, w_body, quat_dot);
 }
 
 void normalize_quaternion(double* quat) {
@@ -32,12 +31,7 @@ void normalize_quaternion(double* quat) {
   qt /= qt.norm();
 }
 
-Pose<double> pose_from_state(const double* x) {
-  Pose<double> g;
-  g.p = Vec3d(x[0], x[1], x[2]);
-  g.R = R_from_quat(Vec4<double>(x[3], x[4], x[5], x[6]));
-  return g;
-}
+Pose<double> pose_from_state(const double* x) { return pose_from_state_t<double>(x); }
 
 void pose_to_state(const Pose<double>& g, double* x) {
   const Vec4<double> qt = quat_from_R(g.R);
@@ -81,18 +75,26 @@ std::vector<std::string> LoopB::state_names() const {
 void LoopB::project(double* x) { normalize_quaternion(x + 2 * n_ + 3); }
 
 bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
+  return evaluate_t<double>(t, x, mode, w, model_.ctrl.gains);
+}
+
+template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<S>& w, const GainsT<S>& G) {
+  // One implementation of the loop equations on any scalar: S = double is the right-hand
+  // side (and must stay exactly what it was); S = ADp carries gain sensitivities.
+  constexpr bool kDouble = std::is_same_v<S, double>;
+  using I = Dual<S>;
   const Model& M = model_;
   const ControllerParams& P = M.ctrl;
   const Plant& pl = M.plant;
   const int n = n_;
-  const Eigen::Map<const VecNd> q(x, n), qd(x + n, n);
-  const double F = x[2 * n + 7];
-  const Pose<double> gbar = estimate(x);
+  const Eigen::Map<const VecN<S>> q(x, n), qd(x + n, n);
+  const S F = x[2 * n + 7];
+  const Pose<S> gbar = pose_from_state_t<S>(x + 2 * n);
 
   // Estimator first (u_e is the direction in which ḡ_co moves).
-  Vec6d e_hat_e;
+  Vec6<S> e_hat_e;
   LsqQR image_qr;
-  estimate_error<double>(P, gbar, f_meas_, e_hat_e, &w.image_info, &image_qr);
+  estimate_error<S>(P, gbar, f_meas_, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
   if (!w.image_info.full_rank()) {
     fail_kind_ = "image_jacobian_rank_drop";
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
@@ -103,29 +105,31 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
   const bool excited = P.excitation.enabled;
   if (excited) {
     P.excitation.eval(t, u_ext, u_ext_dot);
-    w.u_ext_s = Eigen::Map<const VecNd>(u_ext, n);
-    w.u_ext_F = u_ext[n];
-    w.u_ext_c = Eigen::Map<const Vec6d>(u_ext + n + 1);
-    w.u_ext_e = Eigen::Map<const Vec6d>(u_ext + n + 7);
+    w.u_ext_s = Eigen::Map<const VecNd>(u_ext, n).cast<S>();
+    w.u_ext_F = S(u_ext[n]);
+    w.u_ext_c = Eigen::Map<const Vec6d>(u_ext + n + 1).cast<S>();
+    w.u_ext_e = Eigen::Map<const Vec6d>(u_ext + n + 7).cast<S>();
   } else {
-    w.u_ext_s = VecNd::Zero(n);
-    w.u_ext_F = 0;
+    w.u_ext_s = VecN<S>::Zero(n);
+    w.u_ext_F = S(0);
     w.u_ext_c.setZero();
     w.u_ext_e.setZero();
   }
   const double e_sign = P.fault == Fault::flip_u_e ? -1.0 : 1.0;
-  w.u_e = e_sign * P.gains.K_e.cwiseProduct(e_hat_e) + w.u_ext_e;
+  w.u_e = S(e_sign) * G.K_e.cwiseProduct(e_hat_e) + w.u_ext_e;
 
   // Controller with one tangent: d/dt along (q̇, ḡ_co û_e), F_e held (its rate enters via α J_φ e_λ).
-  VecN<AD1> q_ad(n);
-  for (int i = 0; i < n; ++i) q_ad(i) = dual(q(i), qd(i));
-  Vec6d Ve;
-  Ve << w.u_e;
-  const Pose<AD1> gbar_ad = dual_pose(gbar, Ve);
-  Vec6<AD1> u_c_ad;
-  for (int i = 0; i < 6; ++i) u_c_ad(i) = dual(w.u_ext_c(i), excited ? u_ext_dot[n + 1 + i] : 0.0);
-  const ControlSignals<AD1> sig =
-      control_law<AD1>(P, q_ad, gbar_ad, dual(F, 0.0), f_meas_, project_now(mode), &image_qr, excited ? &u_c_ad : nullptr);
+  VecN<I> q_ad(n);
+  for (int i = 0; i < n; ++i) q_ad(i) = dual_t<S>(q(i), qd(i));
+  const Vec6<S> Ve = w.u_e;
+  const Pose<I> gbar_ad = dual_pose<S>(gbar, Ve);
+  Vec6<I> u_c_ad;
+  for (int i = 0; i < 6; ++i) u_c_ad(i) = dual_t<S>(w.u_ext_c(i), S(excited ? u_ext_dot[n + 1 + i] : 0.0));
+  std::optional<GainsT<I>> G_inner;  // the double path keeps the law's own gains (P.gains)
+  if constexpr (!kDouble) G_inner = G.template cast<I>();
+  const ControlSignals<I> sig =
+      control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f_meas_, project_now(mode), kDouble ? &image_qr : nullptr,
+                     excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
   if (!sig.jb_info.full_rank()) {
     fail_kind_ = "kinematic_singularity";
     fail_detail_ = "J_b lost rank";
@@ -140,12 +144,12 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
   w.clamped = sig.clamped;
   w.image_info = sig.image_info;
   w.jb_info = sig.jb_info;
-  const double alpha = P.gains.alpha;
-  w.a0 = tangents(sig.qd_r) - alpha * w.J_phi_c * P.lambda_d;
+  const S alpha = G.alpha;
+  w.a0 = tangents(sig.qd_r) - alpha * w.J_phi_c * S(P.lambda_d);
 
   // Plant kinematics and J̇_φᵀ q̇ (shared with the controller's when both have the same arm).
   if (M.same_robot) {
-    w.kin.g_wh = Pose<double>();
+    w.kin.g_wh = Pose<S>();
     w.kin.g_wh.p = values(sig.kin.g_wh.p);
     w.kin.g_wh.R = values(sig.kin.g_wh.R);
     w.kin.J_pos = values(sig.kin.J_pos);
@@ -156,8 +160,8 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
     w.cg.J_phi = w.J_phi_c;
     w.Jphi_dot_qd = tangents(sig.cg.J_phi).dot(qd);
   } else {
-    const Kinematics<AD1> kin_ad = forward_kinematics<AD1>(pl.robot, q_ad);
-    const ConstraintGeometry<AD1> cg_ad = constraint_geometry<AD1>(pl.surface, kin_ad);
+    const Kinematics<I> kin_ad = forward_kinematics<I>(pl.robot, q_ad);
+    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(pl.surface, kin_ad);
     w.kin.g_wh.p = values(kin_ad.g_wh.p);
     w.kin.g_wh.R = values(kin_ad.g_wh.R);
     w.kin.J_pos = values(kin_ad.J_pos);
@@ -169,75 +173,88 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
     w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
   }
 
-  // Plant and controller dynamics.
-  dynamics(pl.robot, q, w.dyn);
-  w.C = christoffel(w.dyn.dM, n, qd);
-  const MatNd* Mc = &w.dyn.M;
-  const MatNd* Cc = &w.C;
-  const VecNd* gc = &w.dyn.g;
-  Dynamics dyn_c;
-  MatNd C_c;
-  Mat6N<double> Jb_c = w.kin.J_b;
+  // Plant and controller dynamics (closed-form ∂M/∂q in double, nested AD otherwise).
+  auto dynamics_of = [&](const Chain& chain, DynamicsT<S>& out) {
+    if constexpr (kDouble)
+      dynamics(chain, q, out);
+    else
+      dynamics_generic<S>(chain, VecN<S>(q), out);
+  };
+  dynamics_of(pl.robot, w.dyn);
+  w.C = christoffel<S>(w.dyn.dM, n, qd);
+  const MatN<S>* Mc = &w.dyn.M;
+  const MatN<S>* Cc = &w.C;
+  const VecN<S>* gc = &w.dyn.g;
+  DynamicsT<S> dyn_c;
+  MatN<S> C_c;
+  Mat6N<S> Jb_c = w.kin.J_b;
   if (!M.same_robot) {
-    dynamics(P.robot, q, dyn_c);
-    C_c = christoffel(dyn_c.dM, n, qd);
+    dynamics_of(P.robot, dyn_c);
+    C_c = christoffel<S>(dyn_c.dM, n, qd);
     Mc = &dyn_c.M;
     Cc = &C_c;
     gc = &dyn_c.g;
     Jb_c = values(sig.kin.J_b);
   }
   if (P.fault == Fault::non_christoffel_coriolis) {  // C' = Ṁ: a Coriolis matrix with Ṁ − 2C' not skew
-    const Dynamics& dc = M.same_robot ? w.dyn : dyn_c;
-    C_c = MatNd::Zero(n, n);
+    const DynamicsT<S>& dc = M.same_robot ? w.dyn : dyn_c;
+    C_c = MatN<S>::Zero(n, n);
     for (int k = 0; k < n; ++k) C_c += dc.dM[k] * qd(k);
     Cc = &C_c;
   }
 
   // Controller torque (18), affine in the measured λ: τ = τ0 + α M̂ Ĵ_φ λ.
   w.s = qd - w.qd_r;
-  w.u_s = -P.gains.K_s.cwiseProduct(w.s) + w.u_ext_s;
-  w.u_F = alpha * P.gains.k_F * F + w.u_ext_F;
-  const Vec6d wrench = P.fault == Fault::drop_wrench_term ? Vec6d::Zero() : Ad_transpose_apply(P.g_d.inverse(), w.e_hat_c);
-  const VecNd tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * P.lambda_d + w.u_s +
-                     w.J_phi_c * w.u_F;
-  const VecNd tau_lambda = alpha * ((*Mc) * w.J_phi_c);
+  w.u_s = -G.K_s.cwiseProduct(w.s) + w.u_ext_s;
+  w.u_F = alpha * G.k_F * F + w.u_ext_F;
+  const Vec6<S> wrench = P.fault == Fault::drop_wrench_term
+                             ? Vec6<S>(Vec6<S>::Zero())
+                             : Ad_transpose_apply<S>(P.g_d.inverse().template cast<S>(), w.e_hat_c);
+  const VecN<S> tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * S(P.lambda_d) +
+                       w.u_s + w.J_phi_c * w.u_F;
+  const VecN<S> tau_lambda = alpha * ((*Mc) * w.J_phi_c);
 
   // Plant (16): M q̈ = τ0 − C q̇ − g + (J_φ + τ_λ) λ.
-  const VecNd h = tau0 - w.C * qd - w.dyn.g;
-  const VecNd B = w.cg.J_phi + tau_lambda;
-  Eigen::LDLT<MatNd> ldlt(w.dyn.M);
-  const VecNd Minv_h = ldlt.solve(h);
+  const VecN<S> h = tau0 - w.C * qd - w.dyn.g;
+  const VecN<S> B = w.cg.J_phi + tau_lambda;
+  const SpdSolve<S> ldlt(w.dyn.M);
+  const VecN<S> Minv_h = ldlt.solve(h);
   const bool rigid = pl.contact.kind == ContactParams::Kind::rigid;
-  w.f_raw = 0;
+  w.f_raw = S(0);
   if (mode == Mode::contact && rigid) {
-    const VecNd Minv_B = ldlt.solve(B);
-    const double den = w.cg.J_phi.dot(Minv_B);
-    if (!(den > 1e-12)) {
+    const VecN<S> Minv_B = ldlt.solve(B);
+    const S den = w.cg.J_phi.dot(Minv_B);
+    if (!(value_of(den) > 1e-12)) {
       fail_kind_ = "contact_solve_singular";
-      fail_detail_ = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(den);
+      fail_detail_ = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(value_of(den));
       return false;
     }
-    const double vn = w.cg.J_phi.dot(qd);
+    const S vn = w.cg.J_phi.dot(qd);
     const double zeta = pl.contact.zeta, wb = pl.contact.omega_b;
-    const double target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
     w.lambda = (target - w.cg.J_phi.dot(Minv_h)) / den;
     w.qdd = Minv_h + Minv_B * w.lambda;
   } else if (mode == Mode::contact) {
-    const double delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
+    const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
     w.f_raw = pl.contact.stiffness * delta + pl.contact.damping * delta_dot;
-    w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
+    if constexpr (kDouble)
+      w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
+    else
+      w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
     w.qdd = Minv_h + ldlt.solve(B) * w.lambda;
   } else {
-    w.lambda = 0;
+    w.lambda = S(0);
     w.qdd = Minv_h;
   }
   w.e_lambda = w.lambda - P.lambda_d;
   w.tau = tau0 + tau_lambda * w.lambda;
 
   for (int i = 0; i < n; ++i)
-    if (!std::isfinite(w.qdd(i))) {
+    if (!std::isfinite(value_of(w.qdd(i)))) {
       // d/dt of (11)'s arcsine, ė/√(1 − |ê_R|²), is unbounded at the domain's edge |ê_R| = 1.
-      if (!w.a0.allFinite() && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
+      bool a0_finite = true;
+      for (int j = 0; j < n; ++j) a0_finite = a0_finite && std::isfinite(value_of(w.a0(j)));
+      if (!a0_finite && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
         fail_kind_ = "small_angle_rebuild_singular";
         fail_detail_ = "q̈_r is unbounded at |ê_R| = 1 (the derivative of (11)), |ê_R|² = " + std::to_string(w.eR_norm2);
       } else {
@@ -249,20 +266,45 @@ bool LoopB::evaluate(double t, const double* x, int mode, EvalB& w) {
   return true;
 }
 
-bool LoopB::rhs(double t, const double* x, int mode, double* xdot) {
-  EvalB& w = ws_;
-  if (!evaluate(t, x, mode, w)) return false;
+template <class S> void LoopB::state_rate(const S* x, const EvalT<S>& w, S* xdot) const {
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     xdot[i] = x[n + i];
     xdot[n + i] = w.qdd(i);
   }
-  const Pose<double> gbar = estimate(x);
-  const Vec3d pdot = gbar.R * w.u_e.head<3>();
+  const Pose<S> gbar = pose_from_state_t<S>(x + 2 * n);
+  const Vec3<S> pdot = gbar.R * w.u_e.template head<3>();
   for (int i = 0; i < 3; ++i) xdot[2 * n + i] = pdot(i);
-  quaternion_rate(x + 2 * n + 3, Vec3d(w.u_e.tail<3>()), xdot + 2 * n + 3);
+  quaternion_rate_t<S>(x + 2 * n + 3, Vec3<S>(w.u_e.template tail<3>()), xdot + 2 * n + 3);
   xdot[2 * n + 7] = w.e_lambda;
+}
+
+bool LoopB::rhs(double t, const double* x, int mode, double* xdot) {
+  EvalB& w = ws_;
+  if (!evaluate(t, x, mode, w)) return false;
+  state_rate<double>(x, w, xdot);
   return true;
+}
+
+template <class S> void LoopB::impact_reset(const EvalT<S>& w, const S& alpha, S* x, S& P, S& Lambda) const {
+  const ContactParams& c = model_.plant.contact;
+  const int n = n_;
+  Eigen::Map<VecN<S>> qd(x + n, n);
+  S& F = x[2 * n + 7];
+  const SpdSolve<S> ldlt(w.dyn.M);
+  const double er = c.restitution;
+  if (c.impact_map == ContactParams::ImpactMap::plant) {
+    const VecN<S> Minv_grad = ldlt.solve(w.cg.grad);
+    P = -(1 + er) * w.cg.grad.dot(qd) / w.cg.grad.dot(Minv_grad);
+    qd += Minv_grad * P;
+    Lambda = w.cg.grad_norm * P;
+  } else {
+    const VecN<S> Minv_J = ldlt.solve(w.cg.J_phi);
+    Lambda = -(1 + er) * w.cg.J_phi.dot(qd) / (alpha + w.cg.J_phi.dot(Minv_J));
+    qd += (Minv_J + alpha * w.cg.J_phi) * Lambda;
+    P = Lambda / w.cg.grad_norm;
+  }
+  if (c.integrate_impulse) F += Lambda;
 }
 
 void LoopB::root_directions(int* dir) const {
@@ -368,22 +410,9 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     const double ke_minus = 0.5 * qd.dot(w.dyn.M * qd);
     Event* e;
     if (pl.contact.kind == ContactParams::Kind::rigid) {
-      Eigen::LDLT<MatNd> ldlt(w.dyn.M);
       const double er = pl.contact.restitution;
       double Lambda = 0, P = 0;
-      if (pl.contact.impact_map == ContactParams::ImpactMap::plant) {
-        const VecNd Minv_grad = ldlt.solve(w.cg.grad);
-        P = -(1 + er) * w.cg.grad.dot(qd) / w.cg.grad.dot(Minv_grad);
-        qd += Minv_grad * P;
-        Lambda = w.cg.grad_norm * P;
-      } else {
-        const double alpha = model_.ctrl.gains.alpha;
-        const VecNd Minv_J = ldlt.solve(w.cg.J_phi);
-        Lambda = -(1 + er) * w.cg.J_phi.dot(qd) / (alpha + w.cg.J_phi.dot(Minv_J));
-        qd += (Minv_J + alpha * w.cg.J_phi) * Lambda;
-        P = Lambda / w.cg.grad_norm;
-      }
-      if (pl.contact.integrate_impulse) F += Lambda;
+      impact_reset<double>(w, model_.ctrl.gains.alpha, x, P, Lambda);
       // Stick only if the wall must push (λ ≥ 0) and the hand does not bounce (e_r = 0).
       const double lam = er == 0.0 ? contact_lambda(t, x) : -1.0;
       const int after = lam >= 0 ? Mode::contact : Mode::free_touched;
@@ -410,5 +439,14 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
   }
   return false;
 }
+
+
+
+template bool LoopB::evaluate_t<double>(double, const double*, int, EvalT<double>&, const GainsT<double>&);
+template bool LoopB::evaluate_t<ADp>(double, const ADp*, int, EvalT<ADp>&, const GainsT<ADp>&);
+template void LoopB::state_rate<double>(const double*, const EvalT<double>&, double*) const;
+template void LoopB::state_rate<ADp>(const ADp*, const EvalT<ADp>&, ADp*) const;
+template void LoopB::impact_reset<double>(const EvalT<double>&, const double&, double*, double&, double&) const;
+template void LoopB::impact_reset<ADp>(const EvalT<ADp>&, const ADp&, ADp*, ADp&, ADp&) const;
 
 }  // namespace vff

@@ -14,29 +14,31 @@
 
 namespace vff {
 
-/// Everything one evaluation of loop (B) computes (a per-thread workspace).
-struct EvalB {
+/// Everything one evaluation of loop (B) computes (a per-thread workspace), on scalar S
+/// (double for the right-hand side, ADp for the gain sensitivities).
+template <class S> struct EvalT {
   // controller
-  VecNd qd_r, a0;            ///< q̇_r; q̈_r = a0 + α Ĵ_φ λ (a0 includes the −α Ĵ_φ λ_d part)
-  VecNd J_phi_c;             ///< controller's J_φ
-  Vec6d e_hat_c, e_hat_e, u_h, u_e;
+  VecN<S> qd_r, a0;          ///< q̇_r; q̈_r = a0 + α Ĵ_φ λ (a0 includes the −α Ĵ_φ λ_d part)
+  VecN<S> J_phi_c;           ///< controller's J_φ
+  Vec6<S> e_hat_c, e_hat_e, u_h, u_e;
   double eR_norm2 = 0;
   bool clamped = false;
   LsqInfo image_info, jb_info;
   // plant
-  Kinematics<double> kin;
-  ConstraintGeometry<double> cg;
-  double Jphi_dot_qd = 0;    ///< J̇_φᵀ q̇ of the plant
-  Dynamics dyn;
-  MatNd C;
+  Kinematics<S> kin;
+  ConstraintGeometry<S> cg;
+  S Jphi_dot_qd = S(0);      ///< J̇_φᵀ q̇ of the plant
+  DynamicsT<S> dyn;
+  MatN<S> C;
   // closed loop
-  VecNd s, tau, qdd;
-  double lambda = 0, e_lambda = 0, u_F = 0, f_raw = 0;
-  VecNd u_s;
-  Vec6d u_ext_c = Vec6d::Zero(), u_ext_e = Vec6d::Zero();
-  VecNd u_ext_s;
-  double u_ext_F = 0;
+  VecN<S> s, tau, qdd;
+  S lambda = S(0), e_lambda = S(0), u_F = S(0), f_raw = S(0);
+  VecN<S> u_s;
+  Vec6<S> u_ext_c = Vec6<S>::Zero(), u_ext_e = Vec6<S>::Zero();
+  VecN<S> u_ext_s;
+  S u_ext_F = S(0);
 };
+using EvalB = EvalT<double>;
 
 class LoopB final : public ClosedLoop {
  public:
@@ -58,6 +60,34 @@ class LoopB final : public ClosedLoop {
 
   /// Full evaluation at (x, mode) into ws; false on numerical trouble (fail_kind_ set).
   bool evaluate(double t, const double* x, int mode, EvalB& ws);
+  /// The same on scalar S with the gains G (S = ADp: every quantity carries its derivative
+  /// along the seeded directions of x and G). Instantiated for double and ADp; the double
+  /// instantiation with G = model().ctrl.gains is what evaluate() runs.
+  template <class S> bool evaluate_t(double t, const S* x, int mode, EvalT<S>& ws, const GainsT<S>& G);
+  /// ẋ from an evaluation w at x (the state equations of loop (B), on scalar S).
+  template <class S> void state_rate(const S* x, const EvalT<S>& w, S* xdot) const;
+  /// The impact map of MODEL.md §5 applied to x in place (q̇ and F_e), from an evaluation w
+  /// at x before the impact; P: Cartesian impulse [N s], Lambda: generalised impulse.
+  template <class S> void impact_reset(const EvalT<S>& w, const S& alpha, S* x, S& P, S& Lambda) const;
+
+  // Gain sensitivities (MODEL.md §10). Parameter layout: [K_s (n), k_F, α, K_c (6), K_e (6)].
+  /// Choose the gains whose sensitivities are carried (indices into the layout), at most
+  /// kMaxSens − 1; empty: none.
+  void set_sensitivity_parameters(std::vector<int> params) { sens_params_ = std::move(params); }
+  const std::vector<int>& sensitivity_parameters() const { return sens_params_; }
+  int num_sensitivities() const override { return static_cast<int>(sens_params_.size()); }
+  bool sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) override;
+  bool event_derivatives(double t, const double* x_minus, int mode_minus, int mode_plus, const int* found,
+                         const double* const* S, const double* f_minus, double* const* Rd, double* gd) override;
+  /// Seed (as seed()), evaluate on ADp and form ẋ: what sens_rhs needs, and what a system
+  /// that appends states to loop (B) needs too. xa, fa: size() each.
+  bool sens_evaluate(double t, const double* x, int mode, int nd, const double* const* dirs, ADp* xa,
+                     EvalT<ADp>& w, ADp* fa);
+  /// The workspace of the last rhs() (valid right after it returned true).
+  const EvalB& workspace() const { return ws_; }
+  /// x and the gains as ADp, seeded: direction k < nd has x-part dx[k] and gain-part
+  /// e_{sens_params_[k]} (if k < Ns and with_params), the remaining directions dx[k] only.
+  void seed(const double* x, int nd, const double* const* dx, bool with_params, ADp* xa, GainsT<ADp>& Ga) const;
   /// λ the rigid contact would need at x (for the sticking test after an impact).
   double contact_lambda(double t, const double* x);
   const VecImg<double>& measured_image() const { return f_meas_; }
@@ -76,6 +106,13 @@ class LoopB final : public ClosedLoop {
   Pose<double> g_co_;
   EvalB ws_;
   std::string fail_kind_, fail_detail_;
+  std::vector<int> sens_params_;
 };
+
+/// Gain vector in the sensitivity layout [K_s (n), k_F, α, K_c (6), K_e (6)] and back.
+template <class S> std::vector<S> gains_to_vector(const GainsT<S>& G);
+template <class S> GainsT<S> gains_from_vector(const std::vector<S>& v, int n);
+/// Name of entry i of the layout (K_s[0], k_F, alpha, K_c[3], …).
+std::string gain_name(int i, int n);
 
 }  // namespace vff

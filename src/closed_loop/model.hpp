@@ -52,6 +52,29 @@ struct CertificateOptions {
   double convergence_tol = 1e-6;     ///< check 5: |e_c(T)|, |e_e(T)|, |λ(T) − λ_d|
 };
 
+/// The `tuning:` section (MODEL.md §10): what `vff tune` optimises (models/README.md).
+struct TuningSpec {
+  bool present = false;                ///< the scenario has a tuning section
+  /// Gain groups that are tuned (K_s, k_F, alpha, K_c, K_e); the others stay frozen.
+  std::vector<std::string> free{"K_s", "k_F", "alpha", "K_c", "K_e"};
+  double lower = 0.5;                  ///< lower bound of every tuned gain (> 0: passivity)
+  double upper = 500;                  ///< upper bound of every tuned gain
+  double t_end = 1.0;                  ///< horizon T of the objective [s]
+  Vec6d w_c = Vec6d::Ones();           ///< W_c (diagonal) on e_c
+  double w_e = 1.0;                    ///< weight of |e_e|²
+  double w_lambda = 1e-3;              ///< weight of e_λ²
+  double w_tau = 1e-4;                 ///< weight of |τ|² [1/(N m)²]
+  double tau_max = 400;                ///< peak |τ_i| bound [N m]; 0: no torque constraint
+  double overshoot = -1;               ///< allowed relative overshoot of f_n; < 0: no constraint
+  int aggregate_p = 8;                 ///< the aggregates use the (2p)-th power of the ratio
+  double aggregate_window = 1e-4;      ///< δ [s]: (1/δ ∫ ratio^{2p} dt)^{1/(2p)} ≤ 1
+  std::vector<Pose<double>> extra_g_ee;///< further initial estimation errors (robust tuning)
+  int max_iterations = 30;
+  double tol = 1e-6;                   ///< Ipopt's tol
+  double rtol = 1e-8, atol = 1e-10;    ///< integration tolerances while tuning
+  int threads = 0;                     ///< 0: one per initial condition, at most hardware
+};
+
 struct Model {
   std::string name;
   Plant plant;
@@ -59,6 +82,7 @@ struct Model {
   InitialState init;
   SimOptions sim;
   CertificateOptions cert;
+  TuningSpec tuning;
   bool same_robot = true;    ///< controller's chain equals the plant's (a fast path)
   std::string source;        ///< scenario file it was loaded from (for messages)
   nlohmann::json echo;       ///< the completed scenario (every key, defaults filled in)

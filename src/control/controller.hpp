@@ -12,14 +12,25 @@
 
 namespace vff {
 
-/// Gains of (33) and α of (19): all strictly positive.
-struct Gains {
-  VecNd K_s;                      ///< n
-  double k_F = 25;
-  double alpha = 1;
-  Vec6d K_c = Vec6d::Constant(40);
-  Vec6d K_e = Vec6d::Constant(50);
+/// Gains of (33) and α of (19): all strictly positive. Templated on the scalar so that
+/// the gain tuning (MODEL.md §10) can carry d/dk through the loop as AD parameters.
+template <class S> struct GainsT {
+  VecN<S> K_s;                    ///< n
+  S k_F = S(25);
+  S alpha = S(1);
+  Vec6<S> K_c = Vec6<S>::Constant(S(40));
+  Vec6<S> K_e = Vec6<S>::Constant(S(50));
+  template <class T> GainsT<T> cast() const {
+    GainsT<T> g;
+    g.K_s = K_s.template cast<T>();
+    g.k_F = T(k_F);
+    g.alpha = T(alpha);
+    g.K_c = K_c.template cast<T>();
+    g.K_e = K_e.template cast<T>();
+    return g;
+  }
 };
+using Gains = GainsT<double>;
 
 /// Test excitation u_ext(t) added to u = −Kν (MODEL.md §8 check 4): per input channel
 /// (u_s: n, u_F: 1, Ad_{g_d⁻¹} u_h: 6, u_e: 6) a sum of `sines` sinusoids
@@ -124,10 +135,11 @@ template <class S> Mat3<S> rotation_from_eR(const Vec3<S>& e_in, double* norm2_o
 /// controller.project_in_free_flight is false). Precondition: image Jacobian and J_b of full
 /// column rank (reported in image_info / jb_info, never asserted). image_qr: see estimate_error.
 /// u_c_ext: excitation added to Ad_{g_d⁻¹} u_h = K_c ê_c (MODEL.md §8 check 4).
+/// gains: if given, used instead of P.gains (the tuning passes gains that carry derivatives).
 template <class S>
 ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const Pose<S>& gbar_co, const S& F_e,
                               const VecImg<double>& f_meas, bool project, LsqQR* image_qr = nullptr,
-                              const Vec6<S>* u_c_ext = nullptr) {
+                              const Vec6<S>* u_c_ext = nullptr, const GainsT<S>* gains = nullptr) {
   ControlSignals<S> c;
   c.kin = forward_kinematics<S>(P.robot, q);
   c.cg = constraint_geometry<S>(P.surface, c.kin);
@@ -137,13 +149,15 @@ ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const
   c.gbar_ho = c.kin.g_wh.inverse() * P.camera.g_wc.cast<S>() * gbar_co;
   c.g_hat_ec = P.g_d.inverse().cast<S>() * c.gbar_ho * c.g_hat_ee;
   c.e_hat_c = err(c.g_hat_ec);
-  Vec6<S> u_c = P.gains.K_c.cast<S>().cwiseProduct(c.e_hat_c);  // Ad_{g_d⁻¹} u_h
+  const Vec6<S> K_c = gains ? gains->K_c : Vec6<S>(P.gains.K_c.cast<S>());
+  const Vec6<S> K_e = gains ? gains->K_e : Vec6<S>(P.gains.K_e.cast<S>());
+  Vec6<S> u_c = K_c.cwiseProduct(c.e_hat_c);  // Ad_{g_d⁻¹} u_h
   if (u_c_ext) u_c += *u_c_ext;
   c.u_h = Ad_apply<S>(P.g_d.cast<S>(), u_c);
-  c.u_e = P.gains.K_e.cast<S>().cwiseProduct(c.e_hat_e);
+  c.u_e = K_e.cwiseProduct(c.e_hat_e);
   const LsqMat<S> Jb = c.kin.J_b;
   c.Jb_pinv_uh = lsq_solve(Jb, LsqVecR<S>(c.u_h), &c.jb_info);
-  const S a = S(P.gains.alpha);
+  const S a = gains ? gains->alpha : S(P.gains.alpha);
   if (project)
     c.qd_r = c.Jb_pinv_uh - c.cg.J_phi * c.cg.J_phi.dot(c.Jb_pinv_uh) + a * c.cg.J_phi * F_e;
   else

@@ -11,6 +11,7 @@
 #include <Eigen/QR>
 #include <unsupported/Eigen/AutoDiff>
 #include <limits>
+#include <type_traits>
 
 #include "vision/camera.hpp"
 
@@ -58,10 +59,21 @@ inline LsqVecC<double> lsq_solve(const LsqMat<double>& A, const LsqVecR<double>&
   return qr.solve(b);
 }
 
-/// x = A† b (AutoDiffScalar, exact derivative for full column rank). If `factored` is
-/// given, it already holds the factorisation of A's value (computed by a double solve
-/// at the same point) and is reused instead of factoring again.
+/// (AᵀA)⁻¹ y = P R⁻¹ R⁻ᵀ Pᵀ y for A P = Q R (qr: the factorisation of A, full column rank).
+inline LsqVecC<double> gram_inverse_apply(const LsqQR& qr, const LsqVecC<double>& y_in) {
+  const auto k = qr.cols();
+  const auto R = qr.matrixR().topLeftCorner(k, k).template triangularView<Eigen::Upper>();
+  LsqVecC<double> y = qr.colsPermutation().transpose() * y_in;
+  R.transpose().solveInPlace(y);
+  R.solveInPlace(y);
+  return qr.colsPermutation() * y;
+}
+
+/// x = A† b (AutoDiffScalar over double, exact derivative for full column rank). If
+/// `factored` is given, it already holds the factorisation of A's value (computed by a
+/// double solve at the same point) and is reused instead of factoring again.
 template <class D>
+  requires std::is_same_v<typename D::Scalar, double>
 LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D>>& A,
                                             const LsqVecR<Eigen::AutoDiffScalar<D>>& b, LsqInfo* info = nullptr,
                                             LsqQR* factored = nullptr) {
@@ -89,7 +101,6 @@ LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D
     x(j).value() = x0(j);
     x(j).derivatives() = D::Zero(nd);
   }
-  const auto R = qr.matrixR().topLeftCorner(k, k).template triangularView<Eigen::Upper>();
   for (int d = 0; d < nd; ++d) {
     LsqMat<double> Ad(m, k);
     LsqVecR<double> bd(m);
@@ -98,12 +109,95 @@ LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D
       for (int j = 0; j < k; ++j) Ad(i, j) = A(i, j).derivatives().size() ? A(i, j).derivatives()(d) : 0.0;
     }
     LsqVecC<double> dx = qr.solve(LsqVecR<double>(bd - Ad * x0));
-    // (AᵀA)⁻¹ y = P R⁻¹ R⁻ᵀ Pᵀ y for A P = Q R
-    LsqVecC<double> y = qr.colsPermutation().transpose() * LsqVecC<double>(Ad.transpose() * r0);
-    R.transpose().solveInPlace(y);
-    R.solveInPlace(y);
-    const LsqVecC<double> Py = qr.colsPermutation() * y;
-    dx += Py;
+    dx += gram_inverse_apply(qr, LsqVecC<double>(Ad.transpose() * r0));
+    for (int j = 0; j < k; ++j) x(j).derivatives()(d) = dx(j);
+  }
+  return x;
+}
+
+/// (AᵀA)⁻¹ y on an AutoDiffScalar over double, exact: d z = (AᵀA)⁻¹(dy − (dAᵀA + AᵀdA) z).
+/// qr: the factorisation of A's value.
+template <class O>
+LsqVecC<O> gram_inverse_apply(const LsqQR& qr, const LsqMat<O>& A, const LsqVecC<O>& y) {
+  const int m = static_cast<int>(A.rows()), k = static_cast<int>(A.cols());
+  LsqMat<double> A0(m, k);
+  LsqVecC<double> y0(k);
+  int nd = 0;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < k; ++j) {
+      A0(i, j) = A(i, j).value();
+      nd = std::max<int>(nd, static_cast<int>(A(i, j).derivatives().size()));
+    }
+  for (int j = 0; j < k; ++j) {
+    y0(j) = y(j).value();
+    nd = std::max<int>(nd, static_cast<int>(y(j).derivatives().size()));
+  }
+  const LsqVecC<double> z0 = gram_inverse_apply(qr, y0);
+  LsqVecC<O> z(k);
+  for (int j = 0; j < k; ++j) {
+    z(j).value() = z0(j);
+    z(j).derivatives().setZero(nd);
+  }
+  for (int d = 0; d < nd; ++d) {
+    LsqMat<double> Ad(m, k);
+    LsqVecC<double> yd(k);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < k; ++j) Ad(i, j) = A(i, j).derivatives().size() ? A(i, j).derivatives()(d) : 0.0;
+    for (int j = 0; j < k; ++j) yd(j) = y(j).derivatives().size() ? y(j).derivatives()(d) : 0.0;
+    const LsqVecC<double> rhs = yd - Ad.transpose() * LsqVecR<double>(A0 * z0) - A0.transpose() * LsqVecR<double>(Ad * z0);
+    const LsqVecC<double> dz = gram_inverse_apply(qr, rhs);
+    for (int j = 0; j < k; ++j) z(j).derivatives()(d) = dz(j);
+  }
+  return z;
+}
+
+/// x = A† b on a nested AutoDiffScalar (inner derivative over an outer AutoDiffScalar O
+/// over double), exact to second order: the first-order formula above evaluated in O,
+///   dx = A†(db − dA x) + (AᵀA)⁻¹ dAᵀ (b − A x),
+/// with each A† and (AᵀA)⁻¹ applied by their exact O-level overloads. This is what the
+/// gain sensitivities need: q̈_r is a derivative of the law, and d/dk of it a second one.
+template <class D>
+  requires(!std::is_same_v<typename D::Scalar, double>)
+LsqVecC<Eigen::AutoDiffScalar<D>> lsq_solve(const LsqMat<Eigen::AutoDiffScalar<D>>& A,
+                                            const LsqVecR<Eigen::AutoDiffScalar<D>>& b, LsqInfo* info = nullptr,
+                                            LsqQR* = nullptr) {
+  using AD = Eigen::AutoDiffScalar<D>;
+  using O = typename D::Scalar;
+  const int m = static_cast<int>(A.rows()), k = static_cast<int>(A.cols());
+  LsqMat<O> A0(m, k);
+  LsqVecR<O> b0(m);
+  LsqMat<double> Av(m, k);
+  int nd = 0;
+  for (int i = 0; i < m; ++i) {
+    b0(i) = b(i).value();
+    nd = std::max<int>(nd, static_cast<int>(b(i).derivatives().size()));
+    for (int j = 0; j < k; ++j) {
+      A0(i, j) = A(i, j).value();
+      Av(i, j) = A0(i, j).value();
+      nd = std::max<int>(nd, static_cast<int>(A(i, j).derivatives().size()));
+    }
+  }
+  LsqQR qr;
+  lsq_factor(qr, Av, info);
+  const LsqVecC<O> x0 = lsq_solve(A0, b0, nullptr, &qr);
+  const LsqVecR<O> r0 = b0 - A0 * x0;
+  LsqVecC<AD> x(k);
+  for (int j = 0; j < k; ++j) {
+    x(j).value() = x0(j);
+    if constexpr (D::SizeAtCompileTime == Eigen::Dynamic)
+      x(j).derivatives().setZero(nd);
+    else
+      x(j).derivatives().setZero();
+  }
+  for (int d = 0; d < nd; ++d) {
+    LsqMat<O> Ad(m, k);
+    LsqVecR<O> bd(m);
+    for (int i = 0; i < m; ++i) {
+      bd(i) = b(i).derivatives().size() ? O(b(i).derivatives()(d)) : O(0.0);
+      for (int j = 0; j < k; ++j) Ad(i, j) = A(i, j).derivatives().size() ? O(A(i, j).derivatives()(d)) : O(0.0);
+    }
+    const LsqVecC<O> dx = lsq_solve(A0, LsqVecR<O>(bd - Ad * x0), nullptr, &qr) +
+                          gram_inverse_apply<O>(qr, A0, LsqVecC<O>(Ad.transpose() * r0));
     for (int j = 0; j < k; ++j) x(j).derivatives()(d) = dx(j);
   }
   return x;

@@ -80,16 +80,6 @@ std::vector<MatNd> mass_matrix_derivatives(const Chain& chain, const VecNd& q) {
   return std::vector<MatNd>(d.dM, d.dM + chain.dof());
 }
 
-MatNd christoffel(const MatNd* dM, int n, const VecNd& qd) {
-  MatNd C = MatNd::Zero(n, n);
-  for (int k = 0; k < n; ++k) {
-    if (qd(k) == 0.0) continue;
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) C(i, j) += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * qd(k);
-  }
-  return C;
-}
-
 Chain planar_arm(const std::vector<double>& lengths, const std::vector<double>& masses) {
   Chain c;
   for (size_t i = 0; i < lengths.size(); ++i) {

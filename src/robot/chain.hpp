@@ -9,6 +9,9 @@
 // J̇_φ; the mass matrix is templated too, and ∂M/∂q comes from forward-mode AD of it.
 #pragma once
 
+#include <Eigen/Core>
+#include <type_traits>
+#include <unsupported/Eigen/AutoDiff>
 #include <vector>
 
 #include "lie/se3.hpp"
@@ -138,11 +141,12 @@ template <class S> MatN<S> mass_matrix(const Chain& chain, const VecN<S>& q, Vec
 std::vector<MatNd> mass_matrix_derivatives(const Chain& chain, const VecNd& q);
 
 /// Mass matrix, gravity and ∂M/∂q in one pass (what the right-hand side needs).
-struct Dynamics {
-  MatNd M;
-  VecNd g;
-  MatNd dM[kMaxDof];  ///< dM[k] = ∂M/∂q_k
+template <class S> struct DynamicsT {
+  MatN<S> M;
+  VecN<S> g;
+  MatN<S> dM[kMaxDof];  ///< dM[k] = ∂M/∂q_k
 };
+using Dynamics = DynamicsT<double>;
 /// Closed-form derivation: joint k turns every distal point x by z_k × (x − o_k), every
 /// distal direction u by z_k × u and every distal inertia I by [hat(z_k), I]; this is
 /// differentiated through M = Σ m Jcᵀ Jc + Jωᵀ I Jω column by column (exact, no AD).
@@ -150,9 +154,43 @@ void dynamics(const Chain& chain, const VecNd& q, Dynamics& out);
 /// The same quantities by forward-mode AD of mass_matrix<> (an independent route, for tests).
 void dynamics_ad(const Chain& chain, const VecNd& q, Dynamics& out);
 
+/// M, g and ∂M/∂q on any scalar S (e.g. an AutoDiffScalar carrying gain sensitivities):
+/// ∂M/∂q_k by one forward-mode pass of mass_matrix<> per joint, nested over S. The double
+/// right-hand side uses dynamics() instead (closed form, cheaper); this is the route of the
+/// sensitivity right-hand side, where S carries derivatives of its own.
+template <class S> void dynamics_generic(const Chain& chain, const VecN<S>& q, DynamicsT<S>& out) {
+  using Inner = Eigen::AutoDiffScalar<Eigen::Matrix<S, 1, 1>>;
+  const int n = chain.dof();
+  out.M.resize(n, n);
+  out.g.resize(n);
+  for (int k = 0; k < n; ++k) {
+    VecN<Inner> qa(n);
+    for (int i = 0; i < n; ++i) qa(i) = Inner(q(i), Eigen::Matrix<S, 1, 1>(S(i == k ? 1.0 : 0.0)));
+    VecN<Inner> ga;
+    const MatN<Inner> Ma = mass_matrix<Inner>(chain, qa, k == 0 ? &ga : nullptr);
+    out.dM[k].resize(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        if (k == 0) out.M(i, j) = Ma(i, j).value();
+        out.dM[k](i, j) = Ma(i, j).derivatives()(0);
+      }
+    if (k == 0)
+      for (int i = 0; i < n; ++i) out.g(i) = ga(i).value();
+  }
+}
+
 /// Christoffel matrix C(q, q̇)_ij = Σ_k Γ_ijk q̇_k, Γ_ijk = ½(∂_k M_ij + ∂_j M_ik − ∂_i M_jk),
 /// so that Ṁ − 2C is skew (§3). dM from dynamics() or mass_matrix_derivatives().
-MatNd christoffel(const MatNd* dM, int n, const VecNd& qd);
+template <class S> MatN<S> christoffel(const MatN<S>* dM, int n, const std::type_identity_t<VecN<S>>& qd) {
+  MatN<S> C = MatN<S>::Zero(n, n);
+  for (int k = 0; k < n; ++k) {
+    if constexpr (std::is_same_v<S, double>)
+      if (qd(k) == 0.0) continue;  // a zero rate carries no derivative only in double
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) C(i, j) += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * qd(k);
+  }
+  return C;
+}
 
 /// The paper's default arm: n planar links along x of the given lengths and masses, joint
 /// axes along world z, uniform thin rods (COM mid-link, I = m l²/12 about y and z).

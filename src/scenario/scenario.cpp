@@ -535,7 +535,7 @@ Model Loader::build(const YAML::Node& root) {
   Model model;
   model.source = src_;
   const Section top = section(root, "", {"name", "description", "robot", "camera", "target", "contact", "controller",
-                                         "initial", "simulation", "excitation", "certificate", "derived"});
+                                         "initial", "simulation", "excitation", "certificate", "tuning", "derived"});
   // `derived` is output only (the echo writes it); its content is ignored on input.
 
   // ---- name ---------------------------------------------------------------------------
@@ -773,6 +773,84 @@ Model Loader::build(const YAML::Node& root) {
   cert.integral_tol = scalar(ces, "integral_tol", 1e-6, Rule::positive);
   cert.convergence_tol = scalar(ces, "convergence_tol", 1e-6, Rule::positive);
 
+  // ---- tuning (MODEL.md §10; optional, echoed only when present) -----------------------
+  TuningSpec& tun = model.tuning;
+  json jtun;
+  tun.present = top.has("tuning");
+  if (tun.present) {
+    const Section us = child(top, "tuning", {"free", "lower", "upper", "t_end", "w_c", "w_e", "w_lambda", "w_tau",
+                                             "tau_max", "overshoot", "aggregate_p", "aggregate_window",
+                                             "initial_conditions", "max_iterations", "tol", "rtol", "atol",
+                                             "threads"});
+    if (const auto nf = us.get("free")) {
+      const std::vector<std::string> groups{"K_s", "k_F", "alpha", "K_c", "K_e"};
+      if (!nf->IsSequence() || nf->size() < 1 || nf->size() > groups.size())
+        fail(us.at("free"), "must be a list of 1 to 5 gain names (K_s, k_F, alpha, K_c, K_e), got " + show(*nf));
+      tun.free.clear();
+      for (std::size_t i = 0; i < nf->size(); ++i) {
+        const YAML::Node g = (*nf)[i];
+        if (!g.IsScalar() || std::find(groups.begin(), groups.end(), g.Scalar()) == groups.end())
+          fail(idx(us.at("free"), i), "must be one of K_s, k_F, alpha, K_c, K_e, got " + show(g));
+        if (std::find(tun.free.begin(), tun.free.end(), g.Scalar()) != tun.free.end())
+          fail(idx(us.at("free"), i), "duplicate gain name, got " + g.Scalar());
+        tun.free.push_back(g.Scalar());
+      }
+    }
+    tun.lower = scalar(us, "lower", 0.5, Rule::positive);
+    tun.upper = scalar(us, "upper", 500.0, Rule::positive);
+    if (!(tun.upper > tun.lower))
+      fail(us.at("upper"), "must be > tuning.lower (" + shortest(tun.lower) + "), got " + shortest(tun.upper));
+    tun.t_end = scalar(us, "t_end", 1.0, Rule::positive);
+    if (const auto nw = us.get("w_c")) {
+      const auto v = numbers(*nw, us.at("w_c"), 6, 6, "a list of 6 numbers", Rule::nonneg);
+      for (int i = 0; i < 6; ++i) tun.w_c(i) = v[i];
+    }
+    tun.w_e = scalar(us, "w_e", 1.0, Rule::nonneg);
+    tun.w_lambda = scalar(us, "w_lambda", 1e-3, Rule::nonneg);
+    tun.w_tau = scalar(us, "w_tau", 1e-4, Rule::nonneg);
+    tun.tau_max = scalar(us, "tau_max", 400.0, Rule::nonneg);
+    tun.overshoot = scalar(us, "overshoot", -1.0, Rule::any);
+    tun.aggregate_p = static_cast<int>(integer(us, "aggregate_p", 8, 1));
+    tun.aggregate_window = scalar(us, "aggregate_window", 1e-4, Rule::positive);
+    json jics = json::array();
+    if (const auto nl = us.get("initial_conditions")) {
+      if (!nl->IsSequence()) fail(us.at("initial_conditions"), "must be a list of {p_ee, xi_theta_ee | quat_ee}, got " + show(*nl));
+      for (std::size_t i = 0; i < nl->size(); ++i) {
+        const Section ic = section((*nl)[i], idx(us.at("initial_conditions"), i), {"p_ee", "xi_theta_ee", "quat_ee"});
+        const Vec3d p = vec3(ic, "p_ee", Vec3d(0.53, -0.95, 0));
+        const Rotation r = rotation(ic, "xi_theta_ee", "quat_ee", Vec3d(0, 0, std::numbers::pi / 4));
+        tun.extra_g_ee.push_back(pose_from(p, r));
+        json j;
+        j["p_ee"] = jvec(p);
+        r.echo(j, "xi_theta_ee", "quat_ee");
+        jics.push_back(j);
+      }
+    }
+    tun.max_iterations = static_cast<int>(integer(us, "max_iterations", 30, 0));
+    tun.tol = scalar(us, "tol", 1e-6, Rule::positive);
+    tun.rtol = scalar(us, "rtol", 1e-8, Rule::rtol);
+    tun.atol = scalar(us, "atol", 1e-10, Rule::positive);
+    tun.threads = static_cast<int>(integer(us, "threads", 0, 0));
+    jtun = {{"free", tun.free},
+            {"lower", tun.lower},
+            {"upper", tun.upper},
+            {"t_end", tun.t_end},
+            {"w_c", jvec(tun.w_c)},
+            {"w_e", tun.w_e},
+            {"w_lambda", tun.w_lambda},
+            {"w_tau", tun.w_tau},
+            {"tau_max", tun.tau_max},
+            {"overshoot", tun.overshoot},
+            {"aggregate_p", tun.aggregate_p},
+            {"aggregate_window", tun.aggregate_window},
+            {"initial_conditions", jics},
+            {"max_iterations", tun.max_iterations},
+            {"tol", tun.tol},
+            {"rtol", tun.rtol},
+            {"atol", tun.atol},
+            {"threads", tun.threads}};
+  }
+
   // ---- initial ------------------------------------------------------------------------
   const bool model_a = sim.loop == LoopKind::A;
   const Section is = child(top, "initial", {"q", model_a ? "s" : "qd", "F_e", "p_ee", "xi_theta_ee", "quat_ee"},
@@ -916,6 +994,7 @@ Model Loader::build(const YAML::Node& root) {
                       {"identity_tol_loose", cert.identity_tol_loose}, {"floor", cert.floor},
                       {"integral_tol", cert.integral_tol},       {"convergence_tol", cert.convergence_tol}};
 
+  if (tun.present) e["tuning"] = jtun;
   e["derived"] = {{"n_dof", n},
                   {"q_goal", jvec(q_goal)},
                   {"phi_goal", cg_goal.phi},
@@ -928,6 +1007,51 @@ Model Loader::build(const YAML::Node& root) {
 }
 
 }  // namespace
+
+namespace {
+void emit_json(YAML::Emitter& out, const json& j, bool flow) {
+  switch (j.type()) {
+    case json::value_t::object:
+      out << YAML::BeginMap;
+      for (const auto& [k, v] : j.items()) {
+        out << YAML::Key << k << YAML::Value;
+        emit_json(out, v, flow);
+      }
+      out << YAML::EndMap;
+      break;
+    case json::value_t::array: {
+      bool scalars = true;
+      for (const auto& v : j) scalars = scalars && !v.is_structured();
+      if (scalars) out << YAML::Flow;
+      out << YAML::BeginSeq;
+      for (const auto& v : j) emit_json(out, v, flow || scalars);
+      out << YAML::EndSeq;
+      break;
+    }
+    case json::value_t::boolean:
+      out << (j.get<bool>() ? "true" : "false");
+      break;
+    case json::value_t::number_float:
+      out << shortest(j.get<double>());
+      break;
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+      out << j.dump();
+      break;
+    case json::value_t::string:
+      out << YAML::DoubleQuoted << j.get<std::string>();
+      break;
+    default:
+      out << YAML::Null;
+  }
+}
+}  // namespace
+
+std::string scenario_yaml(const nlohmann::json& echo) {
+  YAML::Emitter out;
+  emit_json(out, echo, false);
+  return std::string(out.c_str()) + "\n";
+}
 
 Model load_scenario_string(const std::string& yaml, const std::string& source_name) {
   std::vector<YAML::Node> docs;

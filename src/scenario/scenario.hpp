@@ -35,4 +35,8 @@ Model load_scenario(const std::string& path);
 /// Model::source and as the default name (its stem). Throws ScenarioError.
 Model load_scenario_string(const std::string& yaml, const std::string& source_name);
 
+/// A scenario echo (Model::echo, possibly edited, e.g. with tuned gains) as YAML text that
+/// load_scenario_string reads back to the same echo (numbers in shortest round-trip form).
+std::string scenario_yaml(const nlohmann::json& echo);
+
 }  // namespace vff

@@ -33,7 +33,9 @@ struct Integrator::Impl {
   N_Vector y = nullptr, yQ = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
-  int n = -1, nroots = -1, nquad = -1;
+  int n = -1, nroots = -1, nquad = -1, nsens = 0;
+  N_Vector* yS = nullptr;  ///< nsens sensitivity vectors (only when a run asks for them)
+  long sens_calls = 0;
   bool adams = false;
   int creations = 0;
   std::vector<double> scales;
@@ -57,7 +59,8 @@ struct Integrator::Impl {
     if (A) SUNMatDestroy(A);
     if (y) N_VDestroy(y);
     if (yQ) N_VDestroy(yQ);
-    mem = nullptr; LS = nullptr; A = nullptr; y = nullptr; yQ = nullptr;
+    if (yS) N_VDestroyVectorArray(yS, nsens);
+    mem = nullptr; LS = nullptr; A = nullptr; y = nullptr; yQ = nullptr; yS = nullptr; nsens = 0;
   }
 
   static int f(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
@@ -67,6 +70,18 @@ struct Integrator::Impl {
   static int fQ(sunrealtype t, N_Vector y, N_Vector qdot, void* ud) {
     auto* self = static_cast<Impl*>(ud);
     return self->sys->quadrature_rhs(t, N_VGetArrayPointer(y), self->mode, N_VGetArrayPointer(qdot)) ? 0 : -1;
+  }
+  static int fS(int Ns, sunrealtype t, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot, void* ud, N_Vector,
+                N_Vector) {
+    auto* self = static_cast<Impl*>(ud);
+    std::vector<const double*> S(Ns);
+    std::vector<double*> Sd(Ns);
+    for (int k = 0; k < Ns; ++k) {
+      S[k] = N_VGetArrayPointer(yS[k]);
+      Sd[k] = N_VGetArrayPointer(ySdot[k]);
+    }
+    ++self->sens_calls;
+    return self->sys->sens_rhs(t, N_VGetArrayPointer(y), self->mode, S.data(), Sd.data()) ? 0 : 1;
   }
   static int g(sunrealtype t, N_Vector y, sunrealtype* gout, void* ud) {
     auto* self = static_cast<Impl*>(ud);
@@ -108,10 +123,13 @@ struct Integrator::Impl {
   }
 
   /// (Re)initialise for this system and start point: create only when sizes or method change.
-  void start(HybridSystem& s, const IntegratorOptions& o, double t0, const double* x0) {
+  /// S0: ns × nx sensitivities at t0 (ns = 0: none; the CVODES memory of a run without
+  /// sensitivities never sees a sensitivity call).
+  void start(HybridSystem& s, const IntegratorOptions& o, double t0, const double* x0, int ns = 0,
+             const double* S0 = nullptr) {
     sys = &s;
     const int nx = s.size(), nr = s.num_roots(), nq = s.num_quadratures();
-    if (!mem || nx != n || nr != nroots || nq != nquad || o.adams != adams) {
+    if (!mem || nx != n || nr != nroots || nq != nquad || o.adams != adams || ns != nsens) {
       release();
       n = nx; nroots = nr; nquad = nq; adams = o.adams;
       y = N_VNew_Serial(n, ctx);
@@ -136,6 +154,12 @@ struct Integrator::Impl {
         N_VConst(0.0, yQ);
         check(CVodeQuadInit(mem, fQ, yQ), "CVodeQuadInit");
       }
+      if (ns > 0) {
+        nsens = ns;
+        yS = N_VCloneVectorArray(ns, y);
+        for (int k = 0; k < ns; ++k) std::copy(S0 + k * n, S0 + (k + 1) * n, N_VGetArrayPointer(yS[k]));
+        check(CVodeSensInit(mem, ns, CV_STAGGERED, fS, yS), "CVodeSensInit");
+      }
       ++creations;
     } else {
       std::copy(x0, x0 + n, N_VGetArrayPointer(y));
@@ -144,6 +168,30 @@ struct Integrator::Impl {
         N_VConst(0.0, yQ);
         check(CVodeQuadReInit(mem, yQ), "CVodeQuadReInit");
       }
+      if (ns > 0) {
+        for (int k = 0; k < ns; ++k) std::copy(S0 + k * n, S0 + (k + 1) * n, N_VGetArrayPointer(yS[k]));
+        check(CVodeSensReInit(mem, CV_STAGGERED, yS), "CVodeSensReInit");
+      }
+    }
+    if (ns > 0) {
+      std::vector<double> pbar(ns, 1.0);
+      for (int k = 0; k < ns && k < static_cast<int>(o.sens_scale.size()); ++k)
+        pbar[k] = std::max(std::abs(o.sens_scale[k]), 1e-300);
+      check(CVodeSetSensParams(mem, nullptr, pbar.data(), nullptr), "CVodeSetSensParams");
+      if (o.sens_error_components < 0 || o.sens_error_components >= n) {
+        check(CVodeSensEEtolerances(mem), "CVodeSensEEtolerances");
+      } else {
+        // As CVodeSensEEtolerances (atol / |p̄_k|), with the excluded components' weights ~0.
+        N_Vector* abs_tol = N_VCloneVectorArray(ns, y);
+        for (int k = 0; k < ns; ++k) {
+          double* a = N_VGetArrayPointer(abs_tol[k]);
+          for (int j = 0; j < n; ++j) a[j] = j < o.sens_error_components ? o.atol / pbar[k] : 1e300;
+        }
+        const int flag = CVodeSensSVtolerances(mem, o.rtol, abs_tol);
+        N_VDestroyVectorArray(abs_tol, ns);
+        check(flag, "CVodeSensSVtolerances");
+      }
+      check(CVodeSetSensErrCon(mem, SUNTRUE), "CVodeSetSensErrCon");
     }
     scales.assign(n, 1.0);
     own_jacobian = s.state_scales(scales.data());
@@ -172,6 +220,40 @@ struct Integrator::Impl {
   }
 };
 
+namespace {
+/// The saltation jump at an event (DEPENDENCIES.md pitfall 6): for a reset R at a root of
+/// g, s⁺ = R_x s⁻ + R_p + (R_x f⁻ − f⁺) dτ/dp with dτ/dp = −(g_x s⁻ + g_p)/(g_x f⁻).
+/// S: Ns × nx, in/out. Without `o.saltation` only the reset's own derivative is applied
+/// (the wrong answer the tests show).
+void apply_saltation(HybridSystem& sys, const IntegratorOptions& o, double t, const std::vector<double>& x_minus,
+                     int mode_minus, const int* found, const std::vector<double>& f_minus, const double* x_plus,
+                     int mode_plus, std::vector<double>& S, RunResult& res) {
+  const int nx = sys.size(), ns = static_cast<int>(S.size()) / nx;
+  std::vector<double> Rd(static_cast<size_t>(ns + 1) * nx), gd(ns + 1);
+  std::vector<const double*> Sp(ns);
+  std::vector<double*> Rp(ns + 1);
+  for (int k = 0; k < ns; ++k) Sp[k] = S.data() + k * nx;
+  for (int k = 0; k <= ns; ++k) Rp[k] = Rd.data() + k * nx;
+  if (!sys.event_derivatives(t, x_minus.data(), mode_minus, mode_plus, found, Sp.data(), f_minus.data(), Rp.data(),
+                             gd.data()))
+    return;
+  std::vector<double> f_plus(nx);
+  std::vector<double> xp(x_plus, x_plus + nx);
+  if (!sys.rhs(t, xp.data(), mode_plus, f_plus.data()))
+    throw std::runtime_error("Integrator::run: right-hand side failed just after an event");
+  const double gf = gd[ns];
+  std::vector<double> dtau(ns, 0.0);
+  for (int k = 0; k < ns; ++k) {
+    dtau[k] = -gd[k] / gf;
+    for (int i = 0; i < nx; ++i) {
+      const double jump = o.saltation ? (Rd[ns * nx + i] - f_plus[i]) * dtau[k] : 0.0;
+      S[k * nx + i] = Rd[k * nx + i] + jump;
+    }
+  }
+  res.event_dtau.push_back(dtau);
+}
+}  // namespace
+
 Integrator::Integrator() : impl_(std::make_unique<Impl>()) {}
 Integrator::~Integrator() = default;
 int Integrator::creations() const { return impl_->creations; }
@@ -196,7 +278,15 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
   };
   m.mode = mode0;
   m.last_error.clear();
-  m.start(sys, o, o.t0, x.data());
+  const int ns = o.sensitivities ? sys.num_sensitivities() : 0;
+  if (o.sensitivities && ns <= 0) throw std::invalid_argument("Integrator::run: the system carries no sensitivities");
+  std::vector<double> S(static_cast<size_t>(ns) * nx, 0.0);
+  if (ns > 0 && !o.sens0.empty()) {
+    if (o.sens0.size() != S.size()) throw std::invalid_argument("Integrator::run: sens0 must hold Ns × size() values");
+    S = o.sens0;
+  }
+  m.sens_calls = 0;
+  m.start(sys, o, o.t0, x.data(), ns, S.data());
   record(o.t0, x.data(), mode0);
 
   // One step at a time; the output grid is filled by CVODES's interpolant (CVodeGetDky), so
@@ -283,6 +373,18 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
       const size_t before = res.events.size();
       int mode = m.mode;
       const std::vector<double> y_before(y, y + nx);
+      const int mode_minus = m.mode;
+      std::vector<double> x_minus, f_minus;
+      if (ns > 0) {
+        x_minus.assign(y, y + nx);
+        f_minus.resize(nx);
+        sunrealtype ts;
+        CVodeGetSens(m.mem, &ts, m.yS);
+        for (int kk = 0; kk < ns; ++kk)
+          std::copy(N_VGetArrayPointer(m.yS[kk]), N_VGetArrayPointer(m.yS[kk]) + nx, S.begin() + kk * nx);
+        if (!sys.rhs(t, x_minus.data(), mode_minus, f_minus.data()))
+          throw std::runtime_error("Integrator::run: right-hand side failed at an event it had just passed");
+      }
       bool terminal = sys.on_roots(t, y, mode, found.data(), res.events);
       n_events += static_cast<int>(res.events.size() - before);
       if (!terminal && n_events > o.max_events) {
@@ -299,6 +401,7 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
       m.mode = mode;
       sys.project(y);
       record(t, y, m.mode);
+      if (ns > 0 && !terminal) apply_saltation(sys, o, t, x_minus, mode_minus, found.data(), f_minus, y, mode, S, res);
       if (terminal) {
         res.outcome = RunOutcome::failed;
         for (const auto& ev : res.events)
@@ -309,7 +412,7 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
       ++res.stats.restarts;
       for (int i = 0; i < nq; ++i) q_offset[i] += qv[i];
       std::fill(qv.begin(), qv.end(), 0.0);
-      m.start(sys, o, t, y);
+      m.start(sys, o, t, y, ns, S.data());
       continue;
     }
     done = flag == CV_TSTOP_RETURN || t >= o.t_end;
@@ -322,6 +425,15 @@ RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, i
   const double* y = N_VGetArrayPointer(m.y);
   res.x_final.assign(y, y + nx);
   res.mode_final = m.mode;
+  if (ns > 0) {
+    sunrealtype ts;
+    if (CVodeGetSens(m.mem, &ts, m.yS) >= 0) {
+      res.sens_final.resize(static_cast<size_t>(ns) * nx);
+      for (int kk = 0; kk < ns; ++kk)
+        std::copy(N_VGetArrayPointer(m.yS[kk]), N_VGetArrayPointer(m.yS[kk]) + nx, res.sens_final.begin() + kk * nx);
+    }
+    res.sens_rhs_evals = m.sens_calls;
+  }
   res.stats.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;
 }

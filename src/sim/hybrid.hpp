@@ -44,6 +44,20 @@ class HybridSystem {
   virtual bool state_scales(double*) const { return false; }
   /// Projection onto the state manifold (e.g. unit quaternions) before every (re)start.
   virtual void project(double*) {}
+  // Forward sensitivities (optional; MODEL.md §10, DEPENDENCIES.md pitfall 6). Ns
+  // parameters p_k of the system's own choosing; s_k = ∂x/∂p_k.
+  virtual int num_sensitivities() const { return 0; }
+  /// ṡ_k = f_x s_k + ∂f/∂p_k for every k (S[k], Sdot[k]: size() each), exact.
+  virtual bool sens_rhs(double, const double*, int, const double* const*, double* const*) { return false; }
+  /// At a root that on_roots() handled (x_minus, mode_minus before it; mode_plus after):
+  /// for k < Ns, Rd[k] = R_x s_k + R_p,k and gd[k] = g_x s_k + g_p,k, and for k = Ns,
+  /// Rd[Ns] = R_x f⁻ and gd[Ns] = g_x f⁻, where R is the state reset (the identity if the
+  /// root only switches the mode) and g the root function that caused it. Returns false if
+  /// the root changed neither the state nor the mode (sensitivities pass unchanged).
+  virtual bool event_derivatives(double, const double*, int, int, const int*, const double* const*, const double*,
+                                 double* const*, double*) {
+    return false;
+  }
   /// Label and detail of the last failed rhs() evaluation.
   virtual std::string failure_kind() const { return "rhs_failure"; }
   virtual std::string failure_detail() const { return ""; }
@@ -60,6 +74,16 @@ struct IntegratorOptions {
   long max_steps = 2000000;
   int max_events = 100;      ///< more events than this is a "zeno" failure
   bool record = true;        ///< store the output grid (false: only the final state)
+  /// Carry the system's forward sensitivities (CVODES staggered corrector, error control on
+  /// them, saltation jump at every event). s(t0) = 0 unless sens0 (Ns × size()) is given.
+  bool sensitivities = false;
+  std::vector<double> sens0;
+  std::vector<double> sens_scale;  ///< |p_k| for the sensitivity tolerances (default 1)
+  bool saltation = true;           ///< false only to show that the jump is needed (tests)
+  /// Only the first this many components of each sensitivity enter the error test (−1:
+  /// all). Integrals appended to a state (costs) need not: nothing feeds back from them,
+  /// so their sensitivities are as accurate as the steps the others ask for make them.
+  int sens_error_components = -1;
 };
 
 /// Integrator counters summed over all segments of a run (CVODES resets them on ReInit).
@@ -94,6 +118,9 @@ struct RunResult {
   std::vector<double> x_final;
   int mode_final = 0;
   IntegratorStats stats;
+  std::vector<double> sens_final;               ///< Ns × size(), row k = ∂x(t_final)/∂p_k
+  std::vector<std::vector<double>> event_dtau;  ///< per event with a jump: dτ/dp_k (Ns)
+  long sens_rhs_evals = 0;                      ///< sensitivity right-hand-side calls
 };
 
 /// Owns one CVODES instance; not thread-safe (use one per thread).

@@ -66,6 +66,7 @@ std::string error_of(const std::string& yaml) {
 json physics_of(json e) {
   e.erase("name");
   e.erase("description");
+  e.erase("tuning");  // what `vff tune` optimises, not the physics (absent unless given)
   return e;
 }
 

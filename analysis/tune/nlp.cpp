@@ -1,0 +1,229 @@
+// The Ipopt TNLP over the gains (MODEL.md §10) and the `tune` driver.
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "tune/tune.hpp"
+
+namespace vff {
+
+namespace {
+using Ipopt::Index;
+using Ipopt::Number;
+constexpr Number kInf = 1e19;  ///< Ipopt's "no bound" (nlp_upper_bound_inf)
+
+/// Evaluations are cached per point: Ipopt asks for f and g (and their derivatives) at the
+/// same x in separate calls.
+class GainNlp : public Ipopt::TNLP {
+ public:
+  GainNlp(const GainProblem& p, OptimiseResult& r) : p_(p), r_(r) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
+    n = p_.num_free();
+    m = p_.num_constraints();
+    nnz_jac = n * m;
+    nnz_h = 0;  // limited-memory Hessian
+    style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
+    std::vector<double> lo, hi;
+    p_.bounds(lo, hi);
+    for (Index i = 0; i < n; ++i) {
+      xl[i] = lo[i];
+      xu[i] = hi[i];
+    }
+    for (Index i = 0; i < m; ++i) {
+      gl[i] = -kInf;
+      gu[i] = 0.0;
+    }
+    return true;
+  }
+  bool get_starting_point(Index n, bool, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+    const std::vector<double> k0 = p_.initial_free();
+    std::vector<double> lo, hi;
+    p_.bounds(lo, hi);
+    for (Index i = 0; i < n; ++i) x[i] = std::clamp(k0[i], lo[i], hi[i]);
+    return true;
+  }
+  bool eval_f(Index n, const Number* x, bool, Number& f) override {
+    const TuneEval* e = at(n, x, false);
+    if (!e) return false;
+    f = e->objective;
+    return true;
+  }
+  bool eval_grad_f(Index n, const Number* x, bool, Number* g) override {
+    const TuneEval* e = at(n, x, true);
+    if (!e) return false;
+    std::copy(e->grad.begin(), e->grad.end(), g);
+    return true;
+  }
+  bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
+    const TuneEval* e = at(n, x, false);
+    if (!e) return false;
+    std::copy(e->constraints.begin(), e->constraints.begin() + m, g);
+    return true;
+  }
+  bool eval_jac_g(Index n, const Number* x, bool, Index m, Index, Index* iRow, Index* jCol, Number* v) override {
+    if (!v) {
+      for (Index i = 0; i < m; ++i)
+        for (Index j = 0; j < n; ++j) {
+          iRow[i * n + j] = i;
+          jCol[i * n + j] = j;
+        }
+      return true;
+    }
+    const TuneEval* e = at(n, x, true);
+    if (!e) return false;
+    std::copy(e->jac.begin(), e->jac.end(), v);
+    return true;
+  }
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    TuneIteration it;
+    it.iter = iter;
+    it.objective = obj;
+    it.inf_pr = inf_pr;
+    it.gains = last_value_x_;  // the accepted trial point is the last one whose value was asked for
+    r_.history.push_back(it);
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
+                         const Number*, const Number*, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    r_.k.assign(x, x + n);
+  }
+
+ private:
+  /// The evaluation at x (with gradients if asked), from the cache or computed; null if
+  /// the point cannot be evaluated (Ipopt then cuts the step).
+  const TuneEval* at(Index n, const Number* x, bool gradients) {
+    const std::vector<double> k(x, x + n);
+    if (!gradients) last_value_x_ = k;
+    if (have_grad_ && k == grad_x_) return grad_eval_.ok ? &grad_eval_ : nullptr;
+    if (!gradients && have_value_ && k == value_x_) return value_eval_.ok ? &value_eval_ : nullptr;
+    TuneEval e = p_.evaluate(k, gradients);
+    if (gradients) ++r_.gradient_evaluations;
+    ++r_.evaluations;
+    if (!e.ok) ++r_.failed_evaluations;
+    if (gradients) {
+      grad_eval_ = std::move(e);
+      grad_x_ = k;
+      have_grad_ = true;
+      return grad_eval_.ok ? &grad_eval_ : nullptr;
+    }
+    value_eval_ = std::move(e);
+    value_x_ = k;
+    have_value_ = true;
+    return value_eval_.ok ? &value_eval_ : nullptr;
+  }
+
+  const GainProblem& p_;
+  OptimiseResult& r_;
+  TuneEval value_eval_, grad_eval_;
+  std::vector<double> value_x_, grad_x_, last_value_x_;
+  bool have_value_ = false, have_grad_ = false;
+};
+}  // namespace
+
+std::string TuneOptions::validate() const {
+  if (max_iterations < 0) return "max_iterations must be >= 0";
+  if (!(tol > 0)) return "tol must be > 0";
+  if (!(fd_step > 0 && fd_step < 0.1)) return "fd_step must be in (0, 0.1)";
+  return "";
+}
+
+OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt) {
+  OptimiseResult r;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  // DEPENDENCIES.md pitfalls 2 and 3: no ipopt.opt from the working directory, and an
+  // option Ipopt does not know is a soft failure, so every call is checked.
+  struct Opt {
+    const char* name;
+    int kind;  // 0 string, 1 integer, 2 number
+    std::string s;
+    double v;
+  };
+  const std::vector<Opt> opts = {
+      {"option_file_name", 0, "", 0},
+      {"hessian_approximation", 0, "limited-memory", 0},
+      {"sb", 0, "yes", 0},
+      {"print_level", 1, "", double(opt.print_level)},
+      {"max_iter", 1, "", double(opt.max_iterations)},
+      {"tol", 2, "", opt.tol},
+  };
+  for (const Opt& o : opts) {
+    bool ok = false;
+    if (o.kind == 0) ok = app->Options()->SetStringValue(o.name, o.s);
+    if (o.kind == 1) ok = app->Options()->SetIntegerValue(o.name, static_cast<Index>(o.v));
+    if (o.kind == 2) ok = app->Options()->SetNumericValue(o.name, o.v);
+    if (!ok) {
+      r.status = static_cast<int>(Ipopt::Invalid_Option);
+      r.message = std::string("Ipopt rejected the option ") + o.name;
+      return r;
+    }
+  }
+  const Ipopt::ApplicationReturnStatus init = app->Initialize();
+  if (init != Ipopt::Solve_Succeeded) {
+    r.status = static_cast<int>(init);
+    r.message = "Ipopt failed to initialise";
+    return r;
+  }
+  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new GainNlp(p, r);
+  r.status = static_cast<int>(app->OptimizeTNLP(nlp));
+  if (Ipopt::IsValid(app->Statistics())) r.iterations = app->Statistics()->IterationCount();
+  if (r.k.empty()) r.k = p.initial_free();
+  return r;
+}
+
+std::string ipopt_status_name(int s) {
+  switch (s) {
+    case 0: return "Solve_Succeeded";
+    case 1: return "Solved_To_Acceptable_Level";
+    case 2: return "Infeasible_Problem_Detected";
+    case 3: return "Search_Direction_Becomes_Too_Small";
+    case 4: return "Diverging_Iterates";
+    case 5: return "User_Requested_Stop";
+    case 6: return "Feasible_Point_Found";
+    case -1: return "Maximum_Iterations_Exceeded";
+    case -2: return "Restoration_Failed";
+    case -3: return "Error_In_Step_Computation";
+    case -4: return "Maximum_CpuTime_Exceeded";
+    case -10: return "Not_Enough_Degrees_Of_Freedom";
+    case -11: return "Invalid_Problem_Definition";
+    case -12: return "Invalid_Option";
+    case -13: return "Invalid_Number_Detected";
+    case -100: return "Unrecoverable_Exception";
+    case -101: return "NonIpopt_Exception_Thrown";
+    case -102: return "Insufficient_Memory";
+    default: return "Internal_Error";
+  }
+}
+
+std::string ipopt_status_meaning(int s) {
+  switch (s) {
+    case 0: return "converged to a local optimum within tol";
+    case 1: return "converged to the looser acceptable tolerances only";
+    case 2: return "the constraints (torque or overshoot bound) cannot be met within the gain bounds";
+    case 3: return "no further progress possible: the step became too small (often a noisy or kinked objective)";
+    case 4: return "the gains ran away (unbounded objective)";
+    case 5: return "stopped by the callback";
+    case 6: return "a feasible point was found (square problem)";
+    case -1: return "the iteration limit (tuning.max_iterations) was reached before convergence";
+    case -2: return "the feasibility restoration phase failed";
+    case -3: return "the step computation failed";
+    case -4: return "the CPU time limit was reached";
+    case -10: return "fewer free gains than equality constraints";
+    case -11: return "the problem is ill-posed";
+    case -12: return "an option was rejected";
+    case -13: return "an evaluation returned NaN or Inf at the starting point";
+    default: return "Ipopt failed internally";
+  }
+}
+
+}  // namespace vff

@@ -1,0 +1,307 @@
+// The tuning objective and constraints of MODEL.md §10 as augmented states of loop (B),
+// with their gain sensitivities (see tune.hpp).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "closed_loop/simulate.hpp"
+#include "tune/tune.hpp"
+
+namespace vff {
+
+namespace {
+constexpr double kLogFloor = 1e-12;  ///< ε in ln(A/δ + ε): a constraint never evaluated as −∞
+
+double deriv(const ADp& a, int k) { return a.derivatives().size() > k ? a.derivatives()(k) : 0.0; }
+
+template <class S> S int_pow(const S& x, int p) {
+  S r = x;
+  for (int i = 1; i < p; ++i) r = r * x;
+  return r;
+}
+}  // namespace
+
+TunedLoop::TunedLoop(const Model& m, const TuningSpec& spec, std::vector<int> params)
+    : loop_(m), spec_(spec), f_n_d_(m.ctrl.lambda_d / m.ctrl.goal_grad_norm), g_co_(m.g_co()) {
+  loop_.set_sensitivity_parameters(std::move(params));
+}
+
+template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int mode, S* out) const {
+  const Model& M = loop_.model();
+  const int n = M.plant.robot.dof();
+  // True errors (MODEL.md §8), from the plant's hand pose and the estimate in the state.
+  const Pose<S> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo.template cast<S>();
+  const Vec6<S> e_c = err(Pose<S>(M.ctrl.g_d.inverse().template cast<S>() * g_ho));
+  const Vec6<S> e_e = err(Pose<S>(pose_from_state_t<S>(x + 2 * n).inverse() * g_co_.template cast<S>()));
+  S L = S(spec_.w_e) * e_e.squaredNorm() + S(spec_.w_lambda) * w.e_lambda * w.e_lambda +
+        S(spec_.w_tau) * w.tau.squaredNorm();
+  for (int i = 0; i < 6; ++i) L = L + S(spec_.w_c(i)) * e_c(i) * e_c(i);
+  out[0] = L;
+  S A_tau = S(0.0);
+  if (spec_.tau_max > 0)
+    for (int i = 0; i < n; ++i) {
+      const S u = w.tau(i) / spec_.tau_max;
+      A_tau = A_tau + int_pow<S>(S(u * u), spec_.aggregate_p);
+    }
+  out[1] = A_tau;
+  S A_f = S(0.0);
+  if (spec_.overshoot >= 0 && mode == Mode::contact) {
+    const S r = w.lambda / w.cg.grad_norm / ((1 + spec_.overshoot) * f_n_d_);
+    A_f = int_pow<S>(S(r * r), spec_.aggregate_p);
+  }
+  out[2] = A_f;
+}
+
+bool TunedLoop::rhs(double t, const double* x, int mode, double* xdot) {
+  if (!loop_.rhs(t, x, mode, xdot)) return false;
+  integrands<double>(x, loop_.workspace(), mode, xdot + loop_.size());
+  return std::isfinite(xdot[loop_.size()]);
+}
+
+bool TunedLoop::state_scales(double* s) const {
+  std::fill(s, s + size(), 1.0);
+  return loop_.state_scales(s);
+}
+
+std::vector<double> TunedLoop::initial_state(int& mode) const {
+  std::vector<double> x = loop_.initial_state(mode);
+  x.resize(size(), 0.0);
+  return x;
+}
+
+bool TunedLoop::sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) {
+  const int ns = num_sensitivities(), nx = loop_.size();
+  std::vector<ADp> xa(nx), fa(nx);
+  EvalT<ADp> w;
+  if (!loop_.sens_evaluate(t, x, mode, ns, S, xa.data(), w, fa.data())) return false;
+  ADp q[kExtra];
+  integrands<ADp>(xa.data(), w, mode, q);
+  for (int k = 0; k < ns; ++k) {
+    for (int i = 0; i < nx; ++i) Sdot[k][i] = deriv(fa[i], k);
+    for (int j = 0; j < kExtra; ++j) Sdot[k][nx + j] = deriv(q[j], k);
+  }
+  return true;
+}
+
+bool TunedLoop::event_derivatives(double t, const double* x_minus, int mode_minus, int mode_plus, const int* found,
+                                  const double* const* S, const double* f_minus, double* const* Rd, double* gd) {
+  if (!loop_.event_derivatives(t, x_minus, mode_minus, mode_plus, found, S, f_minus, Rd, gd)) return false;
+  // The integrals are not reset (R is the identity on them) and no root depends on them.
+  const int ns = num_sensitivities(), nx = loop_.size();
+  for (int j = 0; j < kExtra; ++j) {
+    for (int k = 0; k < ns; ++k) Rd[k][nx + j] = S[k][nx + j];
+    Rd[ns][nx + j] = f_minus[nx + j];
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------
+
+TuneProblem::TuneProblem(const Model& m) : model_(m) {
+  if (m.sim.loop != LoopKind::B) throw std::invalid_argument(m.source + ": tuning: needs simulation.model B");
+  const int n = m.plant.robot.dof();
+  for (const std::string& g : m.tuning.free) {
+    if (g == "K_s")
+      for (int i = 0; i < n; ++i) free_.push_back(i);
+    if (g == "k_F") free_.push_back(n);
+    if (g == "alpha") free_.push_back(n + 1);
+    if (g == "K_c")
+      for (int i = 0; i < 6; ++i) free_.push_back(n + 2 + i);
+    if (g == "K_e")
+      for (int i = 0; i < 6; ++i) free_.push_back(n + 8 + i);
+  }
+  std::sort(free_.begin(), free_.end());
+  if (free_.empty()) throw std::invalid_argument(m.source + ": tuning.free: no gain to tune");
+  starts_.push_back(m.init.g_ee);
+  for (const auto& g : m.tuning.extra_g_ee) starts_.push_back(g);
+}
+
+std::vector<double> TuneProblem::initial_free() const {
+  const std::vector<double> v = gains_to_vector(model_.ctrl.gains);
+  std::vector<double> k;
+  for (int i : free_) k.push_back(v[i]);
+  return k;
+}
+
+void TuneProblem::bounds(std::vector<double>& lower, std::vector<double>& upper) const {
+  lower.assign(free_.size(), model_.tuning.lower);
+  upper.assign(free_.size(), model_.tuning.upper);
+}
+
+std::string TuneProblem::name(int i) const { return gain_name(free_[i], model_.plant.robot.dof()); }
+
+Model TuneProblem::with_gains(const std::vector<double>& k) const {
+  Model m = model_;
+  std::vector<double> v = gains_to_vector(m.ctrl.gains);
+  for (size_t j = 0; j < free_.size(); ++j) v[free_[j]] = k[j];
+  m.ctrl.gains = gains_from_vector(v, m.plant.robot.dof());
+  return m;
+}
+
+int TuneProblem::threads() const {
+  const int hw = std::max(1u, std::thread::hardware_concurrency());
+  const int want = model_.tuning.threads > 0 ? model_.tuning.threads : hw;
+  return std::max(1, std::min(want, num_initial_conditions()));
+}
+
+namespace {
+/// One initial condition's contribution.
+struct ConditionEval {
+  bool ok = false;
+  std::string failure;
+  double J = 0, A_tau = 0, A_f = 0;
+  std::vector<double> dJ, dA_tau, dA_f;
+  double peak_tau = 0, peak_overshoot = -1;
+  long sens_calls = 0, rhs_evals = 0;
+};
+}  // namespace
+
+TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, bool saltation, bool peaks) const {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const TuningSpec& sp = model_.tuning;
+  const int nc = num_initial_conditions(), nf = num_free();
+  const Model base = with_gains(k);
+  std::vector<ConditionEval> out(nc);
+  auto run_one = [&](int c) {
+    Model mc = base;
+    mc.init.g_ee = starts_[c];
+    TunedLoop sys(mc, sp, gradients ? free_ : std::vector<int>{});
+    int mode = 0;
+    const std::vector<double> x0 = sys.initial_state(mode);
+    IntegratorOptions o = integrator_options(mc);
+    o.t_end = sp.t_end;
+    o.output_dt = std::min(o.output_dt, sp.t_end);
+    o.rtol = sp.rtol;
+    o.atol = sp.atol;
+    o.record = peaks;
+    o.sensitivities = gradients;
+    o.saltation = saltation;
+    if (gradients) {
+      o.sens_scale = k;
+      // Every sensitivity component is error-controlled: excluding the appended integrals
+      // (sens_error_components = loop size) is ~30x faster but gave wrong objective
+      // gradients on the paper scenario (see README, "vff tune"), so it is not used.
+    }
+    Integrator integ;
+    ConditionEval& e = out[c];
+    RunResult r;
+    try {
+      r = integ.run(sys, x0, mode, o);
+    } catch (const std::exception& ex) {
+      e.failure = std::string("integrator: ") + ex.what();
+      return;
+    }
+    e.rhs_evals = r.stats.rhs_evals + r.stats.rhs_evals_jac;
+    e.sens_calls = r.sens_rhs_evals;
+    if (r.outcome != RunOutcome::finished) {
+      e.failure = r.failure + " at t = " + std::to_string(r.t_final) + " s";
+      return;
+    }
+    const int nx = sys.loop().size();
+    e.J = r.x_final[nx];
+    e.A_tau = r.x_final[nx + 1];
+    e.A_f = r.x_final[nx + 2];
+    if (gradients) {
+      const int n_all = sys.size();
+      for (int j = 0; j < nf; ++j) {
+        e.dJ.push_back(r.sens_final[j * n_all + nx]);
+        e.dA_tau.push_back(r.sens_final[j * n_all + nx + 1]);
+        e.dA_f.push_back(r.sens_final[j * n_all + nx + 2]);
+      }
+    }
+    if (peaks) {
+      const double f_n_d = mc.ctrl.lambda_d / mc.ctrl.goal_grad_norm;
+      for (size_t i = 0; i < r.traj.rows(); ++i) {
+        EvalB w;
+        if (!sys.loop().evaluate(r.traj.t[i], r.traj.state(i), r.traj.mode[i], w)) continue;
+        e.peak_tau = std::max(e.peak_tau, w.tau.cwiseAbs().maxCoeff());
+        if (r.traj.mode[i] == Mode::contact)
+          e.peak_overshoot = std::max(e.peak_overshoot, w.lambda / w.cg.grad_norm / f_n_d - 1.0);
+      }
+    }
+    e.ok = std::isfinite(e.J) && std::isfinite(e.A_tau) && std::isfinite(e.A_f);
+    if (!e.ok) e.failure = "non-finite objective";
+  };
+  const int nt = threads();
+  if (nt <= 1) {
+    for (int c = 0; c < nc; ++c) run_one(c);
+  } else {
+    std::atomic<int> next{0};
+    std::vector<std::thread> pool;
+    for (int t = 0; t < nt; ++t)
+      pool.emplace_back([&] {
+        for (int c = next++; c < nc; c = next++) run_one(c);
+      });
+    for (auto& th : pool) th.join();
+  }
+
+  // Sum in the fixed order of the conditions: the same bits whatever the thread count.
+  TuneEval ev;
+  ev.ok = true;
+  const double two_p = 2.0 * sp.aggregate_p, delta = sp.aggregate_window;
+  if (gradients) {
+    ev.grad.assign(nf, 0.0);
+    ev.jac.assign(static_cast<size_t>(num_constraints()) * nf, 0.0);
+  }
+  int row = 0;
+  auto add_constraint = [&](double A, const std::vector<double>& dA) {
+    ev.constraints.push_back(std::log(A / delta + kLogFloor) / two_p);
+    if (gradients)
+      for (int j = 0; j < nf; ++j) ev.jac[row * nf + j] = dA[j] / (delta * (A / delta + kLogFloor) * two_p);
+    ++row;
+  };
+  for (int c = 0; c < nc; ++c) {
+    const ConditionEval& e = out[c];
+    ev.sens_rhs_evals += e.sens_calls;
+    ev.rhs_evals += e.rhs_evals;
+    if (!e.ok) {
+      if (ev.ok) ev.failure = "initial condition " + std::to_string(c) + ": " + e.failure;
+      ev.ok = false;
+      continue;
+    }
+    ev.objective += e.J;
+    if (gradients)
+      for (int j = 0; j < nf; ++j) ev.grad[j] += e.dJ[j];
+    if (tau_constraint()) add_constraint(e.A_tau, e.dA_tau);
+    if (overshoot_constraint()) add_constraint(e.A_f, e.dA_f);
+    ev.peak_tau.push_back(e.peak_tau);
+    ev.peak_overshoot.push_back(e.peak_overshoot);
+  }
+  ev.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return ev;
+}
+
+TuneEval TuneProblem::central_differences(const std::vector<double>& k, double h) const {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const int nf = num_free(), m = num_constraints();
+  TuneEval ev;
+  ev.ok = true;
+  ev.grad.assign(nf, 0.0);
+  ev.jac.assign(static_cast<size_t>(m) * nf, 0.0);
+  for (int j = 0; j < nf; ++j) {
+    std::vector<double> kp = k, km = k;
+    const double step = h * std::max(1.0, std::abs(k[j]));
+    kp[j] += step;
+    km[j] -= step;
+    const TuneEval ep = evaluate_ex(kp, false), em = evaluate_ex(km, false);
+    ev.rhs_evals += ep.rhs_evals + em.rhs_evals;
+    if (!ep.ok || !em.ok) {
+      ev.ok = false;
+      ev.failure = !ep.ok ? ep.failure : em.failure;
+      break;
+    }
+    const double dk = kp[j] - km[j];
+    ev.grad[j] = (ep.objective - em.objective) / dk;
+    for (int i = 0; i < m; ++i) ev.jac[i * nf + j] = (ep.constraints[i] - em.constraints[i]) / dk;
+  }
+  ev.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return ev;
+}
+
+template void TunedLoop::integrands<double>(const double*, const EvalT<double>&, int, double*) const;
+template void TunedLoop::integrands<ADp>(const ADp*, const EvalT<ADp>&, int, ADp*) const;
+
+}  // namespace vff

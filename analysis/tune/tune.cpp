@@ -1,0 +1,174 @@
+// `tune`: before/after evaluations, the gradient check, Ipopt, and the result documents.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "closed_loop/simulate.hpp"
+#include "tune/tune.hpp"
+
+namespace vff {
+
+namespace {
+/// max over the objective and each constraint of ‖a − b‖∞ / ‖b‖∞ (b: central differences).
+double gradient_error(const TuneEval& a, const TuneEval& b, int nf) {
+  auto rel = [](const double* x, const double* y, int n) {
+    double num = 0, den = 0;
+    for (int i = 0; i < n; ++i) {
+      num = std::max(num, std::abs(x[i] - y[i]));
+      den = std::max(den, std::abs(y[i]));
+    }
+    return den > 0 ? num / den : num;
+  };
+  double e = rel(a.grad.data(), b.grad.data(), nf);
+  const int m = nf > 0 ? static_cast<int>(b.jac.size()) / nf : 0;
+  for (int i = 0; i < m; ++i) e = std::max(e, rel(a.jac.data() + i * nf, b.jac.data() + i * nf, nf));
+  return e;
+}
+
+nlohmann::json eval_json(const TuneEval& e) {
+  return {{"ok", e.ok},
+          {"failure", e.failure},
+          {"objective", e.objective},
+          {"constraints", e.constraints},
+          {"gradient", e.grad},
+          {"peak_tau_Nm", e.peak_tau},
+          {"peak_f_n_overshoot", e.peak_overshoot},
+          {"wall_time_s", e.wall_time}};
+}
+}  // namespace
+
+nlohmann::json tuned_echo(const Model& original, const Model& tuned) {
+  nlohmann::json e = original.echo;
+  const Gains& G = tuned.ctrl.gains;
+  auto vec = [](const auto& v) {
+    std::vector<double> out(v.data(), v.data() + v.size());
+    return out;
+  };
+  e["controller"]["K_s"] = vec(G.K_s);
+  e["controller"]["k_F"] = G.k_F;
+  e["controller"]["alpha"] = G.alpha;
+  e["controller"]["K_c"] = vec(G.K_c);
+  e["controller"]["K_e"] = vec(G.K_e);
+  e["description"] = original.echo.value("description", std::string()) +
+                     (original.echo.value("description", std::string()).empty() ? "" : " ") +
+                     "[gains tuned by vff tune]";
+  e.erase("derived");  // output only; the loader recomputes it
+  return e;
+}
+
+nlohmann::json tune_series(const SimulationResult& r) {
+  std::vector<double> t, ec, ee, fn, tau;
+  for (const auto& d : r.diag) {
+    t.push_back(d.t);
+    ec.push_back(d.e_c.norm());
+    ee.push_back(d.e_e.norm());
+    fn.push_back(d.f_n);
+    tau.push_back(d.tau.size() ? d.tau.cwiseAbs().maxCoeff() : 0.0);
+  }
+  return {{"t", t}, {"e_c", ec}, {"e_e", ee}, {"f_n", fn}, {"tau", tau}};
+}
+
+nlohmann::json certificate_verdicts(const nlohmann::json& before, const nlohmann::json& after) {
+  nlohmann::json checks = nlohmann::json::array();
+  bool kept = true;
+  const auto& cb = before.value("checks", nlohmann::json::array());
+  const auto& ca = after.value("checks", nlohmann::json::array());
+  for (const auto& c : cb) {
+    std::string va = "missing";
+    for (const auto& d : ca)
+      if (d.value("id", std::string()) == c.value("id", std::string())) va = d.value("verdict", std::string());
+    const std::string vb = c.value("verdict", std::string());
+    if (vb == "pass" && va != "pass") kept = false;
+    checks.push_back({{"id", c.value("id", std::string())}, {"title", c.value("title", std::string())}, {"before", vb},
+                      {"after", va}});
+  }
+  return {{"before_pass", before.value("verdict", std::string()) == "pass"},
+          {"after_pass", after.value("verdict", std::string()) == "pass"},
+          {"passes_what_the_original_passes", kept},
+          {"checks", checks}};
+}
+
+TuneResult tune(const Model& m, const TuneOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  TuneResult R;
+  const TuneProblem P(m);
+  R.free_params = P.free_params();
+  for (int j = 0; j < P.num_free(); ++j) R.free_names.push_back(P.name(j));
+  R.k0 = P.initial_free();
+  const int nf = P.num_free();
+
+  // One gradient by sensitivities and one by central differences, timed in this process.
+  R.before = P.evaluate_ex(R.k0, true, true, true);
+  R.sens_gradient_time = R.before.wall_time;
+  if (opt.gradient_check && R.before.ok) {
+    const TuneEval fd = P.central_differences(R.k0, opt.fd_step);
+    R.fd_gradient_time = fd.wall_time;
+    if (fd.ok) R.grad_check_error = gradient_error(R.before, fd, nf);
+  }
+
+  const OptimiseResult o = optimise(P, opt);
+  R.status = o.status;
+  R.status_name = ipopt_status_name(o.status);
+  R.status_meaning = o.message.empty() ? ipopt_status_meaning(o.status) : o.message;
+  R.history = o.history;
+  R.iterations = o.iterations;
+  R.evaluations = o.evaluations;
+  R.gradient_evaluations = o.gradient_evaluations;
+  R.failed_evaluations = o.failed_evaluations;
+  R.k = o.k;
+  R.after = P.evaluate_ex(R.k, true, true, true);
+  if (!R.after.ok || (R.before.ok && R.after.objective > R.before.objective && !R.success())) {
+    // Never hand back gains worse than the start when Ipopt did not succeed.
+    R.k = R.k0;
+    R.after = R.before;
+    R.status_meaning += "; the starting gains are kept";
+  }
+  R.tuned = P.with_gains(R.k);
+  R.tuned.echo = tuned_echo(m, R.tuned);
+  R.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return R;
+}
+
+nlohmann::json TuneResult::to_json() const {
+  nlohmann::json hist = nlohmann::json::array();
+  for (const auto& it : history)
+    hist.push_back({{"iter", it.iter}, {"objective", it.objective}, {"constraint_violation", it.inf_pr},
+                    {"gains", it.gains}});
+  return {{"schema", "vff.tune/1"},
+          {"ipopt", {{"status", status}, {"name", status_name}, {"meaning", status_meaning}, {"success", success()}}},
+          {"free_gains", free_names},
+          {"gains_before", k0},
+          {"gains_after", k},
+          {"before", eval_json(before)},
+          {"after", eval_json(after)},
+          {"iterations", iterations},
+          {"history", hist},
+          {"evaluations", evaluations},
+          {"gradient_evaluations", gradient_evaluations},
+          {"failed_evaluations", failed_evaluations},
+          {"gradient_check",
+           {{"method", "central differences, relative step per gain"},
+            {"max_relative_error", grad_check_error},
+            {"sensitivity_gradient_time_s", sens_gradient_time},
+            {"central_difference_time_s", fd_gradient_time},
+            {"cost_ratio_fd_over_sens", sens_gradient_time > 0 ? fd_gradient_time / sens_gradient_time : 0.0}}},
+          {"wall_time_s", wall_time}};
+}
+
+std::string TuneResult::brief() const {
+  std::ostringstream s;
+  s << "Ipopt: " << status_name << " (" << status_meaning << ") after " << iterations << " iterations\n";
+  s << "objective: " << before.objective << " -> " << after.objective << "\n";
+  for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
+  if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";
+  if (grad_check_error >= 0)
+    s << "gradient check (sensitivities vs central differences): max relative error " << grad_check_error << "\n";
+  if (sens_gradient_time > 0 && fd_gradient_time > 0)
+    s << "one gradient: sensitivities " << sens_gradient_time << " s, central differences " << fd_gradient_time
+      << " s (ratio " << fd_gradient_time / sens_gradient_time << ")\n";
+  s << "wall time " << wall_time << " s\n";
+  return s.str();
+}
+
+}  // namespace vff

@@ -1,0 +1,197 @@
+// Gain tuning (MODEL.md §10): objective, constraints and their exact gradients by CVODES
+// forward sensitivities through contact events, and an Ipopt TNLP over the gains.
+//
+// Decision vector: the free entries of k = (K_s, k_F, α, K_c, K_e) (diagonals; layout of
+// gains_to_vector, groups frozen by the scenario's tuning.free), bounded by
+// [tuning.lower, tuning.upper]. For each initial condition c (the scenario's own start and
+// tuning.initial_conditions) loop (B) is integrated to T = tuning.t_end with three
+// augmented states,
+//   J_c = ∫ e_cᵀ W_c e_c + w_e |e_e|² + w_λ e_λ² + w_τ |τ|² dt,
+//   A_τ = ∫ Σ_i (τ_i/τ_max)^{2p} dt,   A_f = ∫_contact (f_n / ((1 + o) f_n_d))^{2p} dt,
+// whose sensitivities come with the state's. Objective Σ_c J_c (summed in a fixed order,
+// whatever the thread count); constraints per c, each ≤ 0:
+//   g_τ = ln(A_τ/δ + ε)/(2p)  (peak |τ_i| ≤ τ_max through a smooth aggregate: for a peak
+//         wider than δ the aggregate is ≥ the peak ratio, so the bound is conservative),
+//   g_f = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o).
+// The optional c*(K_e) ≥ c_req constraint of §10 is not implemented (see README).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "closed_loop/loop_b.hpp"
+
+namespace vff {
+
+/// Loop (B) with the three tuning integrals appended to its state: [x (nx); J; A_τ; A_f].
+/// Sensitivities with respect to the chosen gains (LoopB's layout) carry over.
+class TunedLoop final : public HybridSystem {
+ public:
+  TunedLoop(const Model& m, const TuningSpec& spec, std::vector<int> params);
+  static constexpr int kExtra = 3;
+  int size() const override { return loop_.size() + kExtra; }
+  int num_roots() const override { return loop_.num_roots(); }
+  void root_directions(int* dir) const override { loop_.root_directions(dir); }
+  bool rhs(double t, const double* x, int mode, double* xdot) override;
+  void roots(double t, const double* x, int mode, double* g) override { loop_.roots(t, x, mode, g); }
+  bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override {
+    return loop_.on_roots(t, x, mode, found, events);
+  }
+  bool state_scales(double* s) const override;
+  void project(double* x) override { loop_.project(x); }
+  std::string failure_kind() const override { return loop_.failure_kind(); }
+  std::string failure_detail() const override { return loop_.failure_detail(); }
+  int num_sensitivities() const override { return loop_.num_sensitivities(); }
+  bool sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) override;
+  bool event_derivatives(double t, const double* x_minus, int mode_minus, int mode_plus, const int* found,
+                         const double* const* S, const double* f_minus, double* const* Rd, double* gd) override;
+  std::vector<double> initial_state(int& mode) const;
+  LoopB& loop() { return loop_; }
+
+  /// The three integrands [L, Σ(τ_i/τ_max)^{2p}, overshoot ratio^{2p}] from an evaluation.
+  template <class S> void integrands(const S* x, const EvalT<S>& w, int mode, S* out) const;
+
+ private:
+  LoopB loop_;
+  TuningSpec spec_;
+  double f_n_d_;
+  Pose<double> g_co_;
+};
+
+/// Objective, constraints and (optionally) their gradients at one gain vector.
+struct TuneEval {
+  bool ok = false;
+  std::string failure;                 ///< why not (first failing initial condition)
+  double objective = 0;
+  std::vector<double> constraints;     ///< per initial condition: [g_τ] [g_f] as enabled
+  std::vector<double> grad;            ///< ∂objective/∂free gains
+  std::vector<double> jac;             ///< row-major, constraints × free gains
+  std::vector<double> peak_tau;        ///< per initial condition: max |τ_i| on the output grid [N m]
+  std::vector<double> peak_overshoot;  ///< per initial condition: max f_n/f_n_d − 1 in contact
+  long sens_rhs_evals = 0, rhs_evals = 0;
+  double wall_time = 0;                ///< [s]
+};
+
+/// What the Ipopt TNLP optimises: bounded free gains k, an objective and constraints
+/// (each ≤ 0) with exact gradients. TuneProblem is the one of MODEL.md §10; tests supply
+/// problems with known optima.
+class GainProblem {
+ public:
+  virtual ~GainProblem() = default;
+  virtual int num_free() const = 0;
+  virtual int num_constraints() const = 0;
+  virtual std::vector<double> initial_free() const = 0;
+  virtual void bounds(std::vector<double>& lower, std::vector<double>& upper) const = 0;
+  /// Objective and constraints at k; their gradients too if `gradients`. ok = false (with
+  /// failure set) if k cannot be evaluated, e.g. the integration failed: a trial point of
+  /// the line search Ipopt then rejects, never an abort.
+  virtual TuneEval evaluate(const std::vector<double>& k, bool gradients) const = 0;
+  virtual std::string name(int i) const { return "k[" + std::to_string(i) + "]"; }
+};
+
+/// The tuning problem of one scenario: free parameters, initial conditions, evaluation.
+class TuneProblem final : public GainProblem {
+ public:
+  /// Throws std::invalid_argument if the model is not loop (B) or nothing is free.
+  explicit TuneProblem(const Model& m);
+  int num_free() const override { return static_cast<int>(free_.size()); }
+  const std::vector<int>& free_params() const { return free_; }
+  std::vector<double> initial_free() const override;  ///< the scenario's gains, free entries
+  void bounds(std::vector<double>& lower, std::vector<double>& upper) const override;
+  std::string name(int i) const override;
+  int num_initial_conditions() const { return static_cast<int>(starts_.size()); }
+  bool tau_constraint() const { return model_.tuning.tau_max > 0; }
+  bool overshoot_constraint() const { return model_.tuning.overshoot >= 0; }
+  int constraints_per_condition() const { return int(tau_constraint()) + int(overshoot_constraint()); }
+  int num_constraints() const override { return constraints_per_condition() * num_initial_conditions(); }
+  /// The model with the free gains set to k (frozen ones as in the scenario).
+  Model with_gains(const std::vector<double>& k) const;
+  /// Evaluate at k; gradients by forward sensitivities if `gradients` (with `saltation`
+  /// false only to show the jump matters). Initial conditions run on `threads` threads.
+  TuneEval evaluate(const std::vector<double>& k, bool gradients) const override { return evaluate_ex(k, gradients); }
+  /// evaluate() with options: saltation false only to show that the jump is needed; peaks:
+  /// also the sampled peak |τ_i| and f_n overshoot on the output grid (for reports).
+  TuneEval evaluate_ex(const std::vector<double>& k, bool gradients, bool saltation = true, bool peaks = false) const;
+  /// Objective and constraints by central differences (2 × free simulations, relative step h).
+  TuneEval central_differences(const std::vector<double>& k, double h) const;
+  const Model& model() const { return model_; }
+  int threads() const;
+
+ private:
+  Model model_;
+  std::vector<int> free_;
+  std::vector<Pose<double>> starts_;  ///< initial g_ee per condition
+};
+
+/// One Ipopt iteration as intermediate_callback saw it.
+struct TuneIteration {
+  int iter = 0;
+  double objective = 0, inf_pr = 0;
+  std::vector<double> gains;  ///< free gains at that iterate
+};
+
+struct TuneOptions {
+  int max_iterations = 30;
+  double tol = 1e-6;
+  int print_level = 0;
+  bool gradient_check = true;   ///< compare the sensitivity gradient with central differences at k0
+  double fd_step = 1e-5;        ///< relative step of that check
+  std::string validate() const;
+};
+
+/// Result of `tune` (Options in, Result out: an Ipopt status other than success is an outcome).
+struct TuneResult {
+  int status = 0;                        ///< Ipopt ApplicationReturnStatus
+  std::string status_name, status_meaning;
+  bool success() const { return status == 0 || status == 1; }
+  std::vector<int> free_params;
+  std::vector<std::string> free_names;
+  std::vector<double> k0, k;             ///< free gains before and after
+  TuneEval before, after;
+  std::vector<TuneIteration> history;
+  int iterations = 0;
+  long evaluations = 0, gradient_evaluations = 0, failed_evaluations = 0;
+  double wall_time = 0;
+  // gradient check at k0 (one run each, measured in this process)
+  double grad_check_error = -1;          ///< max relative |sens − FD| over objective and constraints
+  double sens_gradient_time = 0;         ///< [s] one evaluation with sensitivities
+  double fd_gradient_time = 0;           ///< [s] 2 × free simulations (central differences)
+  Model tuned;                           ///< the model with the tuned gains
+  nlohmann::json to_json() const;
+  std::string brief() const;
+};
+
+/// What optimise() found.
+struct OptimiseResult {
+  int status = -199;
+  std::vector<double> k;
+  std::vector<TuneIteration> history;
+  int iterations = 0;
+  long evaluations = 0, gradient_evaluations = 0, failed_evaluations = 0;
+  std::string message;  ///< set if Ipopt could not be set up (an option rejected, …)
+};
+
+/// Minimise p's objective subject to its constraints with Ipopt 3.11's TNLP interface
+/// (exact gradients from p, limited-memory Hessian, no options file: pitfalls 2 and 3).
+OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt);
+
+/// Tune the gains of m (its tuning section) with Ipopt (limited-memory Hessian).
+TuneResult tune(const Model& m, const TuneOptions& opt);
+
+/// Meaning of an Ipopt ApplicationReturnStatus, in words.
+std::string ipopt_status_name(int status);
+std::string ipopt_status_meaning(int status);
+
+struct SimulationResult;
+/// Series {t, e_c, e_e, f_n, tau} (norms per output row) of a simulation with diagnostics,
+/// for the tune report's overlays.
+nlohmann::json tune_series(const SimulationResult& r);
+/// {before_pass, after_pass, checks: [{id, title, before, after}]} from two certificate
+/// documents, and whether every check the original passes passes for the tuned one too.
+nlohmann::json certificate_verdicts(const nlohmann::json& before, const nlohmann::json& after);
+
+/// The echo of `tuned` (its gains in the controller section): a valid scenario.
+nlohmann::json tuned_echo(const Model& original, const Model& tuned);
+
+}  // namespace vff

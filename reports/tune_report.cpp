@@ -1,0 +1,117 @@
+#include "tune_report.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "figure.hpp"
+#include "html.hpp"
+
+namespace vff::reports {
+
+namespace {
+using json = nlohmann::json;
+
+std::vector<double> col(const json& s, const char* key) {
+  std::vector<double> v;
+  if (s.contains(key) && s[key].is_array())
+    for (const auto& x : s[key]) v.push_back(x.is_number() ? x.get<double>() : std::nan(""));
+  return v;
+}
+
+std::string num(const json& j) {
+  if (!j.is_number()) return "—";
+  std::ostringstream s;
+  s.precision(6);
+  s << j.get<double>();
+  return s.str();
+}
+
+Figure overlay(const std::string& title, const std::string& ylabel, const json& b, const json& a, const char* key,
+               bool log) {
+  Figure f;
+  f.title = title;
+  f.x.label = "t [s]";
+  f.y.label = ylabel;
+  f.y.log = log;
+  f.series.push_back(make_series("before", col(b, "t"), col(b, key)));
+  f.series.push_back(make_series("after (tuned)", col(a, "t"), col(a, key), Style::dashed));
+  return f;
+}
+}  // namespace
+
+void write_tune_report(const std::string& out_dir, const json& doc, const json& before, const json& after) {
+  std::string body;
+  const json ip = doc.value("ipopt", json::object());
+  body += "<h1>vff tune: " + html::escape(doc.value("scenario", json::object()).value("name", std::string("?"))) +
+          "</h1>\n";
+  body += "<p>Ipopt: <b>" + html::escape(ip.value("name", std::string("?"))) + "</b> — " +
+          html::escape(ip.value("meaning", std::string())) + ", after " + num(doc.value("iterations", json())) +
+          " iterations; objective " + num(doc["before"].value("objective", json())) + " → " +
+          num(doc["after"].value("objective", json())) + ".</p>\n";
+
+  html::Table gains;
+  gains.header = {"gain", "before", "after"};
+  const json names = doc.value("free_gains", json::array());
+  for (size_t i = 0; i < names.size(); ++i)
+    gains.rows.push_back({names[i].get<std::string>(), num(doc["gains_before"][i]), num(doc["gains_after"][i])});
+  gains.caption = "Free gains (the others are frozen)";
+  body += html::table(gains);
+
+  html::Table cons;
+  cons.header = {"quantity", "before", "after"};
+  auto arr = [](const json& j) {
+    std::string s;
+    if (j.is_array())
+      for (const auto& v : j) s += (s.empty() ? "" : ", ") + num(v);
+    return s.empty() ? std::string("—") : s;
+  };
+  cons.rows.push_back({"constraints (≤ 0 is met)", arr(doc["before"]["constraints"]), arr(doc["after"]["constraints"])});
+  cons.rows.push_back({"peak |τ_i| on the output grid [N m]", arr(doc["before"]["peak_tau_Nm"]),
+                       arr(doc["after"]["peak_tau_Nm"])});
+  cons.rows.push_back({"peak f_n overshoot (relative)", arr(doc["before"]["peak_f_n_overshoot"]),
+                       arr(doc["after"]["peak_f_n_overshoot"])});
+  body += html::table(cons);
+
+  const json gc = doc.value("gradient_check", json::object());
+  body += "<p>Gradient check at the starting gains: max relative error of the sensitivity gradient against central "
+          "differences " +
+          num(gc.value("max_relative_error", json())) + "; one gradient cost " +
+          num(gc.value("sensitivity_gradient_time_s", json())) + " s by sensitivities and " +
+          num(gc.value("central_difference_time_s", json())) + " s by central differences (ratio " +
+          num(gc.value("cost_ratio_fd_over_sens", json())) + ").</p>\n";
+
+  const json certs = doc.value("certificates", json::object());
+  if (certs.contains("checks")) {
+    html::Table ct;
+    ct.header = {"check", "original", "tuned"};
+    for (const auto& c : certs["checks"])
+      ct.rows.push_back({c.value("title", std::string()), c.value("before", std::string()), c.value("after", std::string())});
+    ct.caption = "vff certify on the original and on tuned.yaml";
+    body += html::table(ct);
+  }
+
+  std::vector<std::pair<std::string, Figure>> figs;
+  figs.emplace_back("ec", overlay("Pose error |e_c|", "|e_c|", before, after, "e_c", true));
+  figs.emplace_back("ee", overlay("Estimation error |e_e|", "|e_e|", before, after, "e_e", true));
+  figs.emplace_back("fn", overlay("Contact force f_n", "f_n [N]", before, after, "f_n", false));
+  Figure h;
+  h.title = "Objective per Ipopt iteration";
+  h.x.label = "iteration";
+  h.y.label = "objective";
+  h.y.log = true;
+  std::vector<double> it, obj;
+  for (const auto& r : doc.value("history", json::array())) {
+    it.push_back(r.value("iter", 0));
+    obj.push_back(r.value("objective", 0.0));
+  }
+  h.series.push_back(make_series("objective", it, obj, Style::line_points));
+  figs.emplace_back("history", h);
+  for (const auto& [id, f] : figs) body += html::figure(id, render_svg(f, out_dir), html::escape(f.title));
+
+  std::ofstream out(out_dir + "/tune.html", std::ios::binary);
+  out << html::page("vff tune", body);
+  if (!out) throw std::runtime_error(out_dir + "/tune.html: cannot write");
+}
+
+}  // namespace vff::reports

@@ -1,0 +1,94 @@
+// vff tune SCENARIO [--out DIR] [--max-iter N] [--no-gradient-check] [simulation overrides]
+//
+// Tunes the gains of the scenario's `tuning:` section (MODEL.md §10) with Ipopt and exact
+// sensitivity gradients; writes tuned.yaml (the scenario with the tuned gains, a valid input
+// to simulate, certify and roa), tune.json and tune.html (before/after, certificates of both).
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "certificate/certificate.hpp"
+#include "closed_loop/simulate.hpp"
+#include "commands.hpp"
+#include "output.hpp"
+#include "scenario/scenario.hpp"
+#include "tune/tune.hpp"
+#include "tune_report.hpp"
+
+namespace vff::cli {
+
+namespace {
+struct TuneArgs {
+  ScenarioArgs sc;
+  std::string out = "vff-out";
+  int max_iter = -1;
+  bool no_check = false;
+  bool no_certify = false;
+  int print_level = 0;
+};
+
+int run_tune(const TuneArgs& a) {
+  const Model m = load_with_overrides(a.sc);
+  if (!m.tuning.present) throw ScenarioError(m.source + ": tuning: the scenario has no tuning section (models/README.md)");
+  if (m.sim.loop != LoopKind::B) throw ScenarioError(m.source + ": simulation.model: tuning needs B, got A");
+  TuneOptions opt;
+  opt.max_iterations = a.max_iter >= 0 ? a.max_iter : m.tuning.max_iterations;
+  opt.tol = m.tuning.tol;
+  opt.gradient_check = !a.no_check;
+  opt.print_level = a.print_level;
+  if (const std::string msg = opt.validate(); !msg.empty()) throw ScenarioError("vff tune: " + msg);
+  const TuneResult r = tune(m, opt);
+
+  reports::ensure_directory(a.out);
+  const std::string yaml = scenario_yaml(r.tuned.echo);
+  {
+    std::ofstream f(a.out + "/tuned.yaml", std::ios::binary);
+    f << "# " << m.name << " with the gains tuned by `vff tune` (MODEL.md §10); Ipopt: " << r.status_name << "\n"
+      << yaml;
+    if (!f) throw std::runtime_error(a.out + "/tuned.yaml: cannot write");
+  }
+  // The tuned file must load: check it now rather than hand the user a broken scenario.
+  const Model reloaded = load_scenario(a.out + "/tuned.yaml");
+
+  nlohmann::json doc = r.to_json();
+  doc["scenario"] = m.echo;
+  nlohmann::json certs = nlohmann::json::object();
+  if (!a.no_certify) {
+    Integrator integ;
+    const CertificateResult before = certify(m, integ);
+    const CertificateResult after = certify(reloaded, integ);
+    certs = certificate_verdicts(before.certificate, after.certificate);
+  }
+  doc["certificates"] = certs;
+  // Trajectories of both, for the report's overlays.
+  Integrator integ;
+  Model m_before = m, m_after = reloaded;
+  m_before.sim.t_end = m_after.sim.t_end = m.tuning.t_end;
+  const SimulationResult sb = simulate(m_before, integ, true, false);
+  const SimulationResult sa = simulate(m_after, integ, true, false);
+  reports::write_json(a.out + "/tune.json", doc);
+  reports::write_tune_report(a.out, doc, tune_series(sb), tune_series(sa));
+  std::fputs(r.brief().c_str(), stdout);
+  if (!a.no_certify)
+    std::printf("certificate: before %s, after %s\n", certs.value("before_pass", false) ? "pass" : "fail",
+                certs.value("after_pass", false) ? "pass" : "fail");
+  std::printf("\nwrote %s/tuned.yaml, %s/tune.json, %s/tune.html\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
+  return r.success() ? kExitOk : kExitCheckFailed;
+}
+}  // namespace
+
+void register_tune(CLI::App& app, Registry& r) {
+  auto a = std::make_shared<TuneArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "tune", "optimise the gains with Ipopt and exact sensitivities (MODEL.md §10); writes tuned.yaml, tune.json, "
+              "tune.html");
+  add_scenario_options(*sub, a->sc);
+  sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
+  sub->add_option("--max-iter", a->max_iter, "Ipopt iterations (default: tuning.max_iterations)");
+  sub->add_flag("--no-gradient-check", a->no_check, "skip the central-difference check of the gradient at the start");
+  sub->add_flag("--no-certify", a->no_certify, "skip certifying the original and the tuned scenario");
+  sub->add_option("--print-level", a->print_level, "Ipopt's print_level (0: silent)")->capture_default_str();
+  r.push_back({sub, [a] { return run_tune(*a); }});
+}
+
+}  // namespace vff::cli

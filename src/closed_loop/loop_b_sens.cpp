@@ -1,0 +1,121 @@
+// Gain sensitivities of loop (B) (MODEL.md §10): the sensitivity right-hand side and the
+// event derivatives for the saltation jump, both by forward-mode AD of the one
+// implementation of the loop equations (LoopB::evaluate_t on ADp).
+#include <vector>
+
+#include "closed_loop/loop_b.hpp"
+
+namespace vff {
+
+template <class S> std::vector<S> gains_to_vector(const GainsT<S>& G) {
+  std::vector<S> v;
+  for (int i = 0; i < G.K_s.size(); ++i) v.push_back(G.K_s(i));
+  v.push_back(G.k_F);
+  v.push_back(G.alpha);
+  for (int i = 0; i < 6; ++i) v.push_back(G.K_c(i));
+  for (int i = 0; i < 6; ++i) v.push_back(G.K_e(i));
+  return v;
+}
+
+template <class S> GainsT<S> gains_from_vector(const std::vector<S>& v, int n) {
+  GainsT<S> G;
+  G.K_s.resize(n);
+  for (int i = 0; i < n; ++i) G.K_s(i) = v[i];
+  G.k_F = v[n];
+  G.alpha = v[n + 1];
+  for (int i = 0; i < 6; ++i) G.K_c(i) = v[n + 2 + i];
+  for (int i = 0; i < 6; ++i) G.K_e(i) = v[n + 8 + i];
+  return G;
+}
+
+template std::vector<double> gains_to_vector<double>(const GainsT<double>&);
+template GainsT<double> gains_from_vector<double>(const std::vector<double>&, int);
+
+std::string gain_name(int i, int n) {
+  if (i < n) return "K_s[" + std::to_string(i) + "]";
+  if (i == n) return "k_F";
+  if (i == n + 1) return "alpha";
+  if (i < n + 8) return "K_c[" + std::to_string(i - n - 2) + "]";
+  return "K_e[" + std::to_string(i - n - 8) + "]";
+}
+
+namespace {
+double deriv(const ADp& a, int k) { return a.derivatives().size() > k ? a.derivatives()(k) : 0.0; }
+}  // namespace
+
+void LoopB::seed(const double* x, int nd, const double* const* dx, bool with_params, ADp* xa,
+                 GainsT<ADp>& Ga) const {
+  const int nx = size();
+  for (int i = 0; i < nx; ++i) {
+    xa[i].value() = x[i];
+    xa[i].derivatives().setZero(nd);
+    for (int k = 0; k < nd; ++k) xa[i].derivatives()(k) = dx[k][i];
+  }
+  const std::vector<double> gv = gains_to_vector(model_.ctrl.gains);
+  std::vector<ADp> ga(gv.size());
+  for (size_t j = 0; j < gv.size(); ++j) {
+    ga[j].value() = gv[j];
+    ga[j].derivatives().setZero(nd);
+  }
+  if (with_params)
+    for (int k = 0; k < std::min<int>(nd, num_sensitivities()); ++k) ga[sens_params_[k]].derivatives()(k) = 1.0;
+  Ga = gains_from_vector<ADp>(ga, n_);
+}
+
+bool LoopB::sens_evaluate(double t, const double* x, int mode, int nd, const double* const* dirs, ADp* xa,
+                          EvalT<ADp>& w, ADp* fa) {
+  GainsT<ADp> Ga;
+  seed(x, nd, dirs, true, xa, Ga);
+  if (!evaluate_t<ADp>(t, xa, mode, w, Ga)) return false;
+  state_rate<ADp>(xa, w, fa);
+  return true;
+}
+
+bool LoopB::sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) {
+  const int ns = num_sensitivities(), nx = size();
+  std::vector<ADp> xa(nx), fa(nx);
+  EvalT<ADp> w;
+  if (!sens_evaluate(t, x, mode, ns, S, xa.data(), w, fa.data())) return false;
+  for (int k = 0; k < ns; ++k)
+    for (int i = 0; i < nx; ++i) Sdot[k][i] = deriv(fa[i], k);
+  return true;
+}
+
+bool LoopB::event_derivatives(double t, const double* x_minus, int mode_minus, int /*mode_plus*/, const int* found,
+                              const double* const* S, const double* f_minus, double* const* Rd, double* gd) {
+  // The roots that change the state or the mode and let the run go on (MODEL.md §5):
+  // impact (root 0, from free flight; a reset if the contact is rigid) and separation
+  // (root 1, in contact; a mode switch only). Terminal roots stop the run.
+  const bool rigid = model_.plant.contact.kind == ContactParams::Kind::rigid;
+  int root = -1;
+  bool reset = false;
+  if (found[0] && mode_minus != Mode::contact) {
+    root = 0;
+    reset = rigid;
+  } else if (found[1] && mode_minus == Mode::contact) {
+    root = 1;
+  }
+  if (root < 0) return false;
+  const int ns = num_sensitivities(), nx = size(), nd = ns + 1;
+  std::vector<const double*> dirs(nd);
+  for (int k = 0; k < ns; ++k) dirs[k] = S[k];
+  dirs[ns] = f_minus;
+  std::vector<ADp> xa(nx);
+  GainsT<ADp> Ga;
+  seed(x_minus, nd, dirs.data(), true, xa.data(), Ga);
+  EvalT<ADp> w;
+  if (!evaluate_t<ADp>(t, xa.data(), mode_minus, w, Ga))
+    throw std::runtime_error("loop (B) could not be evaluated at an event it had just evaluated: " + fail_kind_);
+  const ADp g = root == 0 ? w.cg.phi : (rigid ? w.lambda : w.f_raw);
+  if (reset) {
+    ADp P, L;
+    impact_reset<ADp>(w, Ga.alpha, xa.data(), P, L);
+  }
+  for (int k = 0; k < nd; ++k) {
+    gd[k] = deriv(g, k);
+    for (int i = 0; i < nx; ++i) Rd[k][i] = deriv(xa[i], k);
+  }
+  return true;
+}
+
+}  // namespace vff

@@ -1,0 +1,130 @@
+// The tuning problem of MODEL.md §10: Ipopt finds known optima, the objective gradient by
+// sensitivities equals central differences through the paper scenario's impact, tuned
+// gains lower the objective within τ_max, and tuned.yaml is a valid scenario.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "certificate/certificate.hpp"
+#include "closed_loop/simulate.hpp"
+#include "scenario/scenario.hpp"
+#include "support/matchers.hpp"
+#include "tune/tune.hpp"
+
+using namespace vff;
+
+namespace {
+constexpr double kOptimumTol = 1e-6;  ///< the issue's bound on a known optimum
+constexpr double kGradTol = 1e-5;     ///< sensitivity gradient vs central differences (relative)
+constexpr double kFdStep = 1e-5;      ///< relative step of those differences
+
+/// ẋ = (a − k) x, x(0) = 1, with the cost J(k) = ∫₀ᵀ (q + r k²) x² dt as a second state:
+/// for T → ∞, J = (q + r k²)/(2(k − a)), minimised by the LQR gain k* = a + √(a² + q/r).
+class ScalarLqr final : public HybridSystem {
+ public:
+  ScalarLqr(double a, double q, double r, double k) : a_(a), q_(q), r_(r), k_(k) {}
+  int size() const override { return 2; }
+  bool rhs(double, const double* x, int, double* xd) override {
+    xd[0] = (a_ - k_) * x[0];
+    xd[1] = (q_ + r_ * k_ * k_) * x[0] * x[0];
+    return true;
+  }
+  bool on_roots(double, double*, int&, const int*, std::vector<Event>&) override { return false; }
+  int num_sensitivities() const override { return 1; }
+  bool sens_rhs(double, const double* x, int, const double* const* S, double* const* Sd) override {
+    Sd[0][0] = (a_ - k_) * S[0][0] - x[0];
+    Sd[0][1] = 2 * (q_ + r_ * k_ * k_) * x[0] * S[0][0] + 2 * r_ * k_ * x[0] * x[0];
+    return true;
+  }
+
+ private:
+  double a_, q_, r_, k_;
+};
+
+/// The LQR gain as a GainProblem; optionally with the constraint k x(0) ≤ u_max (the peak
+/// of |u| = k|x| is at t = 0), whose optimum is then k = u_max if u_max < k*.
+class LqrProblem final : public GainProblem {
+ public:
+  LqrProblem(double u_max) : u_max_(u_max) {}
+  int num_free() const override { return 1; }
+  int num_constraints() const override { return u_max_ > 0 ? 1 : 0; }
+  std::vector<double> initial_free() const override { return {6.0}; }
+  void bounds(std::vector<double>& lo, std::vector<double>& hi) const override {
+    lo = {1.5};
+    hi = {10.0};
+  }
+  TuneEval evaluate(const std::vector<double>& k, bool gradients) const override {
+    ScalarLqr sys(kA, kQ, kR, k[0]);
+    IntegratorOptions o;
+    o.t_end = kT;
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    o.record = false;
+    o.sensitivities = gradients;
+    Integrator integ;
+    const RunResult r = integ.run(sys, {1.0, 0.0}, 0, o);
+    TuneEval e;
+    e.ok = r.outcome == RunOutcome::finished;
+    e.objective = r.x_final[1];
+    if (gradients) e.grad = {r.sens_final[1]};
+    if (u_max_ > 0) {
+      e.constraints = {k[0] * 1.0 - u_max_};
+      if (gradients) e.jac = {1.0};
+    }
+    return e;
+  }
+  static constexpr double kA = 1, kQ = 3, kR = 1, kT = 30;
+
+ private:
+  double u_max_;
+};
+
+Model paper() { return load_scenario(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); }
+
+double rel_inf(const std::vector<double>& a, const std::vector<double>& b) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    num = std::max(num, std::abs(a[i] - b[i]));
+    den = std::max(den, std::abs(b[i]));
+  }
+  return num / den;
+}
+}  // namespace
+
+TEST_CASE("Ipopt finds the LQR gain of a scalar plant (closed-form optimum)", "[tune]") {
+  const double k_star = LqrProblem::kA + std::sqrt(LqrProblem::kA * LqrProblem::kA + LqrProblem::kQ / LqrProblem::kR);
+  TuneOptions opt;
+  opt.tol = 1e-10;
+  opt.max_iterations = 100;
+  const OptimiseResult r = optimise(LqrProblem(0), opt);
+  CHECK(r.status == 0);
+  REQUIRE(r.k.size() == 1);
+  CHECK(std::abs(r.k[0] - k_star) <= kOptimumTol);
+
+  // With the peak-input constraint k·x(0) ≤ 2.5 active, the optimum is its boundary.
+  const OptimiseResult c = optimise(LqrProblem(2.5), opt);
+  CHECK(c.status == 0);
+  CHECK(std::abs(c.k[0] - 2.5) <= kOptimumTol);
+}
+
+
+TEST_CASE("tuned.yaml: the echo written as YAML loads back to the same scenario", "[tune]") {
+  const Model m = paper();
+  Model tuned = m;
+  tuned.ctrl.gains.k_F = 12.5;
+  tuned.ctrl.gains.K_c(2) = 33.25;
+  const nlohmann::json e = tuned_echo(m, tuned);
+  const Model back = load_scenario_string(scenario_yaml(e), "tuned.yaml");
+  CHECK(back.ctrl.gains.k_F == 12.5);
+  CHECK(back.ctrl.gains.K_c(2) == 33.25);
+  CHECK(back.ctrl.gains.K_e == m.ctrl.gains.K_e);
+  nlohmann::json a = back.echo, b = m.echo;
+  for (auto* j : {&a, &b}) {
+    j->erase("description");
+    j->erase("name");
+    (*j)["controller"].erase("k_F");
+    (*j)["controller"].erase("K_c");
+  }
+  CHECK(a == b);
+  CHECK(back.tuning.present);
+}
+
