@@ -36,20 +36,26 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
   const Pose<S> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo.template cast<S>();
   const Vec6<S> e_c = err(Pose<S>(M.ctrl.g_d.inverse().template cast<S>() * g_ho));
   const Vec6<S> e_e = err(Pose<S>(pose_from_state_t<S>(x + 2 * n).inverse() * g_co_.template cast<S>()));
-  S L = S(spec_.w_e) * e_e.squaredNorm() + S(spec_.w_lambda) * w.e_lambda * w.e_lambda +
-        S(spec_.w_tau) * w.tau.squaredNorm();
-  for (int i = 0; i < 6; ++i) L = L + S(spec_.w_c(i)) * e_c(i) * e_c(i);
+  // Every term is made coherent with the state's derivatives (ad.hpp, coherent): e_λ is a
+  // constant in free flight, τ_i may be.
+  const S& ref = x[0];
+  const S e_lambda = coherent(w.e_lambda, ref);
+  S L = coherent(S(spec_.w_lambda * 0.0), ref);
+  for (int i = 0; i < 6; ++i) L += coherent(S(e_e(i) * e_e(i)), ref) * spec_.w_e;
+  for (int i = 0; i < 6; ++i) L += coherent(S(e_c(i) * e_c(i)), ref) * spec_.w_c(i);
+  L += e_lambda * e_lambda * spec_.w_lambda;
+  for (int i = 0; i < n; ++i) L += coherent(S(w.tau(i) * w.tau(i)), ref) * spec_.w_tau;
   out[0] = L;
-  S A_tau = S(0.0);
+  S A_tau = coherent(S(0.0), ref);
   if (spec_.tau_max > 0)
     for (int i = 0; i < n; ++i) {
-      const S u = w.tau(i) / spec_.tau_max;
-      A_tau = A_tau + int_pow<S>(S(u * u), spec_.aggregate_p);
+      const S u = coherent(w.tau(i), ref) / spec_.tau_max;
+      A_tau += int_pow<S>(S(u * u), spec_.aggregate_p);
     }
   out[1] = A_tau;
-  S A_f = S(0.0);
+  S A_f = coherent(S(0.0), ref);
   if (spec_.overshoot >= 0 && mode == Mode::contact) {
-    const S r = w.lambda / w.cg.grad_norm / ((1 + spec_.overshoot) * f_n_d_);
+    const S r = coherent(w.lambda, ref) / coherent(w.cg.grad_norm, ref) / ((1 + spec_.overshoot) * f_n_d_);
     A_f = int_pow<S>(S(r * r), spec_.aggregate_p);
   }
   out[2] = A_f;
@@ -181,9 +187,8 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
     o.saltation = saltation;
     if (gradients) {
       o.sens_scale = k;
-      // Every sensitivity component is error-controlled: excluding the appended integrals
-      // (sens_error_components = loop size) is ~30x faster but gave wrong objective
-      // gradients on the paper scenario (see README, "vff tune"), so it is not used.
+      // Every sensitivity component is error-controlled (excluding the appended integrals
+      // saves ~4% of the steps on the paper scenario, not worth a less controlled gradient).
     }
     Integrator integ;
     ConditionEval& e = out[c];

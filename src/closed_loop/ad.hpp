@@ -25,6 +25,16 @@ constexpr int kMaxSens = 24;
 using DerP = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxSens, 1>;
 using ADp = Eigen::AutoDiffScalar<DerP>;
 
+/// x with its derivatives sized like ref's. A constant ADp (S(0), a parameter) has no
+/// derivatives; Eigen's AutoDiff resizes such an operand only when it is a plain vector,
+/// not inside a lazy expression, where the sum then reads past the empty vector. Values that
+/// may be constants are made coherent before they enter longer expressions.
+inline double coherent(double x, double) { return x; }
+inline ADp coherent(ADp x, const ADp& ref) {
+  if (x.derivatives().size() == 0) x.derivatives().setZero(ref.derivatives().size());
+  return x;
+}
+
 /// Inner dual number over scalar S (one directional derivative of type S).
 template <class S> using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<S, 1, 1>>;
 

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "closed_loop/loop_b.hpp"
@@ -12,11 +13,13 @@
 #include "scenario/scenario.hpp"
 #include "support/fd.hpp"
 #include "support/matchers.hpp"
+#include "tune/tune.hpp"
 
 using namespace vff;
 
 namespace {
 constexpr double kSensRhsTol = 1e-7;   ///< sensitivity rhs vs central differences of the rhs
+constexpr double kRichardsonStep = 1e-3;  ///< relative step of the rhs differences (see check_sens_rhs)
 constexpr double kDirScale = 1e-2;     ///< size of the random state directions (keeps the quotient's h² term small)
 constexpr double kGradTol = 1e-5;      ///< ∂x(T)/∂k vs central differences of simulations (the issue's bound)
 constexpr double kNoJumpError = 1e-2;  ///< without the jump the error is at least this (it is O(1))
@@ -61,19 +64,19 @@ double rel_err(const std::vector<double>& a, const std::vector<double>& b) {
   }
   return num / den;
 }
-}  // namespace
 
-TEST_CASE("sensitivity right-hand side equals central differences of the right-hand side", "[tune][sens]") {
-  const Model m = paper();
+/// The sensitivity right-hand side of the system `make(model)` builds (all gains as
+/// parameters) against central differences of its rhs along random (s_k, e_k), in both
+/// modes, every component (the loop's state and whatever the system appends to it).
+template <class Make> void check_sens_rhs(const Model& m, Make make) {
   const int n = m.plant.robot.dof();
-  LoopB loop(m);
   const int np = n + 14;
   std::vector<int> all(np);
   for (int i = 0; i < np; ++i) all[i] = i;
-  loop.set_sensitivity_parameters(all);
+  auto sys = make(m, all);
   int mode0 = 0;
-  std::vector<double> x = loop.initial_state(mode0);
-  const int nx = loop.size();
+  std::vector<double> x = sys->initial_state(mode0);
+  const int nx = sys->size();
   std::mt19937_64 rng(20261213);
   std::normal_distribution<double> N01;
   for (int mode : {int(Mode::free_untouched), int(Mode::contact)}) {
@@ -88,26 +91,59 @@ TEST_CASE("sensitivity right-hand side equals central differences of the right-h
       Sp[k] = S[k].data();
       Sdp[k] = Sd[k].data();
     }
-    REQUIRE(loop.sens_rhs(0.1, x.data(), mode, Sp.data(), Sdp.data()));
+    REQUIRE(sys->sens_rhs(0.1, x.data(), mode, Sp.data(), Sdp.data()));
     for (int k = 0; k < np; ++k) {
+      const double g0 = gains_to_vector(m.ctrl.gains)[k], scale = std::max(1.0, std::abs(g0));
       auto f = [&](double e) {
-        const double g0 = gains_to_vector(m.ctrl.gains)[k];
-        const Model mk = with_gain(m, k, g0 + e * std::max(1.0, std::abs(g0)));
-        LoopB lk(mk);
+        const Model mk = with_gain(m, k, g0 + e * scale);  // outlives the loop, which refers to it
+        auto sk = make(mk, std::vector<int>{});
         std::vector<double> xe(nx), fe(nx);
-        for (int i = 0; i < nx; ++i) xe[i] = x[i] + e * std::max(1.0, std::abs(g0)) * S[k][i];
-        REQUIRE(lk.rhs(0.1, xe.data(), mode, fe.data()));
+        for (int i = 0; i < nx; ++i) xe[i] = x[i] + e * scale * S[k][i];
+        INFO("k " << k << " mode " << mode << " e " << e);
+        const bool ok = sk->rhs(0.1, xe.data(), mode, fe.data());
+        INFO(sk->failure_kind() << ": " << sk->failure_detail());
+        REQUIRE(ok);
         Eigen::VectorXd out(nx);
         for (int i = 0; i < nx; ++i) out(i) = fe[i];
         return out;
       };
-      const Eigen::VectorXd fd = test::fd_derivative(f, 0.0).col(0) / std::max(1.0, std::abs(gains_to_vector(m.ctrl.gains)[k]));
+      // Richardson-extrapolated central differences with a large step: the rigid-contact
+      // accelerations carry ~1e-9 relative rounding noise (the constraint force's
+      // conditioning), which the default step 6e-6 amplifies to ~3e-7; at 1e-3 the noise
+      // is ~1e-12 and the extrapolation removes the h² term (checked: AD and the
+      // differences then agree to ~1e-10).
+      const Eigen::VectorXd d1 = test::fd_derivative(f, 0.0, kRichardsonStep * 2).col(0);
+      const Eigen::VectorXd d2 = test::fd_derivative(f, 0.0, kRichardsonStep).col(0);
+      const Eigen::VectorXd fd = (4 * d2 - d1) / 3 / scale;
       Eigen::VectorXd ad(nx);
       for (int i = 0; i < nx; ++i) ad(i) = Sd[k][i];
       INFO("mode " << mode << ", parameter " << gain_name(k, n));
-      CHECK((ad - fd).norm() <= kSensRhsTol * std::max(1.0, fd.norm()));
+      for (int i = 0; i < nx; ++i) {
+        INFO("component " << i << " of " << nx << ": AD " << ad(i) << ", FD " << fd(i));
+        CHECK(std::abs(ad(i) - fd(i)) <= kSensRhsTol * std::max(1.0, std::abs(fd(i))));
+      }
     }
   }
+}
+}  // namespace
+
+TEST_CASE("sensitivity right-hand side equals central differences of the right-hand side", "[tune][sens]") {
+  check_sens_rhs(paper(), [](const Model& m, std::vector<int> params) {
+    auto l = std::make_unique<LoopB>(m);
+    if (!params.empty()) l->set_sensitivity_parameters(std::move(params));
+    return l;
+  });
+}
+
+TEST_CASE("tuning integrands: sensitivity right-hand side equals central differences", "[tune][sens]") {
+  Model m = paper();
+  m.tuning.overshoot = 0.2;  // all three integrands active
+  // A low power: at this (artificial) contact state f_n is ~190 times the bound, and the
+  // 16th power's differences would measure truncation, not the derivative.
+  m.tuning.aggregate_p = 2;
+  check_sens_rhs(m, [](const Model& mk, std::vector<int> params) {
+    return std::make_unique<TunedLoop>(mk, mk.tuning, std::move(params));
+  });
 }
 
 TEST_CASE("dx(T)/dk through the paper scenario's impact: saltation jump needed and present", "[tune][sens]") {

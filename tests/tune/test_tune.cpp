@@ -15,7 +15,7 @@ using namespace vff;
 namespace {
 constexpr double kOptimumTol = 1e-6;  ///< the issue's bound on a known optimum
 constexpr double kGradTol = 1e-5;     ///< sensitivity gradient vs central differences (relative)
-constexpr double kFdStep = 1e-5;      ///< relative step of those differences
+constexpr double kFdStep = 1e-4;      ///< relative step of those differences
 
 /// ẋ = (a − k) x, x(0) = 1, with the cost J(k) = ∫₀ᵀ (q + r k²) x² dt as a second state:
 /// for T → ∞, J = (q + r k²)/(2(k − a)), minimised by the LQR gain k* = a + √(a² + q/r).
@@ -128,3 +128,23 @@ TEST_CASE("tuned.yaml: the echo written as YAML loads back to the same scenario"
   CHECK(back.tuning.present);
 }
 
+TEST_CASE("objective and constraint gradients through the paper scenario's impact", "[tune]") {
+  Model m = paper();
+  m.tuning.t_end = 0.35;  // one impact (t ≈ 0.289 s), then contact
+  m.tuning.rtol = 1e-12;
+  m.tuning.atol = 1e-14;
+  m.tuning.free = {"k_F", "alpha", "K_c"};
+  const TuneProblem P(m);
+  const auto k0 = P.initial_free();
+  const TuneEval sens = P.evaluate(k0, true);
+  REQUIRE(sens.ok);
+  const TuneEval fd = P.central_differences(k0, kFdStep);
+  REQUIRE(fd.ok);
+  for (size_t j = 0; j < sens.grad.size(); ++j) UNSCOPED_INFO(P.name(j) << ": sensitivities " << sens.grad[j] << ", differences " << fd.grad[j]);
+  INFO("objective gradient error " << rel_inf(sens.grad, fd.grad));
+  CHECK(rel_inf(sens.grad, fd.grad) <= kGradTol);
+  CHECK(rel_inf(sens.jac, fd.jac) <= kGradTol);
+  // Without the saltation jump the gradient is wrong: the jump is needed, and present.
+  const TuneEval no_jump = P.evaluate_ex(k0, true, false);
+  CHECK(rel_inf(no_jump.grad, fd.grad) >= 1e-2);
+}
