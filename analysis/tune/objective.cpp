@@ -15,8 +15,6 @@ namespace vff {
 namespace {
 constexpr double kLogFloor = 1e-12;  ///< ε in ln(A/δ + ε): a constraint never evaluated as −∞
 
-double deriv(const ADp& a, int k) { return a.derivatives().size() > k ? a.derivatives()(k) : 0.0; }
-
 template <class S> S int_pow(const S& x, int p) {
   S r = x;
   for (int i = 1; i < p; ++i) r = r * x;
@@ -79,17 +77,19 @@ std::vector<double> TunedLoop::initial_state(int& mode) const {
 }
 
 bool TunedLoop::sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) {
-  const int ns = num_sensitivities(), nx = loop_.size();
+  const int nx = loop_.size();
   std::vector<ADp> xa(nx), fa(nx);
   EvalT<ADp> w;
-  if (!loop_.sens_evaluate(t, x, mode, ns, S, xa.data(), w, fa.data())) return false;
-  ADp q[kExtra];
-  integrands<ADp>(xa.data(), w, mode, q);
-  for (int k = 0; k < ns; ++k) {
-    for (int i = 0; i < nx; ++i) Sdot[k][i] = deriv(fa[i], k);
-    for (int j = 0; j < kExtra; ++j) Sdot[k][nx + j] = deriv(q[j], k);
-  }
-  return true;
+  return for_lane_blocks(num_sensitivities(), [&](int k0, int nb) {
+    if (!loop_.sens_evaluate(t, x, mode, k0, nb, S, xa.data(), w, fa.data())) return false;
+    ADp q[kExtra];
+    integrands<ADp>(xa.data(), w, mode, q);
+    for (int l = 0; l < nb; ++l) {
+      for (int i = 0; i < nx; ++i) Sdot[k0 + l][i] = fa[i].derivatives()(l);
+      for (int j = 0; j < kExtra; ++j) Sdot[k0 + l][nx + j] = q[j].derivatives()(l);
+    }
+    return true;
+  });
 }
 
 bool TunedLoop::event_derivatives(double t, const double* x_minus, int mode_minus, int mode_plus, const int* found,

@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <type_traits>
 #include <unsupported/Eigen/AutoDiff>
 
@@ -19,11 +20,21 @@ namespace vff {
 
 using AD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
 
-/// Most outer directions one evaluation carries: the gains of a 7-joint arm (7 + 14) and
-/// one more for the flow direction used at events (saltation).
-constexpr int kMaxSens = 24;
-using DerP = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxSens, 1>;
+/// Outer directions one evaluation carries (its "lanes"); more directions are evaluated in
+/// blocks of kLanes. A fixed size keeps every derivative vector on the stack and its
+/// arithmetic unrolled: with a dynamic size (at most 24) the sensitivity right-hand side of
+/// the paper scenario cost 1.4 ms, a third of it copying derivative vectors.
+constexpr int kLanes = 6;
+using DerP = Eigen::Matrix<double, kLanes, 1>;
 using ADp = Eigen::AutoDiffScalar<DerP>;
+
+/// Directions [k0, k0 + nb) of `count` directions, in blocks of kLanes: calls
+/// f(k0, nb) for each block.
+template <class F> bool for_lane_blocks(int count, F f) {
+  for (int k0 = 0; k0 < count; k0 += kLanes)
+    if (!f(k0, std::min(kLanes, count - k0))) return false;
+  return true;
+}
 
 /// x with its derivatives sized like ref's. A constant ADp (S(0), a parameter) has no
 /// derivatives; Eigen's AutoDiff resizes such an operand only when it is a plain vector,

@@ -71,23 +71,26 @@ class LoopB final : public ClosedLoop {
   template <class S> void impact_reset(const EvalT<S>& w, const S& alpha, S* x, S& P, S& Lambda) const;
 
   // Gain sensitivities (MODEL.md §10). Parameter layout: [K_s (n), k_F, α, K_c (6), K_e (6)].
-  /// Choose the gains whose sensitivities are carried (indices into the layout), at most
-  /// kMaxSens − 1; empty: none.
+  /// Choose the gains whose sensitivities are carried (indices into the layout); empty:
+  /// none. Any number: the directions are evaluated kLanes at a time (ad.hpp).
   void set_sensitivity_parameters(std::vector<int> params) { sens_params_ = std::move(params); }
   const std::vector<int>& sensitivity_parameters() const { return sens_params_; }
   int num_sensitivities() const override { return static_cast<int>(sens_params_.size()); }
   bool sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) override;
   bool event_derivatives(double t, const double* x_minus, int mode_minus, int mode_plus, const int* found,
                          const double* const* S, const double* f_minus, double* const* Rd, double* gd) override;
-  /// Seed (as seed()), evaluate on ADp and form ẋ: what sens_rhs needs, and what a system
-  /// that appends states to loop (B) needs too. xa, fa: size() each.
-  bool sens_evaluate(double t, const double* x, int mode, int nd, const double* const* dirs, ADp* xa,
+  /// Seed the directions [k0, k0 + nb) (nb ≤ kLanes; as seed()), evaluate on ADp and form ẋ:
+  /// what sens_rhs needs, and what a system that appends states to loop (B) needs too.
+  /// xa, fa: size() each; lane l of a derivative is direction k0 + l.
+  bool sens_evaluate(double t, const double* x, int mode, int k0, int nb, const double* const* dirs, ADp* xa,
                      EvalT<ADp>& w, ADp* fa);
   /// The workspace of the last rhs() (valid right after it returned true).
   const EvalB& workspace() const { return ws_; }
-  /// x and the gains as ADp, seeded: direction k < nd has x-part dx[k] and gain-part
-  /// e_{sens_params_[k]} (if k < Ns and with_params), the remaining directions dx[k] only.
-  void seed(const double* x, int nd, const double* const* dx, bool with_params, ADp* xa, GainsT<ADp>& Ga) const;
+  /// x and the gains as ADp, seeded with the directions [k0, k0 + nb): lane l has x-part
+  /// dx[k0 + l] and gain-part e_{sens_params_[k0 + l]} (if k0 + l < Ns and with_params);
+  /// the directions k ≥ Ns have their x-part only. Unused lanes are zero.
+  void seed(const double* x, int k0, int nb, const double* const* dx, bool with_params, ADp* xa,
+            GainsT<ADp>& Ga) const;
   /// λ the rigid contact would need at x (for the sticking test after an impact).
   double contact_lambda(double t, const double* x);
   const VecImg<double>& measured_image() const { return f_meas_; }

@@ -39,46 +39,44 @@ std::string gain_name(int i, int n) {
   return "K_e[" + std::to_string(i - n - 8) + "]";
 }
 
-namespace {
-double deriv(const ADp& a, int k) { return a.derivatives().size() > k ? a.derivatives()(k) : 0.0; }
-}  // namespace
-
-void LoopB::seed(const double* x, int nd, const double* const* dx, bool with_params, ADp* xa,
+void LoopB::seed(const double* x, int k0, int nb, const double* const* dx, bool with_params, ADp* xa,
                  GainsT<ADp>& Ga) const {
   const int nx = size();
   for (int i = 0; i < nx; ++i) {
     xa[i].value() = x[i];
-    xa[i].derivatives().setZero(nd);
-    for (int k = 0; k < nd; ++k) xa[i].derivatives()(k) = dx[k][i];
+    xa[i].derivatives().setZero();
+    for (int l = 0; l < nb; ++l) xa[i].derivatives()(l) = dx[k0 + l][i];
   }
   const std::vector<double> gv = gains_to_vector(model_.ctrl.gains);
   std::vector<ADp> ga(gv.size());
   for (size_t j = 0; j < gv.size(); ++j) {
     ga[j].value() = gv[j];
-    ga[j].derivatives().setZero(nd);
+    ga[j].derivatives().setZero();
   }
   if (with_params)
-    for (int k = 0; k < std::min<int>(nd, num_sensitivities()); ++k) ga[sens_params_[k]].derivatives()(k) = 1.0;
+    for (int l = 0; l < nb && k0 + l < num_sensitivities(); ++l) ga[sens_params_[k0 + l]].derivatives()(l) = 1.0;
   Ga = gains_from_vector<ADp>(ga, n_);
 }
 
-bool LoopB::sens_evaluate(double t, const double* x, int mode, int nd, const double* const* dirs, ADp* xa,
+bool LoopB::sens_evaluate(double t, const double* x, int mode, int k0, int nb, const double* const* dirs, ADp* xa,
                           EvalT<ADp>& w, ADp* fa) {
   GainsT<ADp> Ga;
-  seed(x, nd, dirs, true, xa, Ga);
+  seed(x, k0, nb, dirs, true, xa, Ga);
   if (!evaluate_t<ADp>(t, xa, mode, w, Ga)) return false;
   state_rate<ADp>(xa, w, fa);
   return true;
 }
 
 bool LoopB::sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) {
-  const int ns = num_sensitivities(), nx = size();
+  const int nx = size();
   std::vector<ADp> xa(nx), fa(nx);
   EvalT<ADp> w;
-  if (!sens_evaluate(t, x, mode, ns, S, xa.data(), w, fa.data())) return false;
-  for (int k = 0; k < ns; ++k)
-    for (int i = 0; i < nx; ++i) Sdot[k][i] = deriv(fa[i], k);
-  return true;
+  return for_lane_blocks(num_sensitivities(), [&](int k0, int nb) {
+    if (!sens_evaluate(t, x, mode, k0, nb, S, xa.data(), w, fa.data())) return false;
+    for (int l = 0; l < nb; ++l)
+      for (int i = 0; i < nx; ++i) Sdot[k0 + l][i] = fa[i].derivatives()(l);
+    return true;
+  });
 }
 
 bool LoopB::event_derivatives(double t, const double* x_minus, int mode_minus, int /*mode_plus*/, const int* found,
@@ -101,20 +99,23 @@ bool LoopB::event_derivatives(double t, const double* x_minus, int mode_minus, i
   for (int k = 0; k < ns; ++k) dirs[k] = S[k];
   dirs[ns] = f_minus;
   std::vector<ADp> xa(nx);
-  GainsT<ADp> Ga;
-  seed(x_minus, nd, dirs.data(), true, xa.data(), Ga);
-  EvalT<ADp> w;
-  if (!evaluate_t<ADp>(t, xa.data(), mode_minus, w, Ga))
-    throw std::runtime_error("loop (B) could not be evaluated at an event it had just evaluated: " + fail_kind_);
-  const ADp g = root == 0 ? w.cg.phi : (rigid ? w.lambda : w.f_raw);
-  if (reset) {
-    ADp P, L;
-    impact_reset<ADp>(w, Ga.alpha, xa.data(), P, L);
-  }
-  for (int k = 0; k < nd; ++k) {
-    gd[k] = deriv(g, k);
-    for (int i = 0; i < nx; ++i) Rd[k][i] = deriv(xa[i], k);
-  }
+  for_lane_blocks(nd, [&](int k0, int nb) {
+    GainsT<ADp> Ga;
+    seed(x_minus, k0, nb, dirs.data(), true, xa.data(), Ga);
+    EvalT<ADp> w;
+    if (!evaluate_t<ADp>(t, xa.data(), mode_minus, w, Ga))
+      throw std::runtime_error("loop (B) could not be evaluated at an event it had just evaluated: " + fail_kind_);
+    const ADp g = root == 0 ? w.cg.phi : (rigid ? w.lambda : w.f_raw);
+    if (reset) {
+      ADp P, L;
+      impact_reset<ADp>(w, Ga.alpha, xa.data(), P, L);
+    }
+    for (int l = 0; l < nb; ++l) {
+      gd[k0 + l] = g.derivatives()(l);
+      for (int i = 0; i < nx; ++i) Rd[k0 + l][i] = xa[i].derivatives()(l);
+    }
+    return true;
+  });
   return true;
 }
 
