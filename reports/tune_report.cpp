@@ -6,6 +6,7 @@
 
 #include "figure.hpp"
 #include "html.hpp"
+#include "output.hpp"
 
 namespace vff::reports {
 
@@ -74,12 +75,18 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
   body += html::table(cons);
 
   const json gc = doc.value("gradient_check", json::object());
-  body += "<p>Gradient check at the starting gains: max relative error of the sensitivity gradient against central "
-          "differences " +
-          num(gc.value("max_relative_error", json())) + "; one gradient cost " +
-          num(gc.value("sensitivity_gradient_time_s", json())) + " s by sensitivities and " +
-          num(gc.value("central_difference_time_s", json())) + " s by central differences (ratio " +
-          num(gc.value("cost_ratio_fd_over_sens", json())) + ").</p>\n";
+  const json at = gc.value("at_tuning_tolerances", json::object());
+  body += "<p>Gradient check at the starting gains, both ways at tight integration tolerances: max relative "
+          "error of the sensitivity gradient against central differences " +
+          num(gc.value("max_relative_error", json())) +
+          ".</p>\n<p>One gradient at the tuning tolerances: " + num(at.value("sensitivity_gradient_time_s", json())) +
+          " s by sensitivities (relative error " + num(at.value("sensitivity_gradient_error", json())) + "), " +
+          num(at.value("central_difference_time_s", json())) + " s by central differences (relative error " +
+          num(at.value("central_difference_error", json())) + "); cost ratio " +
+          num(at.value("cost_ratio_fd_over_sens", json())) + ".</p>\n";
+  if (doc.value("best_iteration", -1) >= 0)
+    body += "<p>The tuned gains are those of the best feasible iterate, " +
+            std::to_string(doc.value("best_iteration", -1)) + ", not Ipopt's last.</p>\n";
 
   const json certs = doc.value("certificates", json::object());
   if (certs.contains("checks")) {
@@ -109,9 +116,7 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
   figs.emplace_back("history", h);
   for (const auto& [id, f] : figs) body += html::figure(id, render_svg(f, out_dir), html::escape(f.title));
 
-  std::ofstream out(out_dir + "/tune.html", std::ios::binary);
-  out << html::page("vff tune", body);
-  if (!out) throw std::runtime_error(out_dir + "/tune.html: cannot write");
+  write_text(out_dir + "/tune.html", html::page("vff tune", body));
 }
 
 }  // namespace vff::reports

@@ -59,6 +59,41 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
   out[2] = A_f;
 }
 
+template <class S> S TunedLoop::terminal_errors(const S* x, const EvalT<S>& w) const {
+  const Model& M = loop_.model();
+  const int n = M.plant.robot.dof();
+  const Pose<S> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo.template cast<S>();
+  const Vec6<S> e_c = err(Pose<S>(M.ctrl.g_d.inverse().template cast<S>() * g_ho));
+  const Vec6<S> e_e = err(Pose<S>(pose_from_state_t<S>(x + 2 * n).inverse() * g_co_.template cast<S>()));
+  const S& ref = x[0];
+  const S r = coherent(w.e_lambda, ref) / M.ctrl.lambda_d;
+  S sum = r * r;
+  for (int i = 0; i < 6; ++i) sum += coherent(S(e_c(i) * e_c(i)), ref) + coherent(S(e_e(i) * e_e(i)), ref);
+  return sum;
+}
+
+bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const double* S, double& g,
+                               std::vector<double>* dg) {
+  const int nx = loop_.size(), ns = num_sensitivities(), n_all = size();
+  if (!loop_.rhs(t, xT, mode, std::vector<double>(n_all).data())) return false;
+  const double r2 = spec_.terminal_error * spec_.terminal_error;
+  const double sum = terminal_errors<double>(xT, loop_.workspace());
+  g = 0.5 * std::log(sum / r2 + 1e-300);
+  if (!std::isfinite(g)) return false;
+  if (!dg) return true;
+  dg->assign(ns, 0.0);
+  std::vector<const double*> dirs(ns);
+  for (int k = 0; k < ns; ++k) dirs[k] = S + static_cast<size_t>(k) * n_all;  // the loop's part of s_k(T)
+  std::vector<ADp> xa(nx), fa(nx);
+  EvalT<ADp> w;
+  return for_lane_blocks(ns, [&](int k0, int nb) {
+    if (!loop_.sens_evaluate(t, xT, mode, k0, nb, dirs.data(), xa.data(), w, fa.data())) return false;
+    const ADp e = terminal_errors<ADp>(xa.data(), w);
+    for (int l = 0; l < nb; ++l) (*dg)[k0 + l] = 0.5 * e.derivatives()(l) / sum;
+    return true;
+  });
+}
+
 bool TunedLoop::rhs(double t, const double* x, int mode, double* xdot) {
   if (!loop_.rhs(t, x, mode, xdot)) return false;
   integrands<double>(x, loop_.workspace(), mode, xdot + loop_.size());
@@ -87,6 +122,33 @@ bool TunedLoop::sens_rhs(double t, const double* x, int mode, const double* cons
     for (int l = 0; l < nb; ++l) {
       for (int i = 0; i < nx; ++i) Sdot[k0 + l][i] = fa[i].derivatives()(l);
       for (int j = 0; j < kExtra; ++j) Sdot[k0 + l][nx + j] = q[j].derivatives()(l);
+    }
+    return true;
+  });
+}
+
+bool TunedLoop::initial_torque_bound(const double* x0, int mode, double& g, std::vector<double>* dg) {
+  const int n = loop_.model().plant.robot.dof(), nx = loop_.size(), ns = num_sensitivities();
+  const int two_p = 2 * spec_.aggregate_p;
+  if (!loop_.rhs(0.0, x0, mode, std::vector<double>(size()).data())) return false;
+  double sum = 0;
+  for (int i = 0; i < n; ++i) sum += std::pow(loop_.workspace().tau(i) / spec_.tau_max, two_p);
+  g = std::log(sum) / two_p;
+  if (!std::isfinite(g)) return false;
+  if (!dg) return true;
+  dg->assign(ns, 0.0);
+  // x(0) is fixed: the directions are the gains alone (zero state parts).
+  const std::vector<double> zero(nx, 0.0);
+  std::vector<const double*> dirs(ns, zero.data());
+  std::vector<ADp> xa(nx), fa(nx);
+  EvalT<ADp> w;
+  return for_lane_blocks(ns, [&](int k0, int nb) {
+    if (!loop_.sens_evaluate(0.0, x0, mode, k0, nb, dirs.data(), xa.data(), w, fa.data())) return false;
+    // d/dk ln(Σ u_i^{2p})/(2p) = Σ u_i^{2p−1} du_i / Σ u_i^{2p}, u_i = τ_i/τ_max.
+    for (int i = 0; i < n; ++i) {
+      const double u = w.tau(i).value() / spec_.tau_max;
+      const double c = std::pow(u, two_p - 1) / sum / spec_.tau_max;
+      for (int l = 0; l < nb; ++l) (*dg)[k0 + l] += c * w.tau(i).derivatives()(l);
     }
     return true;
   });
@@ -158,8 +220,8 @@ namespace {
 struct ConditionEval {
   bool ok = false;
   std::string failure;
-  double J = 0, A_tau = 0, A_f = 0;
-  std::vector<double> dJ, dA_tau, dA_f;
+  double J = 0, A_tau = 0, A_f = 0, g_tau0 = 0, g_T = 0;
+  std::vector<double> dJ, dA_tau, dA_f, dg_tau0, dg_T;
   double peak_tau = 0, peak_overshoot = -1;
   long sens_calls = 0, rhs_evals = 0;
 };
@@ -192,6 +254,10 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
     }
     Integrator integ;
     ConditionEval& e = out[c];
+    if (tau_constraint() && !sys.initial_torque_bound(x0.data(), mode, e.g_tau0, gradients ? &e.dg_tau0 : nullptr)) {
+      e.failure = "loop (B) cannot be evaluated at t = 0: " + sys.failure_kind();
+      return;
+    }
     RunResult r;
     try {
       r = integ.run(sys, x0, mode, o);
@@ -216,6 +282,12 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
         e.dA_tau.push_back(r.sens_final[j * n_all + nx + 1]);
         e.dA_f.push_back(r.sens_final[j * n_all + nx + 2]);
       }
+    }
+    if (terminal_constraint() &&
+        !sys.terminal_bound(r.t_final, r.x_final.data(), r.mode_final, gradients ? r.sens_final.data() : nullptr,
+                            e.g_T, gradients ? &e.dg_T : nullptr)) {
+      e.failure = "loop (B) cannot be evaluated at T: " + sys.failure_kind();
+      return;
     }
     if (peaks) {
       const double f_n_d = mc.ctrl.lambda_d / mc.ctrl.goal_grad_norm;
@@ -270,8 +342,20 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
     ev.objective += e.J;
     if (gradients)
       for (int j = 0; j < nf; ++j) ev.grad[j] += e.dJ[j];
-    if (tau_constraint()) add_constraint(e.A_tau, e.dA_tau);
+    if (tau_constraint()) {
+      add_constraint(e.A_tau, e.dA_tau);
+      ev.constraints.push_back(e.g_tau0);
+      if (gradients)
+        for (int j = 0; j < nf; ++j) ev.jac[row * nf + j] = e.dg_tau0[j];
+      ++row;
+    }
     if (overshoot_constraint()) add_constraint(e.A_f, e.dA_f);
+    if (terminal_constraint()) {
+      ev.constraints.push_back(e.g_T);
+      if (gradients)
+        for (int j = 0; j < nf; ++j) ev.jac[row * nf + j] = e.dg_T[j];
+      ++row;
+    }
     ev.peak_tau.push_back(e.peak_tau);
     ev.peak_overshoot.push_back(e.peak_overshoot);
   }
@@ -308,5 +392,7 @@ TuneEval TuneProblem::central_differences(const std::vector<double>& k, double h
 
 template void TunedLoop::integrands<double>(const double*, const EvalT<double>&, int, double*) const;
 template void TunedLoop::integrands<ADp>(const ADp*, const EvalT<ADp>&, int, ADp*) const;
+template double TunedLoop::terminal_errors<double>(const double*, const EvalT<double>&) const;
+template ADp TunedLoop::terminal_errors<ADp>(const ADp*, const EvalT<ADp>&) const;
 
 }  // namespace vff

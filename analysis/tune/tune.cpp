@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "closed_loop/simulate.hpp"
@@ -10,6 +11,8 @@
 namespace vff {
 
 namespace {
+constexpr double kFeasibleTol = 1e-8;  ///< a constraint (or Ipopt's inf_pr) this small counts as met
+
 /// max over the objective and each constraint of ‖a − b‖∞ / ‖b‖∞ (b: central differences).
 double gradient_error(const TuneEval& a, const TuneEval& b, int nf) {
   auto rel = [](const double* x, const double* y, int n) {
@@ -98,13 +101,25 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   R.k0 = P.initial_free();
   const int nf = P.num_free();
 
-  // One gradient by sensitivities and one by central differences, timed in this process.
+  // One gradient by sensitivities and one by central differences at the tuning tolerances,
+  // timed in this process; the correctness check compares both at tight tolerances, where
+  // the differences' own error (integration error / step) is below the bound.
   R.before = P.evaluate_ex(R.k0, true, true, true);
   R.sens_gradient_time = R.before.wall_time;
   if (opt.gradient_check && R.before.ok) {
     const TuneEval fd = P.central_differences(R.k0, opt.fd_step);
     R.fd_gradient_time = fd.wall_time;
-    if (fd.ok) R.grad_check_error = gradient_error(R.before, fd, nf);
+    Model tight = m;
+    tight.tuning.rtol = opt.check_rtol;
+    tight.tuning.atol = opt.check_atol;
+    const TuneProblem PT(tight);
+    const TuneEval sens_ref = PT.evaluate_ex(R.k0, true);
+    const TuneEval fd_ref = PT.central_differences(R.k0, opt.fd_step);
+    if (sens_ref.ok && fd_ref.ok) {
+      R.grad_check_error = gradient_error(sens_ref, fd_ref, nf);
+      R.sens_gradient_error = gradient_error(R.before, sens_ref, nf);
+      if (fd.ok) R.fd_gradient_error = gradient_error(fd, sens_ref, nf);
+    }
   }
 
   const OptimiseResult o = optimise(P, opt);
@@ -118,10 +133,36 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   R.failed_evaluations = o.failed_evaluations;
   R.k = o.k;
   R.after = P.evaluate_ex(R.k, true, true, true);
+  // Ipopt hands back its last iterate; when it stopped early (iteration limit, a stalled
+  // line search) an earlier feasible iterate can be better. The best one is re-evaluated and
+  // kept only if it is feasible and lower.
+  if (!R.success()) {
+    int best = -1;
+    double best_obj = R.after.ok ? R.after.objective : std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < R.history.size(); ++i) {
+      const TuneIteration& it = R.history[i];
+      if (it.inf_pr <= kFeasibleTol && it.objective < best_obj && it.gains.size() == R.k.size()) {
+        best = static_cast<int>(i);
+        best_obj = it.objective;
+      }
+    }
+    if (best >= 0) {
+      const TuneEval e = P.evaluate_ex(R.history[best].gains, true, true, true);
+      const bool feasible = e.ok && std::all_of(e.constraints.begin(), e.constraints.end(),
+                                                [](double g) { return g <= kFeasibleTol; });
+      if (feasible && e.objective < (R.after.ok ? R.after.objective : std::numeric_limits<double>::infinity())) {
+        R.k = R.history[best].gains;
+        R.after = e;
+        R.best_iteration = R.history[best].iter;
+        R.status_meaning += "; the gains are those of the best feasible iterate, " + std::to_string(R.best_iteration);
+      }
+    }
+  }
   if (!R.after.ok || (R.before.ok && R.after.objective > R.before.objective && !R.success())) {
     // Never hand back gains worse than the start when Ipopt did not succeed.
     R.k = R.k0;
     R.after = R.before;
+    R.best_iteration = -1;
     R.status_meaning += "; the starting gains are kept";
   }
   R.tuned = P.with_gains(R.k);
@@ -147,12 +188,16 @@ nlohmann::json TuneResult::to_json() const {
           {"evaluations", evaluations},
           {"gradient_evaluations", gradient_evaluations},
           {"failed_evaluations", failed_evaluations},
+          {"best_iteration", best_iteration},
           {"gradient_check",
-           {{"method", "central differences, relative step per gain"},
+           {{"method", "central differences, relative step per gain, both at the check tolerances"},
             {"max_relative_error", grad_check_error},
-            {"sensitivity_gradient_time_s", sens_gradient_time},
-            {"central_difference_time_s", fd_gradient_time},
-            {"cost_ratio_fd_over_sens", sens_gradient_time > 0 ? fd_gradient_time / sens_gradient_time : 0.0}}},
+            {"at_tuning_tolerances",
+             {{"sensitivity_gradient_time_s", sens_gradient_time},
+              {"central_difference_time_s", fd_gradient_time},
+              {"cost_ratio_fd_over_sens", sens_gradient_time > 0 ? fd_gradient_time / sens_gradient_time : 0.0},
+              {"sensitivity_gradient_error", sens_gradient_error},
+              {"central_difference_error", fd_gradient_error}}}}},
           {"wall_time_s", wall_time}};
 }
 
@@ -163,10 +208,12 @@ std::string TuneResult::brief() const {
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";
   if (grad_check_error >= 0)
-    s << "gradient check (sensitivities vs central differences): max relative error " << grad_check_error << "\n";
+    s << "gradient check (sensitivities vs central differences, tight tolerances): max relative error "
+      << grad_check_error << "\n";
   if (sens_gradient_time > 0 && fd_gradient_time > 0)
-    s << "one gradient: sensitivities " << sens_gradient_time << " s, central differences " << fd_gradient_time
-      << " s (ratio " << fd_gradient_time / sens_gradient_time << ")\n";
+    s << "one gradient at the tuning tolerances: sensitivities " << sens_gradient_time << " s (error "
+      << sens_gradient_error << "), central differences " << fd_gradient_time << " s (error " << fd_gradient_error
+      << "); cost ratio FD/sens " << fd_gradient_time / sens_gradient_time << "\n";
   s << "wall time " << wall_time << " s\n";
   return s.str();
 }

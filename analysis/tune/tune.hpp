@@ -10,9 +10,17 @@
 //   A_τ = ∫ Σ_i (τ_i/τ_max)^{2p} dt,   A_f = ∫_contact (f_n / ((1 + o) f_n_d))^{2p} dt,
 // whose sensitivities come with the state's. Objective Σ_c J_c (summed in a fixed order,
 // whatever the thread count); constraints per c, each ≤ 0:
-//   g_τ = ln(A_τ/δ + ε)/(2p)  (peak |τ_i| ≤ τ_max through a smooth aggregate: for a peak
-//         wider than δ the aggregate is ≥ the peak ratio, so the bound is conservative),
-//   g_f = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o).
+//   g_τ  = ln(A_τ/δ + ε)/(2p)  (peak |τ_i| ≤ τ_max through a smooth aggregate: for a peak
+//          wider than δ the aggregate is ≥ the peak ratio, so the bound is conservative),
+//   g_τ0 = ln(Σ_i (τ_i(0)/τ_max)^{2p})/(2p)  (the same bound at t = 0, exactly: the start's
+//          torque is a spike far narrower than δ, which the integral alone misses — on
+//          paper_fig4 it let a 470 N m spike through a 400 N m bound; x(0) does not depend on
+//          the gains, so its gradient is ∂τ(0)/∂k, by the same AD),
+//   g_f  = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o),
+//   g_T  = ln((|e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²)/r²)/2  (terminal_error r: the
+//          errors at T below r; without it a finite-horizon objective trades convergence
+//          after T for a cheaper transient — on paper_fig4 the tuned gains then failed the
+//          certificate's convergence check at 3 s). Its gradient is (∂g_T/∂x) s(T) + ∂g_T/∂k.
 // The optional c*(K_e) ≥ c_req constraint of §10 is not implemented (see README).
 #pragma once
 
@@ -48,9 +56,17 @@ class TunedLoop final : public HybridSystem {
                          const double* const* S, const double* f_minus, double* const* Rd, double* gd) override;
   std::vector<double> initial_state(int& mode) const;
   LoopB& loop() { return loop_; }
+  /// g_τ0 at the state x0 (t = 0) and, if dg, its derivatives with respect to the
+  /// sensitivity parameters; false if the loop cannot be evaluated there.
+  bool initial_torque_bound(const double* x0, int mode, double& g, std::vector<double>* dg);
+  /// g_T at the final state xT (size()) and, if S (Ns × size(), ∂x(T)/∂p), its total
+  /// derivatives with respect to the sensitivity parameters.
+  bool terminal_bound(double t, const double* xT, int mode, const double* S, double& g, std::vector<double>* dg);
 
   /// The three integrands [L, Σ(τ_i/τ_max)^{2p}, overshoot ratio^{2p}] from an evaluation.
   template <class S> void integrands(const S* x, const EvalT<S>& w, int mode, S* out) const;
+  /// |e_c|² + |e_e|² + (e_λ/λ_d)² from an evaluation (the terminal constraint's argument).
+  template <class S> S terminal_errors(const S* x, const EvalT<S>& w) const;
 
  private:
   LoopB loop_;
@@ -64,7 +80,7 @@ struct TuneEval {
   bool ok = false;
   std::string failure;                 ///< why not (first failing initial condition)
   double objective = 0;
-  std::vector<double> constraints;     ///< per initial condition: [g_τ] [g_f] as enabled
+  std::vector<double> constraints;     ///< per initial condition: [g_τ, g_τ0] [g_f] [g_T] as enabled
   std::vector<double> grad;            ///< ∂objective/∂free gains
   std::vector<double> jac;             ///< row-major, constraints × free gains
   std::vector<double> peak_tau;        ///< per initial condition: max |τ_i| on the output grid [N m]
@@ -103,7 +119,10 @@ class TuneProblem final : public GainProblem {
   int num_initial_conditions() const { return static_cast<int>(starts_.size()); }
   bool tau_constraint() const { return model_.tuning.tau_max > 0; }
   bool overshoot_constraint() const { return model_.tuning.overshoot >= 0; }
-  int constraints_per_condition() const { return int(tau_constraint()) + int(overshoot_constraint()); }
+  bool terminal_constraint() const { return model_.tuning.terminal_error > 0; }
+  int constraints_per_condition() const {
+    return 2 * int(tau_constraint()) + int(overshoot_constraint()) + int(terminal_constraint());
+  }
   int num_constraints() const override { return constraints_per_condition() * num_initial_conditions(); }
   /// The model with the free gains set to k (frozen ones as in the scenario).
   Model with_gains(const std::vector<double>& k) const;
@@ -135,8 +154,13 @@ struct TuneOptions {
   int max_iterations = 30;
   double tol = 1e-6;
   int print_level = 0;
-  bool gradient_check = true;   ///< compare the sensitivity gradient with central differences at k0
-  double fd_step = 1e-5;        ///< relative step of that check
+  /// At k0: the sensitivity gradient against central differences, both at check_rtol (the
+  /// correctness check), and one gradient each way at the tuning tolerances (cost and
+  /// accuracy of each against the tight sensitivity gradient).
+  bool gradient_check = true;
+  double fd_step = 1e-4;        ///< relative step of the central differences
+  double check_rtol = 1e-11;    ///< integration tolerances of the correctness check
+  double check_atol = 1e-13;
   std::string validate() const;
 };
 
@@ -154,9 +178,12 @@ struct TuneResult {
   long evaluations = 0, gradient_evaluations = 0, failed_evaluations = 0;
   double wall_time = 0;
   // gradient check at k0 (one run each, measured in this process)
-  double grad_check_error = -1;          ///< max relative |sens − FD| over objective and constraints
-  double sens_gradient_time = 0;         ///< [s] one evaluation with sensitivities
-  double fd_gradient_time = 0;           ///< [s] 2 × free simulations (central differences)
+  double grad_check_error = -1;          ///< max relative |sens − FD| at check_rtol (correctness)
+  double sens_gradient_time = 0;         ///< [s] one gradient by sensitivities, tuning tolerances
+  double fd_gradient_time = 0;           ///< [s] one by central differences (2 × free simulations), same tolerances
+  double sens_gradient_error = -1;       ///< their errors against the check_rtol sensitivity gradient
+  double fd_gradient_error = -1;
+  int best_iteration = -1;               ///< ≥ 0: the gains are that iterate's (better than Ipopt's last)
   Model tuned;                           ///< the model with the tuned gains
   nlohmann::json to_json() const;
   std::string brief() const;

@@ -66,6 +66,8 @@ struct TuningSpec {
   double w_tau = 1e-4;                 ///< weight of |τ|² [1/(N m)²]
   double tau_max = 400;                ///< peak |τ_i| bound [N m]; 0: no torque constraint
   double overshoot = -1;               ///< allowed relative overshoot of f_n; < 0: no constraint
+  /// Bound r on the errors at T: |e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)² ≤ r²; < 0: none.
+  double terminal_error = -1;
   int aggregate_p = 8;                 ///< the aggregates use the (2p)-th power of the ratio
   double aggregate_window = 1e-4;      ///< δ [s]: (1/δ ∫ ratio^{2p} dt)^{1/(2p)} ≤ 1
   std::vector<Pose<double>> extra_g_ee;///< further initial estimation errors (robust tuning)

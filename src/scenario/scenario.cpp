@@ -779,7 +779,7 @@ Model Loader::build(const YAML::Node& root) {
   tun.present = top.has("tuning");
   if (tun.present) {
     const Section us = child(top, "tuning", {"free", "lower", "upper", "t_end", "w_c", "w_e", "w_lambda", "w_tau",
-                                             "tau_max", "overshoot", "aggregate_p", "aggregate_window",
+                                             "tau_max", "overshoot", "terminal_error", "aggregate_p", "aggregate_window",
                                              "initial_conditions", "max_iterations", "tol", "rtol", "atol",
                                              "threads"});
     if (const auto nf = us.get("free")) {
@@ -810,6 +810,9 @@ Model Loader::build(const YAML::Node& root) {
     tun.w_tau = scalar(us, "w_tau", 1e-4, Rule::nonneg);
     tun.tau_max = scalar(us, "tau_max", 400.0, Rule::nonneg);
     tun.overshoot = scalar(us, "overshoot", -1.0, Rule::any);
+    tun.terminal_error = scalar(us, "terminal_error", -1.0, Rule::any);
+    if (tun.terminal_error == 0)
+      fail(us.at("terminal_error"), "must be > 0 (a bound) or negative (no constraint), got 0");
     tun.aggregate_p = static_cast<int>(integer(us, "aggregate_p", 8, 1));
     tun.aggregate_window = scalar(us, "aggregate_window", 1e-4, Rule::positive);
     json jics = json::array();
@@ -841,6 +844,7 @@ Model Loader::build(const YAML::Node& root) {
             {"w_tau", tun.w_tau},
             {"tau_max", tun.tau_max},
             {"overshoot", tun.overshoot},
+            {"terminal_error", tun.terminal_error},
             {"aggregate_p", tun.aggregate_p},
             {"aggregate_window", tun.aggregate_window},
             {"initial_conditions", jics},

@@ -148,3 +148,33 @@ TEST_CASE("objective and constraint gradients through the paper scenario's impac
   const TuneEval no_jump = P.evaluate_ex(k0, true, false);
   CHECK(rel_inf(no_jump.grad, fd.grad) >= 1e-2);
 }
+
+TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and keep the certificate", "[tune]") {
+  Model m = paper();
+  m.tuning.free = {"k_F", "alpha", "K_c"};  // fewer gains: a quick test of the whole path
+  // A bound the paper's gains meet (their peak is 820 N m at t = 0), so that a few Ipopt
+  // iterations suffice and the bound can become active as the gains rise.
+  m.tuning.tau_max = 900;
+  TuneOptions opt;
+  opt.max_iterations = 6;
+  opt.gradient_check = false;
+  const TuneResult r = tune(m, opt);
+  INFO(r.brief());
+  REQUIRE(r.before.ok);
+  REQUIRE(r.after.ok);
+  CHECK(r.after.objective < r.before.objective);
+  // τ_max: the smooth aggregate (conservative) and the sampled peak both within the bound.
+  // The torque aggregate over [0, T], the exact torque bound at t = 0, the terminal errors.
+  REQUIRE(r.after.constraints.size() == 3);
+  for (double g : r.after.constraints) CHECK(g <= 1e-6);
+  CHECK(r.after.peak_tau[0] <= m.tuning.tau_max);
+  // tuned.yaml loads, and certify passes on it every check the original passes.
+  const Model back = load_scenario_string(scenario_yaml(r.tuned.echo), "tuned.yaml");
+  CHECK(back.ctrl.gains.k_F == r.tuned.ctrl.gains.k_F);
+  Integrator integ;
+  const CertificateResult before = certify(m, integ);
+  const CertificateResult after = certify(back, integ);
+  const nlohmann::json v = certificate_verdicts(before.certificate, after.certificate);
+  INFO(v.dump(1));
+  CHECK(v["passes_what_the_original_passes"].get<bool>());
+}
