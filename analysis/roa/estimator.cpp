@@ -17,6 +17,7 @@
 
 #include "closed_loop/closed_loop.hpp"
 #include "closed_loop/simulate.hpp"
+#include "stack/ipopt_status.hpp"
 
 namespace vff::roa {
 
@@ -267,31 +268,6 @@ std::vector<Candidate> distinct_lowest(std::vector<Candidate> v, int count, doub
 using Ipopt::Index;
 using Ipopt::Number;
 
-const char* ipopt_status_name(int s) {
-  switch (s) {
-    case 0: return "Solve_Succeeded";
-    case 1: return "Solved_To_Acceptable_Level";
-    case 2: return "Infeasible_Problem_Detected";
-    case 3: return "Search_Direction_Becomes_Too_Small";
-    case 4: return "Diverging_Iterates";
-    case 5: return "User_Requested_Stop";
-    case 6: return "Feasible_Point_Found";
-    case -1: return "Maximum_Iterations_Exceeded";
-    case -2: return "Restoration_Failed";
-    case -3: return "Error_In_Step_Computation";
-    case -4: return "Maximum_CpuTime_Exceeded";
-    case -10: return "Not_Enough_Degrees_Of_Freedom";
-    case -11: return "Invalid_Problem_Definition";
-    case -12: return "Invalid_Option";
-    case -13: return "Invalid_Number_Detected";
-    case -100: return "Unrecoverable_Exception";
-    case -101: return "NonIpopt_Exception_Thrown";
-    case -102: return "Insufficient_Memory";
-    case -199: return "Internal_Error";
-    default: return "unknown_status";
-  }
-}
-
 /// min E(g(x)) s.t. E(g(x)) ≥ e_min, h(g(x)) ≤ −margin, x = (p, w), g = (p, R_c exp(hat(w))).
 class ConditionNlp : public Ipopt::TNLP {
  public:
@@ -444,7 +420,7 @@ IpoptSolveRecord refine(const Context& c, int cond, const Candidate& start, cons
   auto* nlp_raw = new ConditionNlp(c, cond, p0.shallowest_feature, start.g, opt);
   Ipopt::SmartPtr<Ipopt::TNLP> nlp = nlp_raw;
   rec.status = static_cast<int>(app->OptimizeTNLP(nlp));
-  rec.status_name = ipopt_status_name(rec.status);
+  rec.status_name = vff::ipopt_status_name(rec.status);
   if (Ipopt::IsValid(app->Statistics())) rec.iterations = app->Statistics()->IterationCount();
   const Pose<double> g = nlp_raw->final_pose();
   const EstimatorDerivatives d = derivatives_at(c, nlp_raw->R_ref(), nlp_raw->x_final());

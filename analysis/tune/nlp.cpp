@@ -156,6 +156,7 @@ OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt) {
       {"print_level", 1, "", double(opt.print_level)},
       {"max_iter", 1, "", double(opt.max_iterations)},
       {"tol", 2, "", opt.tol},
+      {"constr_viol_tol", 2, "", kConstraintTol},
   };
   for (const Opt& o : opts) {
     bool ok = false;
@@ -201,7 +202,8 @@ std::string ipopt_status_name(int s) {
     case -100: return "Unrecoverable_Exception";
     case -101: return "NonIpopt_Exception_Thrown";
     case -102: return "Insufficient_Memory";
-    default: return "Internal_Error";
+    case -199: return "Internal_Error";
+    default: return "unknown_status";
   }
 }
 

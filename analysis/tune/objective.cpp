@@ -27,13 +27,19 @@ TunedLoop::TunedLoop(const Model& m, const TuningSpec& spec, std::vector<int> pa
   loop_.set_sensitivity_parameters(std::move(params));
 }
 
-template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int mode, S* out) const {
+template <class S> void TunedLoop::true_errors(const S* x, const EvalT<S>& w, Vec6<S>& e_c, Vec6<S>& e_e) const {
+  // True errors (MODEL.md §8), from the plant's hand pose and the estimate in the state.
   const Model& M = loop_.model();
   const int n = M.plant.robot.dof();
-  // True errors (MODEL.md §8), from the plant's hand pose and the estimate in the state.
   const Pose<S> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo.template cast<S>();
-  const Vec6<S> e_c = err(Pose<S>(M.ctrl.g_d.inverse().template cast<S>() * g_ho));
-  const Vec6<S> e_e = err(Pose<S>(pose_from_state_t<S>(x + 2 * n).inverse() * g_co_.template cast<S>()));
+  e_c = err(Pose<S>(M.ctrl.g_d.inverse().template cast<S>() * g_ho));
+  e_e = err(Pose<S>(pose_from_state_t<S>(x + 2 * n).inverse() * g_co_.template cast<S>()));
+}
+
+template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int mode, S* out) const {
+  const int n = loop_.model().plant.robot.dof();
+  Vec6<S> e_c, e_e;
+  true_errors<S>(x, w, e_c, e_e);
   // Every term is made coherent with the state's derivatives (ad.hpp, coherent): e_λ is a
   // constant in free flight, τ_i may be.
   const S& ref = x[0];
@@ -60,13 +66,10 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
 }
 
 template <class S> S TunedLoop::terminal_errors(const S* x, const EvalT<S>& w) const {
-  const Model& M = loop_.model();
-  const int n = M.plant.robot.dof();
-  const Pose<S> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo.template cast<S>();
-  const Vec6<S> e_c = err(Pose<S>(M.ctrl.g_d.inverse().template cast<S>() * g_ho));
-  const Vec6<S> e_e = err(Pose<S>(pose_from_state_t<S>(x + 2 * n).inverse() * g_co_.template cast<S>()));
+  Vec6<S> e_c, e_e;
+  true_errors<S>(x, w, e_c, e_e);
   const S& ref = x[0];
-  const S r = coherent(w.e_lambda, ref) / M.ctrl.lambda_d;
+  const S r = coherent(w.e_lambda, ref) / loop_.model().ctrl.lambda_d;
   S sum = r * r;
   for (int i = 0; i < 6; ++i) sum += coherent(S(e_c(i) * e_c(i)), ref) + coherent(S(e_e(i) * e_e(i)), ref);
   return sum;
@@ -78,7 +81,9 @@ bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const doubl
   if (!loop_.rhs(t, xT, mode, std::vector<double>(n_all).data())) return false;
   const double r2 = spec_.terminal_error * spec_.terminal_error;
   const double sum = terminal_errors<double>(xT, loop_.workspace());
-  g = 0.5 * std::log(sum / r2 + 1e-300);
+  // Linear in the squared errors: a logarithm would be the noise floor's at converged errors
+  // (~1e-11 on paper_fig4, where its gradient is integration noise divided by 1e-22).
+  g = sum / r2 - 1.0;
   if (!std::isfinite(g)) return false;
   if (!dg) return true;
   dg->assign(ns, 0.0);
@@ -89,7 +94,7 @@ bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const doubl
   return for_lane_blocks(ns, [&](int k0, int nb) {
     if (!loop_.sens_evaluate(t, xT, mode, k0, nb, dirs.data(), xa.data(), w, fa.data())) return false;
     const ADp e = terminal_errors<ADp>(xa.data(), w);
-    for (int l = 0; l < nb; ++l) (*dg)[k0 + l] = 0.5 * e.derivatives()(l) / sum;
+    for (int l = 0; l < nb; ++l) (*dg)[k0 + l] = e.derivatives()(l) / r2;
     return true;
   });
 }

@@ -11,17 +11,22 @@
 namespace vff {
 
 namespace {
-constexpr double kFeasibleTol = 1e-8;  ///< a constraint (or Ipopt's inf_pr) this small counts as met
+constexpr double kFeasibleTol = kConstraintTol;  ///< a constraint (or Ipopt's inf_pr) this small counts as met
 
-/// max over the objective and each constraint of ‖a − b‖∞ / ‖b‖∞ (b: central differences).
+/// Gradient entries below this are integration noise at the check's tolerances, not
+/// derivatives (e.g. of a constraint that is far from active and flat): the relative error
+/// of a row is taken against max(‖b‖∞, this).
+constexpr double kGradientFloor = 1e-6;
+
+/// max over the objective and each constraint of ‖a − b‖∞ / max(‖b‖∞, floor) (b: the reference).
 double gradient_error(const TuneEval& a, const TuneEval& b, int nf) {
   auto rel = [](const double* x, const double* y, int n) {
-    double num = 0, den = 0;
+    double num = 0, den = kGradientFloor;
     for (int i = 0; i < n; ++i) {
       num = std::max(num, std::abs(x[i] - y[i]));
       den = std::max(den, std::abs(y[i]));
     }
-    return den > 0 ? num / den : num;
+    return num / den;
   };
   double e = rel(a.grad.data(), b.grad.data(), nf);
   const int m = nf > 0 ? static_cast<int>(b.jac.size()) / nf : 0;
@@ -134,11 +139,15 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   R.k = o.k;
   R.after = P.evaluate_ex(R.k, true, true, true);
   // Ipopt hands back its last iterate; when it stopped early (iteration limit, a stalled
-  // line search) an earlier feasible iterate can be better. The best one is re-evaluated and
-  // kept only if it is feasible and lower.
+  // line search) that may be infeasible, or an earlier feasible iterate better. The best
+  // feasible iterate is re-evaluated and kept if it is feasible and better (or the last is not).
+  auto feasible = [](const TuneEval& e) {
+    return e.ok && std::all_of(e.constraints.begin(), e.constraints.end(), [](double g) { return g <= kFeasibleTol; });
+  };
+  const double inf = std::numeric_limits<double>::infinity();
   if (!R.success()) {
     int best = -1;
-    double best_obj = R.after.ok ? R.after.objective : std::numeric_limits<double>::infinity();
+    double best_obj = feasible(R.after) ? R.after.objective : inf;
     for (size_t i = 0; i < R.history.size(); ++i) {
       const TuneIteration& it = R.history[i];
       if (it.inf_pr <= kFeasibleTol && it.objective < best_obj && it.gains.size() == R.k.size()) {
@@ -148,9 +157,7 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
     }
     if (best >= 0) {
       const TuneEval e = P.evaluate_ex(R.history[best].gains, true, true, true);
-      const bool feasible = e.ok && std::all_of(e.constraints.begin(), e.constraints.end(),
-                                                [](double g) { return g <= kFeasibleTol; });
-      if (feasible && e.objective < (R.after.ok ? R.after.objective : std::numeric_limits<double>::infinity())) {
+      if (feasible(e) && (!feasible(R.after) || e.objective < R.after.objective)) {
         R.k = R.history[best].gains;
         R.after = e;
         R.best_iteration = R.history[best].iter;
@@ -158,8 +165,11 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
       }
     }
   }
-  if (!R.after.ok || (R.before.ok && R.after.objective > R.before.objective && !R.success())) {
-    // Never hand back gains worse than the start when Ipopt did not succeed.
+  // Never hand back gains worse than the start when Ipopt did not succeed: not evaluable,
+  // infeasible where the start was feasible, or a higher objective.
+  const bool worse = !R.after.ok || (feasible(R.before) && !feasible(R.after)) ||
+                     (R.before.ok && R.after.objective > R.before.objective);
+  if (!R.success() && worse) {
     R.k = R.k0;
     R.after = R.before;
     R.best_iteration = -1;

@@ -17,7 +17,7 @@
 //          paper_fig4 it let a 470 N m spike through a 400 N m bound; x(0) does not depend on
 //          the gains, so its gradient is ∂τ(0)/∂k, by the same AD),
 //   g_f  = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o),
-//   g_T  = ln((|e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²)/r²)/2  (terminal_error r: the
+//   g_T  = (|e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²)/r² − 1  (terminal_error r: the
 //          errors at T below r; without it a finite-horizon objective trades convergence
 //          after T for a cheaper transient — on paper_fig4 the tuned gains then failed the
 //          certificate's convergence check at 3 s). Its gradient is (∂g_T/∂x) s(T) + ∂g_T/∂k.
@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "closed_loop/loop_b.hpp"
+#include "stack/ipopt_status.hpp"
 
 namespace vff {
 
@@ -65,6 +66,8 @@ class TunedLoop final : public HybridSystem {
 
   /// The three integrands [L, Σ(τ_i/τ_max)^{2p}, overshoot ratio^{2p}] from an evaluation.
   template <class S> void integrands(const S* x, const EvalT<S>& w, int mode, S* out) const;
+  /// The true e_c and e_e (MODEL.md §8) from an evaluation at x.
+  template <class S> void true_errors(const S* x, const EvalT<S>& w, Vec6<S>& e_c, Vec6<S>& e_e) const;
   /// |e_c|² + |e_e|² + (e_λ/λ_d)² from an evaluation (the terminal constraint's argument).
   template <class S> S terminal_errors(const S* x, const EvalT<S>& w) const;
 
@@ -143,6 +146,10 @@ class TuneProblem final : public GainProblem {
   std::vector<Pose<double>> starts_;  ///< initial g_ee per condition
 };
 
+/// A constraint g ≤ this counts as met: Ipopt's constr_viol_tol, and the test of the
+/// returned gains (for the logarithmic torque bounds, a peak at most 1e-5 relative over τ_max).
+inline constexpr double kConstraintTol = 1e-5;
+
 /// One Ipopt iteration as intermediate_callback saw it.
 struct TuneIteration {
   int iter = 0;
@@ -206,9 +213,6 @@ OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt);
 /// Tune the gains of m (its tuning section) with Ipopt (limited-memory Hessian).
 TuneResult tune(const Model& m, const TuneOptions& opt);
 
-/// Meaning of an Ipopt ApplicationReturnStatus, in words.
-std::string ipopt_status_name(int status);
-std::string ipopt_status_meaning(int status);
 
 struct SimulationResult;
 /// Series {t, e_c, e_e, f_n, tau} (norms per output row) of a simulation with diagnostics,

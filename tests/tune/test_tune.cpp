@@ -156,7 +156,7 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   // iterations suffice and the bound can become active as the gains rise.
   m.tuning.tau_max = 900;
   TuneOptions opt;
-  opt.max_iterations = 6;
+  opt.max_iterations = 12;
   opt.gradient_check = false;
   const TuneResult r = tune(m, opt);
   INFO(r.brief());
@@ -166,8 +166,8 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   // τ_max: the smooth aggregate (conservative) and the sampled peak both within the bound.
   // The torque aggregate over [0, T], the exact torque bound at t = 0, the terminal errors.
   REQUIRE(r.after.constraints.size() == 3);
-  for (double g : r.after.constraints) CHECK(g <= 1e-6);
-  CHECK(r.after.peak_tau[0] <= m.tuning.tau_max);
+  for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
+  CHECK(r.after.peak_tau[0] <= m.tuning.tau_max * std::exp(kConstraintTol));
   // tuned.yaml loads, and certify passes on it every check the original passes.
   const Model back = load_scenario_string(scenario_yaml(r.tuned.echo), "tuned.yaml");
   CHECK(back.ctrl.gains.k_F == r.tuned.ctrl.gains.k_F);
