@@ -40,26 +40,20 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
   const int n = loop_.model().plant.robot.dof();
   Vec6<S> e_c, e_e;
   true_errors<S>(x, w, e_c, e_e);
-  // Every term is made coherent with the state's derivatives (ad.hpp, coherent): e_λ is a
-  // constant in free flight, τ_i may be.
-  const S& ref = x[0];
-  const S e_lambda = coherent(w.e_lambda, ref);
-  S L = coherent(S(spec_.w_lambda * 0.0), ref);
-  for (int i = 0; i < 6; ++i) L += coherent(S(e_e(i) * e_e(i)), ref) * spec_.w_e;
-  for (int i = 0; i < 6; ++i) L += coherent(S(e_c(i) * e_c(i)), ref) * spec_.w_c(i);
-  L += e_lambda * e_lambda * spec_.w_lambda;
-  for (int i = 0; i < n; ++i) L += coherent(S(w.tau(i) * w.tau(i)), ref) * spec_.w_tau;
+  S L = w.e_lambda * w.e_lambda * spec_.w_lambda;
+  for (int i = 0; i < 6; ++i) L += e_e(i) * e_e(i) * spec_.w_e + e_c(i) * e_c(i) * spec_.w_c(i);
+  for (int i = 0; i < n; ++i) L += w.tau(i) * w.tau(i) * spec_.w_tau;
   out[0] = L;
-  S A_tau = coherent(S(0.0), ref);
+  S A_tau = S(0.0);
   if (spec_.tau_max > 0)
     for (int i = 0; i < n; ++i) {
-      const S u = coherent(w.tau(i), ref) / spec_.tau_max;
+      const S u = w.tau(i) / spec_.tau_max;
       A_tau += int_pow<S>(S(u * u), spec_.aggregate_p);
     }
   out[1] = A_tau;
-  S A_f = coherent(S(0.0), ref);
+  S A_f = S(0.0);
   if (spec_.overshoot >= 0 && mode == Mode::contact) {
-    const S r = coherent(w.lambda, ref) / coherent(w.cg.grad_norm, ref) / ((1 + spec_.overshoot) * f_n_d_);
+    const S r = w.lambda / w.cg.grad_norm / ((1 + spec_.overshoot) * f_n_d_);
     A_f = int_pow<S>(S(r * r), spec_.aggregate_p);
   }
   out[2] = A_f;
@@ -68,10 +62,9 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
 template <class S> S TunedLoop::terminal_errors(const S* x, const EvalT<S>& w) const {
   Vec6<S> e_c, e_e;
   true_errors<S>(x, w, e_c, e_e);
-  const S& ref = x[0];
-  const S r = coherent(w.e_lambda, ref) / loop_.model().ctrl.lambda_d;
+  const S r = w.e_lambda / loop_.model().ctrl.lambda_d;
   S sum = r * r;
-  for (int i = 0; i < 6; ++i) sum += coherent(S(e_c(i) * e_c(i)), ref) + coherent(S(e_e(i) * e_e(i)), ref);
+  for (int i = 0; i < 6; ++i) sum += e_c(i) * e_c(i) + e_e(i) * e_e(i);
   return sum;
 }
 

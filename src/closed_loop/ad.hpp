@@ -26,6 +26,11 @@ using AD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
 /// the paper scenario cost 1.4 ms, a third of it copying derivative vectors.
 constexpr int kLanes = 6;
 using DerP = Eigen::Matrix<double, kLanes, 1>;
+// A constant ADp (S(0), a frozen gain) must carry zero derivatives, never an empty vector:
+// Eigen's AutoDiff resizes an empty operand only when it is a plain vector, not inside a lazy
+// expression, where a sum then reads past it (it made the tuning objective's gradient wrong
+// by 1.6e2 relative). A fixed size rules that out: the constant's constructor zeroes them.
+static_assert(DerP::SizeAtCompileTime == kLanes, "the outer AD needs a fixed-size derivative vector");
 using ADp = Eigen::AutoDiffScalar<DerP>;
 
 /// Directions [k0, k0 + nb) of `count` directions, in blocks of kLanes: calls
@@ -34,16 +39,6 @@ template <class F> bool for_lane_blocks(int count, F f) {
   for (int k0 = 0; k0 < count; k0 += kLanes)
     if (!f(k0, std::min(kLanes, count - k0))) return false;
   return true;
-}
-
-/// x with its derivatives sized like ref's. A constant ADp (S(0), a parameter) has no
-/// derivatives; Eigen's AutoDiff resizes such an operand only when it is a plain vector,
-/// not inside a lazy expression, where the sum then reads past the empty vector. Values that
-/// may be constants are made coherent before they enter longer expressions.
-inline double coherent(double x, double) { return x; }
-inline ADp coherent(ADp x, const ADp& ref) {
-  if (x.derivatives().size() == 0) x.derivatives().setZero(ref.derivatives().size());
-  return x;
 }
 
 /// Inner dual number over scalar S (one directional derivative of type S).
