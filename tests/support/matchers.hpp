@@ -16,6 +16,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "lie/se3.hpp"
 
@@ -43,6 +44,16 @@ inline constexpr double kSecondOrderRatioHi = 4.5;
 /// value whose leading digit is 1 is 5 %; of one whose leading digit is 9, 0.55 %): used
 /// with round_sig() rather than as a plain relative bound where the spec says "2 digits".
 inline constexpr int kTwoDigits = 2;
+
+/// ‖a − b‖∞ / ‖b‖∞ of two equally long vectors, b the reference (e.g. central differences).
+inline double rel_inf_error(const std::vector<double>& a, const std::vector<double>& b) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    num = std::max(num, std::abs(a[i] - b[i]));
+    den = std::max(den, std::abs(b[i]));
+  }
+  return num / den;
+}
 
 /// x rounded to `digits` significant digits.
 inline double round_sig(double x, int digits) {

@@ -56,15 +56,6 @@ std::vector<double> final_state(const Model& m, double t_end) {
   return r.x_final;
 }
 
-double rel_err(const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    num = std::max(num, std::abs(a[i] - b[i]));
-    den = std::max(den, std::abs(b[i]));
-  }
-  return num / den;
-}
-
 /// The sensitivity right-hand side of the system `make(model)` builds (all gains as
 /// parameters) against central differences of its rhs along random (s_k, e_k), in both
 /// modes, every component (the loop's state and whatever the system appends to it).
@@ -178,9 +169,9 @@ TEST_CASE("dx(T)/dk through the paper scenario's impact: saltation jump needed a
       sj[i] = with_jump.sens_final[k * nx + i];
       sn[i] = no_jump.sens_final[k * nx + i];
     }
-    INFO("parameter " << gain_name(p, n) << ": error with jump " << rel_err(sj, fd) << ", without " << rel_err(sn, fd));
-    CHECK(rel_err(sj, fd) <= kGradTol);
-    CHECK(rel_err(sn, fd) >= kNoJumpError);
+    INFO("parameter " << gain_name(p, n) << ": error with jump " << test::rel_inf_error(sj, fd) << ", without " << test::rel_inf_error(sn, fd));
+    CHECK(test::rel_inf_error(sj, fd) <= kGradTol);
+    CHECK(test::rel_inf_error(sn, fd) >= kNoJumpError);
   }
 }
 

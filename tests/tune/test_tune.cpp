@@ -15,6 +15,7 @@ using namespace vff;
 namespace {
 constexpr double kOptimumTol = 1e-6;  ///< the issue's bound on a known optimum
 constexpr double kGradTol = 1e-5;     ///< sensitivity gradient vs central differences (relative)
+constexpr double kNoJumpError = 1e-2;  ///< without the saltation jump the gradient is off by at least this
 constexpr double kFdStep = 1e-4;      ///< relative step of those differences
 
 /// ẋ = (a − k) x, x(0) = 1, with the cost J(k) = ∫₀ᵀ (q + r k²) x² dt as a second state:
@@ -79,15 +80,6 @@ class LqrProblem final : public GainProblem {
 };
 
 Model paper() { return load_scenario(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); }
-
-double rel_inf(const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    num = std::max(num, std::abs(a[i] - b[i]));
-    den = std::max(den, std::abs(b[i]));
-  }
-  return num / den;
-}
 }  // namespace
 
 TEST_CASE("Ipopt finds the LQR gain of a scalar plant (closed-form optimum)", "[tune]") {
@@ -141,19 +133,20 @@ TEST_CASE("objective and constraint gradients through the paper scenario's impac
   const TuneEval fd = P.central_differences(k0, kFdStep);
   REQUIRE(fd.ok);
   for (size_t j = 0; j < sens.grad.size(); ++j) UNSCOPED_INFO(P.name(j) << ": sensitivities " << sens.grad[j] << ", differences " << fd.grad[j]);
-  INFO("objective gradient error " << rel_inf(sens.grad, fd.grad));
-  CHECK(rel_inf(sens.grad, fd.grad) <= kGradTol);
-  CHECK(rel_inf(sens.jac, fd.jac) <= kGradTol);
+  INFO("objective gradient error " << test::rel_inf_error(sens.grad, fd.grad));
+  CHECK(test::rel_inf_error(sens.grad, fd.grad) <= kGradTol);
+  CHECK(test::rel_inf_error(sens.jac, fd.jac) <= kGradTol);
   // Without the saltation jump the gradient is wrong: the jump is needed, and present.
   const TuneEval no_jump = P.evaluate_ex(k0, true, false);
-  CHECK(rel_inf(no_jump.grad, fd.grad) >= 1e-2);
+  CHECK(test::rel_inf_error(no_jump.grad, fd.grad) >= kNoJumpError);
 }
 
 TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and keep the certificate", "[tune]") {
   Model m = paper();
   m.tuning.free = {"k_F", "alpha", "K_c"};  // fewer gains: a quick test of the whole path
   // A bound the paper's gains meet (their peak is 820 N m at t = 0), so that a few Ipopt
-  // iterations suffice and the bound can become active as the gains rise.
+  // iterations reach a feasible improvement. It is not active at the end here (the tuned
+  // peak is ~800 N m); the active bound is what the acceptance run of `vff tune` exercises.
   m.tuning.tau_max = 900;
   TuneOptions opt;
   opt.max_iterations = 12;
