@@ -72,7 +72,21 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
                        arr(doc["after"]["peak_tau_Nm"])});
   cons.rows.push_back({"peak f_n overshoot (relative)", arr(doc["before"]["peak_f_n_overshoot"]),
                        arr(doc["after"]["peak_f_n_overshoot"])});
+  const json lv = doc.value("level", json());
+  if (lv.is_object()) {
+    auto est = [](const json& e) {
+      return e.is_object() ? num(e.value("c_effective", json())) + " (" + e.value("binding", std::string()) + ")"
+                           : std::string("—");
+    };
+    cons.rows.push_back({"certified estimator level c* (global estimate), c_req " + num(lv.value("c_req", json())),
+                         est(lv.value("global_before", json())), est(lv.value("global_after", json()))});
+    cons.rows.push_back({"c* of the constraint (D<=0 minimum tracked)", num(lv.value("tracked_before", json())),
+                         num(lv.value("tracked_after", json()))});
+  }
   body += html::table(cons);
+  if (lv.is_object() && !lv.value("met", true))
+    body += "<p><b>The global estimate of c* at the tuned gains is below c_req</b>: the D&lt;=0 minimum the "
+            "constraint followed was not the lowest one.</p>\n";
 
   const json gc = doc.value("gradient_check", json::object());
   const json at = gc.value("at_tuning_tolerances", json::object());

@@ -17,6 +17,7 @@
 
 #include "closed_loop/closed_loop.hpp"
 #include "closed_loop/simulate.hpp"
+#include "scenario/format.hpp"
 #include "stack/ipopt_status.hpp"
 
 namespace vff::roa {
@@ -246,9 +247,6 @@ void search_ray(Search& S, const Pose<double>& end, const EstimatorRoaOptions& o
   }
 }
 
-double pose_distance(const Pose<double>& a, const Pose<double>& b) {
-  return (a.p - b.p).norm() + log_so3<double>(Mat3d(a.R.transpose() * b.R)).norm();
-}
 
 /// The lowest-E candidates that are pairwise at least `min_dist` apart.
 std::vector<Candidate> distinct_lowest(std::vector<Candidate> v, int count, double min_dist) {
@@ -426,6 +424,7 @@ IpoptSolveRecord refine(const Context& c, int cond, const Candidate& start, cons
   const EstimatorDerivatives d = derivatives_at(c, nlp_raw->R_ref(), nlp_raw->x_final());
   rec.h_end = d.ok ? nlp_raw->h_of(d) : std::numeric_limits<double>::quiet_NaN();
   const EstimatorPoint p = S.eval(g);
+  rec.g_end = g;
   rec.E_end = p.E;
   rec.verified = p.violated[cond];
   if (rec.verified && p.E < best.E) {
@@ -469,14 +468,12 @@ nlohmann::json pose_json(const Pose<double>& g) {
           {"quaternion_wxyz", vec_json(quat_from_R<double>(g.R))}};
 }
 
-std::string fmt_g(double x, int prec = 6) {
-  std::ostringstream os;
-  os.precision(prec);
-  os << x;
-  return os.str();
-}
 
 }  // namespace
+
+double pose_distance(const Pose<double>& a, const Pose<double>& b) {
+  return (a.p - b.p).norm() + log_so3<double>(Mat3d(a.R.transpose() * b.R)).norm();
+}
 
 const char* condition_name(EstimatorCondition c) {
   switch (c) {
@@ -505,9 +502,54 @@ EstimatorDerivatives estimator_derivatives(const Model& m, const Mat3d& R_ref, c
   return derivatives_at(make_context(m), R_ref, x);
 }
 
+LevelDerivative level_derivative(const Model& m, const Pose<double>& g_min) {
+  if (!finite_pose(g_min)) throw std::invalid_argument("level_derivative: g_min is not finite");
+  const Context c = make_context(m);
+  // h = D/(2 E k_s), D = Σ_i u_i e_i ê_i with u = ±K_e, k_s = mean|K_e|: at the solve's
+  // KKT point ∇E + μ∇h = 0 (μ ≥ 0), and the optimal level moves with K_e as μ ∂h/∂K_e.
+  const EstimatorDerivatives d = derivatives_at(c, g_min.R, Vec6d(g_min.p(0), g_min.p(1), g_min.p(2), 0, 0, 0));
+  const Values<double> v = evaluate<double>(c, g_min);
+  const double ks = c.k_scale, den = 2.0 * d.E * ks;
+  const Vec6d dh = (d.dD - d.D / d.E * d.dE) / den;
+  LevelDerivative L;
+  L.multiplier = -d.dE.dot(dh) / dh.squaredNorm();
+  L.kkt_residual = (d.dE + L.multiplier * dh).norm() / d.dE.norm();
+  const double sign = m.ctrl.fault == Fault::flip_u_e ? -1.0 : 1.0;
+  const Vec6d& K = m.ctrl.gains.K_e;
+  for (int i = 0; i < 6; ++i) {
+    const double K_sign = K(i) > 0 ? 1.0 : (K(i) < 0 ? -1.0 : 0.0);
+    const double dh_dK = sign * v.e(i) * v.e_hat(i) / den - d.D / (den * ks) * K_sign / 6.0;
+    L.dE_dK_e(i) = L.multiplier * dh_dK;
+  }
+  return L;
+}
+
+TrackedMinimum track_minimum(const Model& m, EstimatorCondition cond, const Pose<double>& start,
+                             const EstimatorRoaOptions& opt) {
+  if (const std::string msg = opt.validate(); !msg.empty()) throw std::invalid_argument(msg);
+  const int q = static_cast<int>(cond);
+  if (q >= kSmoothConditions) throw std::invalid_argument("track_minimum: image_jacobian_rank_drop has no smooth minimum");
+  if (!finite_pose(start)) throw std::invalid_argument("track_minimum: the start is not finite");
+  const Context c = make_context(m);
+  Search S(c, opt.e_min);
+  ConditionMinimum best;
+  TrackedMinimum T;
+  T.solve = refine(c, q, {energy(start), start, "start"}, opt, S, best);
+  if (!best.found) return T;
+  T.ok = true;
+  T.E = best.E;
+  T.g_ee = best.g_ee;
+  if (cond != EstimatorCondition::D_nonpositive) return T;  // E, |ê_R| and the depths do not depend on K_e
+  const LevelDerivative d = level_derivative(m, best.g_ee);
+  T.dE_dK_e = d.dE_dK_e;
+  T.multiplier = d.multiplier;
+  T.kkt_residual = d.kkt_residual;
+  return T;
+}
+
 std::string EstimatorRoaOptions::validate() const {
   auto bad = [](const std::string& field, double v, const std::string& req) {
-    return "estimator options: " + field + ": must be " + req + ", got " + fmt_g(v, 17);
+    return "estimator options: " + field + ": must be " + req + ", got " + sig(v, 17);
   };
   if (samples < 1) return bad("samples", samples, ">= 1");
   if (!(p_box > 0) || !std::isfinite(p_box)) return bad("p_box", p_box, "> 0 and finite");
@@ -540,7 +582,7 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
     R.c_star = 0;
     R.c_effective = 0;
     R.binding = condition_name(EstimatorCondition::feature_behind_camera);
-    R.message = "a true feature is at depth " + fmt_g(c.min_depth_true) + " m <= z_min = " + fmt_g(c.z_min) + " m";
+    R.message = "a true feature is at depth " + sig(c.min_depth_true) + " m <= z_min = " + sig(c.z_min) + " m";
     R.statement = "The certified set is empty: the true target is not in front of the camera.";
     return finish();
   }
@@ -573,9 +615,8 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
       }
   }
   // Refinement of the smooth conditions, from distinct low-E candidates of each.
-  constexpr double kDistinct = 0.05;  // [m + rad]: starts closer than this would find the same minimum
-  for (int q = 0; q < kSmoothConditions; ++q)
-    for (const Candidate& start : distinct_lowest(S.candidates[q], opt.refine_per_condition, kDistinct))
+  for (int q = 0; q < (opt.refine_K_e_independent ? kSmoothConditions : 1); ++q)
+    for (const Candidate& start : distinct_lowest(S.candidates[q], opt.refine_per_condition, kDistinctMinima))
       R.solves.push_back(refine(c, q, start, opt, S, R.per_condition[q]));
 
   int best = -1;
@@ -601,8 +642,8 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
       if (std::isfinite(e)) e_max = std::max(e_max, e);
     R.evaluations_below = n_eval;
     R.c_effective = R.c_analytic;
-    R.message = "no violation found up to E = " + fmt_g(e_max);
-    R.statement = "No violating point was found in " + counts + " (E up to " + fmt_g(e_max) +
+    R.message = "no violation found up to E = " + sig(e_max);
+    R.statement = "No violating point was found in " + counts + " (E up to " + sig(e_max) +
                   "): c* is not bounded from above by this search, and nothing is proven; the effective level "
                   "is the analytic (11) bound 1, as far as the sampled evidence goes.";
     return finish();
@@ -618,12 +659,12 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
   R.c_effective = std::min(R.c_star, R.c_analytic);
   R.evaluations_below = static_cast<long>(
       std::count_if(S.energies.begin(), S.energies.end(), [&](double e) { return e >= opt.e_min && e < R.c_star; }));
-  R.message = "c* <= " + fmt_g(R.c_star, 10) + " (" + R.binding + ")";
-  R.statement = "c* = " + fmt_g(R.c_star, 10) + " is an UPPER bound on the true c*: a point violating " + R.binding +
+  R.message = "c* <= " + sig(R.c_star, 10) + " (" + R.binding + ")";
+  R.statement = "c* = " + sig(R.c_star, 10) + " is an UPPER bound on the true c*: a point violating " + R.binding +
                 " was found at that level (re-evaluated in double, source: " + b.source +
                 "). Below it, none of the " + std::to_string(R.evaluations_below) +
                 " evaluated points with e_min <= E < c* violated a condition (of " + counts +
-                "); that is sampled evidence, not a proof. Effective level min(c*, 1) = " + fmt_g(R.c_effective, 10) +
+                "); that is sampled evidence, not a proof. Effective level min(c*, 1) = " + sig(R.c_effective, 10) +
                 ".";
   return finish();
 }
@@ -631,11 +672,11 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
 std::string EstimatorRoa::brief() const {
   std::ostringstream os;
   if (outcome == EstimatorRoaOutcome::violation_found)
-    os << "estimator c* <= " << fmt_g(c_star, 8) << " (" << binding << ", theta = " << fmt_g(theta_min, 4)
-       << " rad), effective level " << fmt_g(c_effective, 8);
+    os << "estimator c* <= " << sig(c_star, 8) << " (" << binding << ", theta = " << sig(theta_min, 4)
+       << " rad), effective level " << sig(c_effective, 8);
   else
-    os << "estimator c*: " << message << ", effective level " << fmt_g(c_effective, 8);
-  os << "; " << samples << " samples, " << solves.size() << " Ipopt solves, " << fmt_g(wall_time_s, 3) << " s";
+    os << "estimator c*: " << message << ", effective level " << sig(c_effective, 8);
+  os << "; " << samples << " samples, " << solves.size() << " Ipopt solves, " << sig(wall_time_s, 3) << " s";
   return os.str();
 }
 
@@ -645,8 +686,8 @@ std::string EstimatorRoa::full() const {
   for (const ConditionMinimum& cm : per_condition) {
     os << "  " << cm.condition << ": ";
     if (cm.found)
-      os << "min E = " << fmt_g(cm.E, 10) << " at p = (" << fmt_g(cm.g_ee.p(0)) << ", " << fmt_g(cm.g_ee.p(1)) << ", "
-         << fmt_g(cm.g_ee.p(2)) << ") m, theta = " << fmt_g(cm.theta, 6) << " rad [" << cm.source << "], "
+      os << "min E = " << sig(cm.E, 10) << " at p = (" << sig(cm.g_ee.p(0)) << ", " << sig(cm.g_ee.p(1)) << ", "
+         << sig(cm.g_ee.p(2)) << ") m, theta = " << sig(cm.theta, 6) << " rad [" << cm.source << "], "
          << cm.violating_points << " violating points\n";
     else
       os << "no violation found\n";
@@ -656,9 +697,9 @@ std::string EstimatorRoa::full() const {
   os << "  Ipopt:";
   for (const auto& [k, v] : st) os << " " << k << " x" << v;
   for (const IpoptSolveRecord& s : solves)
-    os << "\n    " << s.condition << ": " << s.status_name << ", " << s.iterations << " iterations, E " << fmt_g(s.E_start)
-       << " -> " << fmt_g(s.E_end, 10) << (s.verified ? " (violates)" : " (does not violate)") << ", "
-       << fmt_g(s.wall_time_s, 3) << " s";
+    os << "\n    " << s.condition << ": " << s.status_name << ", " << s.iterations << " iterations, E " << sig(s.E_start)
+       << " -> " << sig(s.E_end, 10) << (s.verified ? " (violates)" : " (does not violate)") << ", "
+       << sig(s.wall_time_s, 3) << " s";
   os << "\n  " << statement << "\n";
   return os.str();
 }
@@ -713,6 +754,7 @@ nlohmann::json to_json(const EstimatorRoa& r) {
                       {"E_start", num(s.E_start)},
                       {"E_end", num(s.E_end)},
                       {"h_end", num(s.h_end)},
+                      {"g_end", pose_json(s.g_end)},
                       {"verified", s.verified},
                       {"improved", s.improved},
                       {"wall_time_s", s.wall_time_s}});
@@ -725,6 +767,7 @@ nlohmann::json to_json(const EstimatorRoa& r) {
                   {"ray_steps", o.ray_steps},
                   {"bisection_iters", o.bisection_iters},
                   {"refine_per_condition", o.refine_per_condition},
+                  {"refine_K_e_independent", o.refine_K_e_independent},
                   {"e_min", o.e_min},
                   {"margin", o.margin},
                   {"ipopt_tol", o.ipopt_tol},
@@ -832,9 +875,9 @@ Pose<double> EstimatorSystem::g_ee(const double* x) const { return pose_from_sta
 EstimatorTrajectory simulate_estimator(const Model& m, const Pose<double>& g_ee0, double t_end, double output_dt,
                                        Integrator& integ) {
   if (!(t_end > 0) || !std::isfinite(t_end))
-    throw std::invalid_argument("simulate_estimator: t_end must be > 0, got " + fmt_g(t_end, 17));
+    throw std::invalid_argument("simulate_estimator: t_end must be > 0, got " + sig(t_end, 17));
   if (!(output_dt > 0) || !std::isfinite(output_dt))
-    throw std::invalid_argument("simulate_estimator: output_dt must be > 0, got " + fmt_g(output_dt, 17));
+    throw std::invalid_argument("simulate_estimator: output_dt must be > 0, got " + sig(output_dt, 17));
   if (!finite_pose(g_ee0)) throw std::invalid_argument("simulate_estimator: g_ee0 is not finite");
   EstimatorSystem sys(m);
   const Context c = make_context(m);

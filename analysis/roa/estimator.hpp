@@ -126,6 +126,9 @@ struct EstimatorRoaOptions {
   int ray_steps = 16;            ///< uniform scan points per ray (≥ 2; 0 disables the rays)
   int bisection_iters = 30;      ///< halvings of a violating scan interval (≥ 1)
   int refine_per_condition = 3;  ///< Ipopt starts per smooth condition (0: no refinement)
+  /// Refine |eR|>1 and feature_behind_camera too; false: only D<=0, the one condition that
+  /// depends on K_e (what the tuning re-estimates at each K_e).
+  bool refine_K_e_independent = true;
   double e_min = 1e-6;           ///< E below which g counts as g = I (> 0)
   double margin = 1e-9;          ///< strict violation demanded of a refined point (> 0)
   double ipopt_tol = 1e-8;       ///< Ipopt's tol (> 0); constr_viol_tol is margin / 10
@@ -142,6 +145,7 @@ struct IpoptSolveRecord {
   int iterations = 0;
   double E_start = 0, E_end = 0;  ///< E at the candidate and at Ipopt's point
   double h_end = 0;               ///< the constraint function at Ipopt's point (≤ −margin wanted)
+  Pose<double> g_end;             ///< Ipopt's point
   bool verified = false;          ///< Ipopt's point violates the condition, re-evaluated in double
   bool improved = false;          ///< and lowered that condition's minimum
   double wall_time_s = 0;         ///< [s]
@@ -195,6 +199,42 @@ struct EstimatorRoa {
 /// controller's fault flip_u_e is honoured). Throws std::invalid_argument for unusable
 /// options (validate()) or a model estimator_point rejects.
 EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt = {});
+
+/// A minimum of one smooth condition followed from a start near it, as K_e changes (the
+/// tuning's c*(K_e) ≥ c_req constraint, MODEL.md §10): one refinement solve of step 3 from
+/// `start`, and for D<=0 the derivative of its level E* with respect to K_e by the envelope
+/// theorem: at the solve's KKT point ∇E + μ∇h = 0 (μ ≥ 0, h as in step 3), so
+///   ∂E*/∂K_e,i = μ ∂h/∂K_e,i,  ∂D/∂K_e,i = ±e_e,i ê_e,i.
+/// The other conditions do not depend on K_e (derivative zero). Since h is homogeneous of
+/// degree 0 in K_e, Σ_i K_e,i ∂E*/∂K_e,i = 0: a uniform scaling leaves c* unchanged.
+/// A local result: the minimum nearest the start, not the global search of estimate_c_star.
+/// ∂E*/∂K_e of a D<=0 minimum at g_min (a KKT point of step 3's solve) by the envelope
+/// theorem, see TrackedMinimum; kkt_residual says how well g_min satisfies ∇E + μ∇h = 0.
+struct LevelDerivative {
+  Vec6d dE_dK_e = Vec6d::Zero();
+  double multiplier = 0;    ///< μ = −∇E·∇h/|∇h|²
+  double kkt_residual = 0;  ///< |∇E + μ∇h| / |∇E|
+};
+LevelDerivative level_derivative(const Model& m, const Pose<double>& g_min);
+
+struct TrackedMinimum {
+  bool ok = false;                 ///< the solve's point violates the condition (re-evaluated in double)
+  double E = std::numeric_limits<double>::infinity();  ///< its level
+  Pose<double> g_ee;               ///< the minimiser
+  Vec6d dE_dK_e = Vec6d::Zero();   ///< ∂E*/∂K_e (D<=0 only)
+  double multiplier = 0;           ///< μ (D<=0 only)
+  double kkt_residual = 0;         ///< |∇E + μ∇h| / |∇E| at the point (D<=0 only; small at a KKT point)
+  IpoptSolveRecord solve;
+};
+/// Throws std::invalid_argument for unusable options, a non-finite start, the rank-drop
+/// condition (not smooth) or a model estimator_point rejects.
+TrackedMinimum track_minimum(const Model& m, EstimatorCondition cond, const Pose<double>& start,
+                             const EstimatorRoaOptions& opt = {});
+
+/// |p_a − p_b| + |log(R_aᵀ R_b)| [m + rad]: how far apart two minimisers are.
+double pose_distance(const Pose<double>& a, const Pose<double>& b);
+/// Refinement starts (and minima) closer than this [m + rad] count as one.
+inline constexpr double kDistinctMinima = 0.05;
 
 /// The report document of an estimate (schema vff.roa_estimator/1).
 nlohmann::json to_json(const EstimatorRoa& r);

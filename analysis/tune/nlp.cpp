@@ -135,6 +135,7 @@ std::string TuneOptions::validate() const {
   if (max_iterations < 0) return "max_iterations must be >= 0";
   if (!(tol > 0)) return "tol must be > 0";
   if (!(fd_step > 0 && fd_step < 0.1)) return "fd_step must be in (0, 0.1)";
+  if (const std::string m = level_options.validate(); !m.empty()) return m;
   return "";
 }
 

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "closed_loop/simulate.hpp"
+#include "scenario/format.hpp"
 #include "tune/tune.hpp"
 
 namespace vff {
@@ -42,6 +43,9 @@ nlohmann::json eval_json(const TuneEval& e) {
           {"gradient", e.grad},
           {"peak_tau_Nm", e.peak_tau},
           {"peak_f_n_overshoot", e.peak_overshoot},
+          {"level", e.level},
+          {"level_binding", e.level_binding},
+          {"level_branches", e.level_branches},
           {"wall_time_s", e.wall_time}};
 }
 }  // namespace
@@ -100,7 +104,7 @@ nlohmann::json certificate_verdicts(const nlohmann::json& before, const nlohmann
 TuneResult tune(const Model& m, const TuneOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   TuneResult R;
-  const TuneProblem P(m);
+  const TuneProblem P(m, opt.level_options);
   R.free_params = P.free_params();
   for (int j = 0; j < P.num_free(); ++j) R.free_names.push_back(P.name(j));
   R.k0 = P.initial_free();
@@ -114,10 +118,7 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   if (opt.gradient_check && R.before.ok) {
     const TuneEval fd = P.central_differences(R.k0, opt.fd_step);
     R.fd_gradient_time = fd.wall_time;
-    Model tight = m;
-    tight.tuning.rtol = opt.check_rtol;
-    tight.tuning.atol = opt.check_atol;
-    const TuneProblem PT(tight);
+    const TuneProblem PT = P.with_tolerances(opt.check_rtol, opt.check_atol);
     const TuneEval sens_ref = PT.evaluate_ex(R.k0, true);
     const TuneEval fd_ref = PT.central_differences(R.k0, opt.fd_step);
     if (sens_ref.ok && fd_ref.ok) {
@@ -166,9 +167,16 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
     }
   }
   // Never hand back gains worse than the start when Ipopt did not succeed: not evaluable,
-  // infeasible where the start was feasible, or a higher objective.
-  const bool worse = !R.after.ok || (feasible(R.before) && !feasible(R.after)) ||
-                     (R.before.ok && R.after.objective > R.before.objective);
+  // infeasible where the start was feasible, a higher objective where both are feasible, or
+  // a larger violation where neither is (an infeasible start made feasible is better).
+  auto violation = [](const TuneEval& e) {
+    double v = 0;
+    for (double g : e.constraints) v = std::max(v, g);
+    return v;
+  };
+  const bool fb = feasible(R.before), fa = feasible(R.after);
+  const bool worse = !R.after.ok || (R.before.ok && ((fb && !fa) || (fb && fa && R.after.objective > R.before.objective) ||
+                                                     (!fb && !fa && violation(R.after) > violation(R.before))));
   if (!R.success() && worse) {
     R.k = R.k0;
     R.after = R.before;
@@ -177,11 +185,55 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   }
   R.tuned = P.with_gains(R.k);
   R.tuned.echo = tuned_echo(m, R.tuned);
+  if (P.level_constraint()) {
+    // g_c follows one branch of D <= 0; the global search at the tuned gains says whether
+    // another one lies below c_req.
+    R.c_req = m.tuning.c_req;
+    R.level_before = std::make_shared<const roa::EstimatorRoa>(*P.level_estimate());
+    R.level_after = std::make_shared<const roa::EstimatorRoa>(roa::estimate_c_star(R.tuned, opt.level_options));
+    // Both are verified violating points, so c* is at most the lower: the global search can
+    // miss a followed branch (it samples), and a branch can appear that was not followed.
+    R.c_star_after = R.level_after->c_effective;
+    R.c_star_after_source = "global search";
+    if (R.after.ok && R.after.level < R.c_star_after) {
+      R.c_star_after = R.after.level;
+      R.c_star_after_source = "followed branch";
+    }
+    R.level_met = R.c_star_after >= R.c_req * (1 - kFeasibleTol);
+    if (!R.level_met)
+      R.status_meaning += R.c_star_after_source == "followed branch"
+                              ? "; c* = " + sig(R.c_star_after, 10) + " at the returned gains is below c_req = " +
+                                    sig(R.c_req, 10) + ": the constraint is not met"
+                              : "; the global search at the returned gains finds c* = " + sig(R.c_star_after, 10) +
+                                    " below c_req = " + sig(R.c_req, 10) + ": a branch of D<=0 that was not followed";
+  }
   R.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return R;
 }
 
 nlohmann::json TuneResult::to_json() const {
+  auto estimate = [](const std::shared_ptr<const roa::EstimatorRoa>& r) -> nlohmann::json {
+    if (!r) return nullptr;
+    auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+    return {{"c_star", num(r->c_star)}, {"c_effective", r->c_effective}, {"binding", r->binding},
+            {"theta_min_rad", r->theta_min}, {"message", r->message}};
+  };
+  nlohmann::json level = nullptr;
+  if (c_req > 0)
+    level = {{"c_req", c_req},
+             {"method",
+              "one constraint 1 - min(c_b, c_fixed)/c_req <= 0 per branch b of D<=0 (a distinct minimum at the "
+              "start, followed to K_e by one Ipopt solve; gradient by the envelope theorem); global estimates "
+              "(estimate_c_star) at the start and at the tuned gains"},
+             {"global_before", estimate(level_before)},
+             {"global_after", estimate(level_after)},
+             {"tracked_before", before.level},
+             {"tracked_after", after.level},
+             {"branches_before", before.level_branches},
+             {"branches_after", after.level_branches},
+             {"c_star_after", c_star_after},
+             {"c_star_after_source", c_star_after_source},
+             {"met", level_met}};
   nlohmann::json hist = nlohmann::json::array();
   for (const auto& it : history)
     hist.push_back({{"iter", it.iter}, {"objective", it.objective}, {"constraint_violation", it.inf_pr},
@@ -199,6 +251,7 @@ nlohmann::json TuneResult::to_json() const {
           {"gradient_evaluations", gradient_evaluations},
           {"failed_evaluations", failed_evaluations},
           {"best_iteration", best_iteration},
+          {"level", level},
           {"gradient_check",
            {{"method", "central differences, relative step per gain, both at the check tolerances"},
             {"max_relative_error", grad_check_error},
@@ -217,6 +270,10 @@ std::string TuneResult::brief() const {
   s << "objective: " << before.objective << " -> " << after.objective << "\n";
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";
+  if (c_req > 0 && level_before && level_after)
+    s << "c* [c_req " << c_req << "]: " << std::min(level_before->c_effective, before.level) << " -> "
+      << c_star_after << " (" << c_star_after_source << "; global search " << level_after->c_effective << ", "
+      << level_after->binding << ")" << (level_met ? "" : "  BELOW c_req") << "\n";
   if (grad_check_error >= 0)
     s << "gradient check (sensitivities vs central differences, tight tolerances): max relative error "
       << grad_check_error << "\n";

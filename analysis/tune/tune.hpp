@@ -21,14 +21,28 @@
 //          errors at T below r; without it a finite-horizon objective trades convergence
 //          after T for a cheaper transient — on paper_fig4 the tuned gains then failed the
 //          certificate's convergence check at 3 s). Its gradient is (∂g_T/∂x) s(T) + ∂g_T/∂k.
-// The optional c*(K_e) ≥ c_req constraint of §10 is not implemented (see README).
+// and, once for all conditions (tuning.c_req set; E(g_ee) < c* certifies the small-angle
+// assumption, MODEL.md §9):
+//   g_c  = 1 − c(K_e)/c_req,  c = min(c_D(K_e), c_fixed, 1),
+//          c_fixed: the lowest level of the conditions that do not depend on K_e (|ê_R| > 1,
+//          a feature behind the camera, a rank drop), from estimate_c_star at the start;
+//          c_D = min_b c_b: each branch b of D ≤ 0 (a distinct minimum that the start's
+//          search refined to) followed to K_e by one Ipopt solve from its minimiser
+//          (roa::track_minimum), its gradient by the envelope theorem. One row per branch,
+//          1 − min(c_b, c_fixed)/c_req ≤ 0, since the minimum over branches has kinks (the
+//          paper's symmetric features give two branches at one level). Branches that appear
+//          only away from the start are not followed: tune() re-estimates c* globally at
+//          the tuned gains and says if one lies below c_req.
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include <memory>
+
 #include "closed_loop/loop_b.hpp"
+#include "roa/estimator.hpp"
 #include "stack/ipopt_status.hpp"
 
 namespace vff {
@@ -83,12 +97,15 @@ struct TuneEval {
   bool ok = false;
   std::string failure;                 ///< why not (first failing initial condition)
   double objective = 0;
-  std::vector<double> constraints;     ///< per initial condition: [g_τ, g_τ0] [g_f] [g_T] as enabled
+  std::vector<double> constraints;     ///< per initial condition: [g_τ, g_τ0] [g_f] [g_T] as enabled; then g_c per branch
   std::vector<double> grad;            ///< ∂objective/∂free gains
   std::vector<double> jac;             ///< row-major, constraints × free gains
   std::vector<double> peak_tau;        ///< per initial condition: max |τ_i| on the output grid [N m]
   std::vector<double> peak_overshoot;  ///< per initial condition: max f_n/f_n_d − 1 in contact
   long sens_rhs_evals = 0, rhs_evals = 0;
+  double level = -1;                   ///< c(K_e) of g_c (c_req set)
+  std::vector<double> level_branches;  ///< each D<=0 branch's level c_b
+  std::string level_binding;           ///< its condition
   double wall_time = 0;                ///< [s]
 };
 
@@ -112,8 +129,10 @@ class GainProblem {
 /// The tuning problem of one scenario: free parameters, initial conditions, evaluation.
 class TuneProblem final : public GainProblem {
  public:
-  /// Throws std::invalid_argument if the model is not loop (B) or nothing is free.
-  explicit TuneProblem(const Model& m);
+  /// Throws std::invalid_argument if the model is not loop (B), nothing is free, or c_req
+  /// cannot be met (above the levels that do not depend on K_e, or K_e frozen below it).
+  /// level_options: of the estimate of c* at the start (c_req set).
+  explicit TuneProblem(const Model& m, const roa::EstimatorRoaOptions& level_options = {});
   int num_free() const override { return static_cast<int>(free_.size()); }
   const std::vector<int>& free_params() const { return free_; }
   std::vector<double> initial_free() const override;  ///< the scenario's gains, free entries
@@ -126,7 +145,25 @@ class TuneProblem final : public GainProblem {
   int constraints_per_condition() const {
     return 2 * int(tau_constraint()) + int(overshoot_constraint()) + int(terminal_constraint());
   }
-  int num_constraints() const override { return constraints_per_condition() * num_initial_conditions(); }
+  bool level_constraint() const { return model_.tuning.c_req > 0; }
+  int num_constraints() const override {
+    return constraints_per_condition() * num_initial_conditions() + static_cast<int>(branches_.size());
+  }
+  /// The c* of g_c at the free gains k: each branch's level c_b(K_e) and ∂c_b/∂K_e, their
+  /// minimum with c_fixed and 1, and its condition ("D<=0", another one, or "analytic").
+  struct Level {
+    bool ok = false;                ///< false: a branch could not be followed (the trial point is rejected)
+    double c = 0;                   ///< min(c_b, c_fixed, 1)
+    std::vector<double> branch_c;   ///< each branch's level c_b
+    std::vector<Vec6d> branch_dc;   ///< ∂c_b/∂K_e
+    std::string binding;
+    double kkt_residual = 0;        ///< the largest of the branches'
+  };
+  Level level(const std::vector<double>& k) const;
+  /// The global estimate of c* at the scenario's gains (null unless c_req is set).
+  const roa::EstimatorRoa* level_estimate() const { return level0_.get(); }
+  /// This problem at other integration tolerances (the same c* estimate).
+  TuneProblem with_tolerances(double rtol, double atol) const;
   /// The model with the free gains set to k (frozen ones as in the scenario).
   Model with_gains(const std::vector<double>& k) const;
   /// Evaluate at k; gradients by forward sensitivities if `gradients` (with `saltation`
@@ -144,6 +181,14 @@ class TuneProblem final : public GainProblem {
   Model model_;
   std::vector<int> free_;
   std::vector<Pose<double>> starts_;  ///< initial g_ee per condition
+  std::shared_ptr<const roa::EstimatorRoa> level0_;  ///< c* at the start (c_req set)
+  double c_fixed_ = 1.0;                             ///< min(1, levels not depending on K_e)
+  std::string fixed_binding_ = "analytic";
+  roa::EstimatorRoaOptions level_opts_;              ///< of the solves that follow the branches
+  std::vector<Pose<double>> branches_;               ///< minimiser of each D<=0 branch at the start
+  struct LevelCache;                                 ///< levels by K_e (one Ipopt solve per branch)
+  std::shared_ptr<LevelCache> cache_;
+  void init_level(const roa::EstimatorRoaOptions& o);  ///< c* at the start, c_fixed; throws if no gains can meet c_req
 };
 
 /// A constraint g ≤ this counts as met: Ipopt's constr_viol_tol, and the test of the
@@ -168,6 +213,9 @@ struct TuneOptions {
   double fd_step = 1e-4;        ///< relative step of the central differences
   double check_rtol = 1e-11;    ///< integration tolerances of the correctness check
   double check_atol = 1e-13;
+  /// Of the global estimates of c* at the start and at the tuned gains (tuning.c_req set):
+  /// the defaults are those of `vff roa estimator`.
+  roa::EstimatorRoaOptions level_options;
   std::string validate() const;
 };
 
@@ -191,6 +239,13 @@ struct TuneResult {
   double sens_gradient_error = -1;       ///< their errors against the check_rtol sensitivity gradient
   double fd_gradient_error = -1;
   int best_iteration = -1;               ///< ≥ 0: the gains are that iterate's (better than Ipopt's last)
+  /// c_req set: the global estimates of c* (estimate_c_star) at the start and at the tuned
+  /// gains, and whether the tuned one meets c_req (the constraint itself is tracked locally).
+  double c_req = -1;
+  std::shared_ptr<const roa::EstimatorRoa> level_before, level_after;
+  double c_star_after = -1;              ///< min(global estimate, lowest followed branch) at the tuned gains
+  std::string c_star_after_source;       ///< "global search" or "followed branch"
+  bool level_met = true;                 ///< c_star_after ≥ c_req
   Model tuned;                           ///< the model with the tuned gains
   nlohmann::json to_json() const;
   std::string brief() const;

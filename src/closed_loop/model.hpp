@@ -68,6 +68,8 @@ struct TuningSpec {
   double overshoot = -1;               ///< allowed relative overshoot of f_n; < 0: no constraint
   /// Bound r on the errors at T: |e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)² ≤ r²; < 0: none.
   double terminal_error = -1;
+  /// Required certified estimator level: c*(K_e) ≥ c_req (MODEL.md §9, §10), in (0, 1]; < 0: none.
+  double c_req = -1;
   int aggregate_p = 8;                 ///< the aggregates use the (2p)-th power of the ratio
   double aggregate_window = 1e-4;      ///< δ [s]: (1/δ ∫ ratio^{2p} dt)^{1/(2p)} ≤ 1
   std::vector<Pose<double>> extra_g_ee;///< further initial estimation errors (robust tuning)

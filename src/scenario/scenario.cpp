@@ -6,6 +6,7 @@
 // are the paper scenario of MODEL.md §11 and are filled in here, in one place; the echo is
 // written from the resolved values, so loading an echo reproduces it exactly.
 #include "scenario/scenario.hpp"
+#include "scenario/format.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -46,20 +47,6 @@ const std::vector<double> kPaperMasses{1.0, 1.0, 0.5};
 
 // ---------------------------------------------------------------------------------------
 // Text helpers
-
-/// Shortest text that reads back as the same double (what a message shows for a value).
-std::string shortest(double x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
-
-/// Six significant digits, for computed quantities (residuals) in messages.
-std::string g6(double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", x);
-  return buf;
-}
 
 template <class V> std::string show_values(const V& v) {
   std::string s = "[";
@@ -439,7 +426,7 @@ class Loader {
         fail(path, "must be symmetric, got " + show(n));
       const double lmin = Eigen::SelfAdjointEigenSolver<Mat3d>(I, Eigen::EigenvaluesOnly).eigenvalues()(0);
       if (!(lmin >= -kInertiaTol * scale))
-        fail(path, "must be positive semi-definite (smallest eigenvalue " + g6(lmin) + "), got " + show(n));
+        fail(path, "must be positive semi-definite (smallest eigenvalue " + sig(lmin) + "), got " + show(n));
     } else {
       const auto v = numbers(n, path, 3, 3, what, Rule::nonneg);
       I = Vec3d(v[0], v[1], v[2]).asDiagonal();
@@ -779,7 +766,7 @@ Model Loader::build(const YAML::Node& root) {
   tun.present = top.has("tuning");
   if (tun.present) {
     const Section us = child(top, "tuning", {"free", "lower", "upper", "t_end", "w_c", "w_e", "w_lambda", "w_tau",
-                                             "tau_max", "overshoot", "terminal_error", "aggregate_p", "aggregate_window",
+                                             "tau_max", "overshoot", "terminal_error", "c_req", "aggregate_p", "aggregate_window",
                                              "initial_conditions", "max_iterations", "tol", "rtol", "atol",
                                              "threads"});
     if (const auto nf = us.get("free")) {
@@ -813,6 +800,10 @@ Model Loader::build(const YAML::Node& root) {
     tun.terminal_error = scalar(us, "terminal_error", -1.0, Rule::any);
     if (tun.terminal_error == 0)
       fail(us.at("terminal_error"), "must be > 0 (a bound) or negative (no constraint), got 0");
+    tun.c_req = scalar(us, "c_req", -1.0, Rule::any);
+    if (tun.c_req == 0 || tun.c_req > 1)
+      fail(us.at("c_req"), "must be in (0, 1] (a level of E; 1 is the analytic bound of (11)) or negative (no "
+                           "constraint), got " + shortest(tun.c_req));
     tun.aggregate_p = static_cast<int>(integer(us, "aggregate_p", 8, 1));
     tun.aggregate_window = scalar(us, "aggregate_window", 1e-4, Rule::positive);
     json jics = json::array();
@@ -845,6 +836,7 @@ Model Loader::build(const YAML::Node& root) {
             {"tau_max", tun.tau_max},
             {"overshoot", tun.overshoot},
             {"terminal_error", tun.terminal_error},
+            {"c_req", tun.c_req},
             {"aggregate_p", tun.aggregate_p},
             {"aggregate_window", tun.aggregate_window},
             {"initial_conditions", jics},
@@ -885,12 +877,12 @@ Model Loader::build(const YAML::Node& root) {
   const auto [q_goal, ik_residual] = goal_configuration(ctrl.robot, g_wh_goal, init.q);
   if (!(ik_residual <= kIkResidualTol))
     fail(gs.at("p_d"), "the goal hand pose g_wo g_d^-1 is not reachable from initial.q (inverse kinematics residual " +
-                           g6(ik_residual) + "), got " + show_values(p_d));
+                           sig(ik_residual) + "), got " + show_values(p_d));
   const ConstraintGeometry<double> cg_goal =
       constraint_geometry<double>(ctrl.surface, forward_kinematics<double>(ctrl.robot, q_goal));
   if (!(cg_goal.grad_norm > kGradTol))
     fail(gs.at("p_d"), "the contact gradient |J_pos^T n| vanishes at the goal configuration (|grad phi| = " +
-                           g6(cg_goal.grad_norm) + " m/rad), got " + show_values(p_d));
+                           sig(cg_goal.grad_norm) + " m/rad), got " + show_values(p_d));
   ctrl.goal_grad_norm = cg_goal.grad_norm;
   if (force_in_newton) ctrl.lambda_d = f_n_d * ctrl.goal_grad_norm;
 
@@ -900,14 +892,14 @@ Model Loader::build(const YAML::Node& root) {
   if (model_a) {
     if (!(std::abs(cg0.phi) <= kConstraintTol))
       fail(is.at("q"), "must put the hand on the contact surface for simulation.model A (|phi(q0)| <= 1e-9 m), got "
-                       "phi(q0) = " + g6(cg0.phi) + " m");
+                       "phi(q0) = " + sig(cg0.phi) + " m");
     const double res = cg0.J_phi.dot(init.s) + gains.alpha * init.F_e;
     if (!(std::abs(res) <= kConstraintTol))
       fail(is.at("s"), "must satisfy J_phi^T s = -alpha F_e for simulation.model A (to 1e-9), got J_phi^T s + "
-                       "alpha F_e = " + g6(res));
+                       "alpha F_e = " + sig(res));
   } else if (contact.kind == ContactParams::Kind::rigid && !(cg0.phi >= -kConstraintTol)) {
     fail(is.at("q"), "must not put the hand inside the rigid surface (phi(q0) >= -1e-9 m), got phi(q0) = " +
-                         g6(cg0.phi) + " m");
+                         sig(cg0.phi) + " m");
   }
 
   // ---- the echo: the completed scenario in the input schema ---------------------------------

@@ -129,3 +129,41 @@ TEST_CASE("vff certify: exit 0 on loop (A), 1 on the paper's physical loop, and 
   }
   CHECK(status == 0);
 }
+
+TEST_CASE("vff tune writes tuned.yaml (a valid scenario), tune.json and tune.html; bad tuning input exits 2",
+          "[cli][tune]") {
+  {
+    std::ofstream f("cli_tune.yaml");  // missing keys take the paper's values
+    f << "tuning:\n  free: [k_F]\n  t_end: 0.1\n  tau_max: 0\n  max_iterations: 2\n";
+  }
+  fs::remove_all("cli_tune");
+  const Run r = vff("tune cli_tune.yaml --out cli_tune --no-gradient-check --no-certify", "tune");
+  INFO(r.err);
+  CHECK((r.status == 0 || r.status == 1));  // Ipopt's outcome: success or not, never a crash
+  for (const char* f : {"cli_tune/tuned.yaml", "cli_tune/tune.json", "cli_tune/tune.html"}) CHECK(fs::exists(f));
+  std::ifstream js("cli_tune/tune.json");
+  const auto doc = nlohmann::json::parse(js);
+  CHECK(doc["schema"] == "vff.tune/1");
+  CHECK(doc["ipopt"]["success"].get<bool>() == (r.status == 0));
+  CHECK(doc["free_gains"].size() == 1);
+  CHECK(doc["level"].is_null());  // no c_req
+  const Run sim = vff("simulate cli_tune/tuned.yaml --t-end 0.05 --out cli_tune_sim", "tune_sim");
+  CHECK(sim.status == 0);
+
+  {
+    std::ofstream f("cli_tune_high.yaml");
+    f << "tuning:\n  c_req: 0.5\n";
+  }
+  const Run high = vff("tune cli_tune_high.yaml --out cli_tune_high", "tune_high");
+  CHECK(high.status == 2);
+  CHECK(lines(high.err) == 1);
+  CHECK(high.err.find("cli_tune_high.yaml: tuning.c_req: 0.5 exceeds") != std::string::npos);
+  {
+    std::ofstream f("cli_tune_none.yaml");
+    f << "controller:\n  k_F: 3\n";
+  }
+  const Run none = vff("tune cli_tune_none.yaml --out cli_tune_none", "tune_none");
+  CHECK(none.status == 2);
+  CHECK(lines(none.err) == 1);
+  CHECK(none.err.find("cli_tune_none.yaml: tuning: the scenario has no tuning section") != std::string::npos);
+}

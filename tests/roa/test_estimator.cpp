@@ -33,6 +33,13 @@ constexpr double kLoopAgreement = 2e-7;
 constexpr double kMonotoneSlack = 1e-9;
 /// c* under the fault: the level is the exclusion radius e_min, up to the scan's bisection.
 constexpr double kCollapse = 10.0;
+/// The D<=0 level's K_e derivative against central differences of re-solved levels (each
+/// Ipopt solve at tol 1e-8 gives E to ~1e-13; relative step kKeStep): relative to ‖·‖∞.
+/// Also the bound on the KKT residual |∇E + μ∇h|/|∇E| and on the scale identity K·∇ = 0.
+constexpr double kFdLevel = 1e-5;
+constexpr double kKeStep = 1e-4;
+/// |∂c/∂K_e|·|K_e| at least this fraction of c: the anisotropy of K_e moves the level.
+constexpr double kMovesWithK_e = 1e-2;
 
 Model paper() { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml"); }
 
@@ -189,6 +196,47 @@ TEST_CASE("estimator: a uniform K_e scaling scales D and leaves c* unchanged", "
   const EstimatorRoa b = estimate_c_star(m2, test_options());
   CHECK_THAT(b.c_star, IsCloseRel(a.c_star, kTight));
   CHECK(b.binding == a.binding);
+}
+
+TEST_CASE("estimator: the D<=0 level's K_e derivative (envelope theorem) equals central differences",
+          "[estimator][paper]") {
+  // What the tuning's c*(K_e) >= c_req constraint differentiates: the D<=0 minimum followed
+  // from the global estimate's minimiser as K_e changes.
+  const Model m = paper();
+  const EstimatorRoa& a = paper_estimate();
+  REQUIRE(a.binding == "D<=0");
+  const Pose<double> start = a.per_condition[0].g_ee;
+  const TrackedMinimum t = track_minimum(m, EstimatorCondition::D_nonpositive, start);
+  REQUIRE(t.ok);
+  INFO("tracked level " << t.E << ", c* " << a.c_star << ", KKT residual " << t.kkt_residual << ", mu " << t.multiplier);
+  CHECK_THAT(t.E, IsCloseRel(a.c_star, kLevel));
+  CHECK(t.multiplier > 0);
+  CHECK(t.kkt_residual <= kFdLevel);
+  const Vec6d K = m.ctrl.gains.K_e;
+  // The level does move with the anisotropy of K_e (else the comparison below is vacuous) ...
+  CHECK(t.dE_dK_e.cwiseAbs().maxCoeff() * K.cwiseAbs().maxCoeff() >= kMovesWithK_e * t.E);
+  // ... but not with its scale: h is homogeneous of degree 0 in K_e, so K·∂h/∂K = 0 identically.
+  CHECK(std::abs(K.dot(t.dE_dK_e)) <= kConditioned * K.norm() * t.dE_dK_e.norm());
+  std::vector<double> fd(6), ad(6);
+  for (int i = 0; i < 6; ++i) {
+    const double h = kKeStep * K(i);
+    Model mp = m, mm = m;
+    mp.ctrl.gains.K_e(i) += h;
+    mm.ctrl.gains.K_e(i) -= h;
+    const TrackedMinimum tp = track_minimum(mp, EstimatorCondition::D_nonpositive, t.g_ee);
+    const TrackedMinimum tm = track_minimum(mm, EstimatorCondition::D_nonpositive, t.g_ee);
+    REQUIRE(tp.ok);
+    REQUIRE(tm.ok);
+    fd[i] = (tp.E - tm.E) / (2 * h);
+    ad[i] = t.dE_dK_e(i);
+    UNSCOPED_INFO("K_e," << i << ": envelope " << ad[i] << ", differences " << fd[i]);
+  }
+  CHECK(rel_inf_error(ad, fd) <= kFdLevel);
+  // The other smooth conditions do not depend on K_e.
+  const TrackedMinimum r = track_minimum(m, EstimatorCondition::eR_outside_domain, a.per_condition[1].g_ee);
+  REQUIRE(r.ok);
+  CHECK(r.dE_dK_e == Vec6d::Zero());
+  CHECK_THROWS_AS(track_minimum(m, EstimatorCondition::image_jacobian_rank_drop, start), std::invalid_argument);
 }
 
 TEST_CASE("estimator: c* collapses under the flip_u_e fault and with collinear features", "[estimator][fault]") {

@@ -360,6 +360,13 @@ TEST_CASE("scenario: bad scenarios fail with one exact message each", "[scenario
        "[0, -1, 0], [0, 0, 1]]"},
       {"name: my run\n",
        "bad.yaml: name: must be a non-empty name of letters, digits, '_', '-' and '.', got my run"},
+      {"tuning:\n  terminal_error: 0\n",
+       "bad.yaml: tuning.terminal_error: must be > 0 (a bound) or negative (no constraint), got 0"},
+      {"tuning:\n  c_req: 1.5\n",
+       "bad.yaml: tuning.c_req: must be in (0, 1] (a level of E; 1 is the analytic bound of (11)) or negative (no "
+       "constraint), got 1.5"},
+      {"tuning:\n  free: [K_e, K_e]\n", "bad.yaml: tuning.free[1]: duplicate gain name, got K_e"},
+      {"tuning:\n  lower: 5\n  upper: 2\n", "bad.yaml: tuning.upper: must be > tuning.lower (5), got 2"},
       {"- 1\n- 2\n", "bad.yaml: (document): must be a mapping of keys, got [1, 2]"},
       {"controller:\n  K_s: [1, 2\n  k_F: 3\n", "bad.yaml: line 3, column 6: end of sequence flow not found"},
       {"robot:\n  kind: planar\n   lengths: [1]\n", "bad.yaml: line 3, column 11: illegal map value"},

@@ -80,6 +80,17 @@ class LqrProblem final : public GainProblem {
 };
 
 Model paper() { return load_scenario(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); }
+
+/// The estimates of c* in these tests: the estimator tests' small design.
+roa::EstimatorRoaOptions level_options() {
+  roa::EstimatorRoaOptions o;
+  o.samples = 512;
+  o.refine_per_condition = 1;
+  return o;
+}
+/// The tracked D<=0 level at the start against the global estimate's c* (the same Ipopt
+/// minimum, re-solved from its own point).
+constexpr double kLevelRel = 1e-6;
 }  // namespace
 
 TEST_CASE("Ipopt finds the LQR gain of a scalar plant (closed-form optimum)", "[tune]") {
@@ -126,6 +137,7 @@ TEST_CASE("objective and constraint gradients through the paper scenario's impac
   m.tuning.rtol = 1e-12;
   m.tuning.atol = 1e-14;
   m.tuning.free = {"k_F", "alpha", "K_c"};
+  m.tuning.c_req = -1;  // K_e frozen: c* cannot change (its gradient is tested on its own)
   const TuneProblem P(m);
   const auto k0 = P.initial_free();
   const TuneEval sens = P.evaluate(k0, true);
@@ -144,6 +156,7 @@ TEST_CASE("objective and constraint gradients through the paper scenario's impac
 TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and keep the certificate", "[tune]") {
   Model m = paper();
   m.tuning.free = {"k_F", "alpha", "K_c"};  // fewer gains: a quick test of the whole path
+  m.tuning.c_req = -1;                      // K_e frozen: c* cannot change
   // A bound the paper's gains meet (their peak is 820 N m at t = 0), so that a few Ipopt
   // iterations reach a feasible improvement. It is not active at the end here (the tuned
   // peak is ~800 N m); the active bound is what the acceptance run of `vff tune` exercises.
@@ -170,4 +183,91 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   const nlohmann::json v = certificate_verdicts(before.certificate, after.certificate);
   INFO(v.dump(1));
   CHECK(v["passes_what_the_original_passes"].get<bool>());
+}
+
+TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differences, impossible bounds", "[tune][level]") {
+  Model m = paper();
+  m.tuning.t_end = 0.05;  // free flight: the integrations are not what this tests
+  m.tuning.rtol = 1e-12;  // tight, so that the objective's differences are exact enough too
+  m.tuning.atol = 1e-14;
+  m.tuning.free = {"K_e"};
+  m.tuning.tau_max = 0;
+  m.tuning.terminal_error = -1;
+  m.tuning.c_req = 0.1;
+  const TuneProblem P(m, level_options());
+  // Two branches of D<=0 at one level: the minimum at p ≈ (±0.30, 0, −0.06) rotated about y,
+  // and its image under the features' square symmetry, (0, ±0.30, −0.06) rotated about x.
+  // Under a diagonal K_e they move apart (K_e,0 raises one, K_e,1 the other): one row each.
+  REQUIRE(P.num_constraints() == 2);
+  const roa::EstimatorRoa* est = P.level_estimate();
+  REQUIRE(est != nullptr);
+  REQUIRE(est->binding == "D<=0");
+  const auto k0 = P.initial_free();
+  const TuneEval ev = P.evaluate(k0, true);
+  REQUIRE(ev.ok);
+  CHECK(ev.level_binding == "D<=0");
+  CHECK_THAT(ev.level, test::IsCloseRel(est->c_star, kLevelRel));
+  REQUIRE(ev.constraints.size() == 2);
+  REQUIRE(ev.level_branches.size() == 2);
+  for (int b = 0; b < 2; ++b) {
+    CHECK_THAT(ev.level_branches[b], test::IsCloseRel(est->c_star, kLevelRel));  // the tie
+    CHECK_THAT(ev.constraints[b], test::IsClose(1.0 - ev.level_branches[b] / m.tuning.c_req, test::kTight));
+    CHECK(ev.constraints[b] > 0);  // the paper's K_e give c* = 0.079 < 0.1
+  }
+  const int nf = static_cast<int>(k0.size());
+  CHECK(std::abs(ev.jac[0]) > 10 * std::abs(ev.jac[nf]));  // K_e,0 moves the first branch, not the second
+  CHECK(std::abs(ev.jac[nf + 1]) > 10 * std::abs(ev.jac[1]));  // K_e,1 the second
+  const TuneEval fd = P.central_differences(k0, kFdStep);
+  REQUIRE(fd.ok);
+  for (size_t j = 0; j < ev.jac.size(); ++j)
+    UNSCOPED_INFO("row " << j / nf << ", " << P.name(j % nf) << ": envelope " << ev.jac[j] << ", differences " << fd.jac[j]);
+  CHECK(test::rel_inf_error(ev.jac, fd.jac) <= kGradTol);
+  CHECK(test::rel_inf_error(ev.grad, fd.grad) <= kGradTol);
+  // Same K_e, same level: the constraint is a function of K_e, not of the evaluation order.
+  CHECK(P.evaluate(k0, false).constraints[0] == ev.constraints[0]);
+
+  // Above the level of |eR|>1, which K_e cannot move, and with K_e frozen below c_req.
+  Model high = m;
+  high.tuning.c_req = 0.5;
+  CHECK_THROWS_WITH(TuneProblem(high, level_options()),
+                    Catch::Contains("tuning.c_req: 0.5 exceeds") && Catch::Contains("|eR|>1") &&
+                        Catch::Contains("no gains can meet it"));
+  Model frozen = m;
+  frozen.tuning.free = {"k_F"};
+  CHECK_THROWS_WITH(TuneProblem(frozen, level_options()), Catch::Contains("K_e is not in tuning.free"));
+}
+
+TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it, meets it by the global estimate",
+          "[tune][level]") {
+  Model m = paper();
+  m.tuning.t_end = 0.1;
+  m.tuning.free = {"K_e"};
+  m.tuning.tau_max = 0;  // τ(0) hardly depends on K_e: the torque bound would be infeasible here
+  m.tuning.terminal_error = -1;
+  m.tuning.c_req = 0.1;
+  TuneOptions opt;
+  opt.max_iterations = 10;
+  opt.gradient_check = false;
+  opt.level_options = level_options();
+  const TuneResult r = tune(m, opt);
+  INFO(r.brief());
+  REQUIRE(r.before.ok);
+  REQUIRE(r.after.ok);
+  REQUIRE(r.level_before);
+  REQUIRE(r.level_after);
+  CHECK(r.level_before->c_effective < m.tuning.c_req);
+  CHECK(r.before.constraints.back() > 0);
+  // Made feasible (and not replaced by the infeasible start, whatever the objective did).
+  for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
+  // c* after is the lowest verified violation found by the global search or a followed
+  // branch (the search samples and can miss one), and it meets c_req.
+  CHECK(r.c_star_after == std::min(r.level_after->c_effective, r.after.level));
+  CHECK(r.level_met);
+  CHECK(r.c_star_after >= m.tuning.c_req * (1 - kConstraintTol));
+  // The tuned K_e are anisotropic: a uniform scaling cannot move c*.
+  const Vec6d& K = r.tuned.ctrl.gains.K_e;
+  CHECK(K.maxCoeff() > 1.1 * K.minCoeff());
+  const nlohmann::json j = r.to_json();
+  CHECK(j["level"]["met"].get<bool>());
+  CHECK(j["level"]["global_after"]["binding"] == r.level_after->binding);
 }
