@@ -107,7 +107,7 @@ tuning:                       # vff tune: gain optimisation (MODEL.md §10); opt
   aggregate_p: 8              # the aggregates use the 16th power of the ratio
   aggregate_window: 1.0e-4    # delta [s]; a peak wider than delta is bounded conservatively
   initial_conditions: []      # further g_ee(0) (p_ee, xi_theta_ee) for robust tuning, summed
-  max_iterations: 30
+  max_iterations: 80          # the paper's gains violate tau_max and c_req: Ipopt starts infeasible
   tol: 1.0e-6                 # Ipopt's tol
   rtol: 1.0e-8                # integration tolerances while tuning
   atol: 1.0e-10

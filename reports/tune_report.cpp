@@ -1,5 +1,6 @@
 #include "tune_report.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -74,19 +75,25 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
                        arr(doc["after"]["peak_f_n_overshoot"])});
   const json lv = doc.value("level", json());
   if (lv.is_object()) {
-    auto est = [](const json& e) {
-      return e.is_object() ? num(e.value("c_effective", json())) + " (" + e.value("binding", std::string()) + ")"
-                           : std::string("—");
-    };
-    cons.rows.push_back({"certified estimator level c* (global estimate), c_req " + num(lv.value("c_req", json())),
-                         est(lv.value("global_before", json())), est(lv.value("global_after", json()))});
-    cons.rows.push_back({"c* of the constraint (D<=0 minimum tracked)", num(lv.value("tracked_before", json())),
-                         num(lv.value("tracked_after", json()))});
+    const json gb = lv.value("global_before", json()), ga = lv.value("global_after", json());
+    std::string before = num(lv.value("tracked_before", json()));
+    if (gb.is_object())
+      before = num(json(std::min(gb.value("c_effective", 1.0), lv.value("tracked_before", 1.0)))) + " (" +
+               gb.value("binding", std::string()) + ")";
+    const std::string after = num(lv.value("c_star_after", json())) + " (" +
+                              lv.value("c_star_after_source", std::string()) + "; global search " +
+                              (ga.is_object() ? num(ga.value("c_effective", json())) + ", " + ga.value("binding", std::string())
+                                              : std::string("—")) +
+                              ")";
+    cons.rows.push_back({"certified estimator level c* (lowest verified violation), c_req " + num(lv.value("c_req", json())),
+                         before, after});
+    cons.rows.push_back({"levels of the followed D<=0 branches", arr(lv.value("branches_before", json())),
+                         arr(lv.value("branches_after", json()))});
   }
   body += html::table(cons);
   if (lv.is_object() && !lv.value("met", true))
-    body += "<p><b>The global estimate of c* at the tuned gains is below c_req</b>: the D&lt;=0 minimum the "
-            "constraint followed was not the lowest one.</p>\n";
+    body += "<p><b>c* at the returned gains is below c_req</b> (" +
+            html::escape(lv.value("c_star_after_source", std::string())) + ").</p>\n";
 
   const json gc = doc.value("gradient_check", json::object());
   const json at = gc.value("at_tuning_tolerances", json::object());
@@ -98,9 +105,9 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
           num(at.value("central_difference_time_s", json())) + " s by central differences (relative error " +
           num(at.value("central_difference_error", json())) + "); cost ratio " +
           num(at.value("cost_ratio_fd_over_sens", json())) + ".</p>\n";
-  if (doc.value("best_iteration", -1) >= 0)
-    body += "<p>The tuned gains are those of the best feasible iterate, " +
-            std::to_string(doc.value("best_iteration", -1)) + ", not Ipopt's last.</p>\n";
+  if (doc.value("best_evaluation", 0L) > 0)
+    body += "<p>The tuned gains are those of the best feasible point evaluated (evaluation " +
+            std::to_string(doc.value("best_evaluation", 0L)) + "), not Ipopt's last iterate.</p>\n";
 
   const json certs = doc.value("certificates", json::object());
   if (certs.contains("checks")) {
@@ -117,16 +124,17 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
   figs.emplace_back("ee", overlay("Estimation error |e_e|", "|e_e|", before, after, "e_e", true));
   figs.emplace_back("fn", overlay("Contact force f_n", "f_n [N]", before, after, "f_n", false));
   Figure h;
-  h.title = "Objective per Ipopt iteration";
+  h.title = "Objective per Ipopt iteration (outside the restoration phase)";
   h.x.label = "iteration";
   h.y.label = "objective";
   h.y.log = true;
   std::vector<double> it, obj;
   for (const auto& r : doc.value("history", json::array())) {
+    if (r.value("restoration", false)) continue;  // the restoration problem's objective, not this one
     it.push_back(r.value("iter", 0));
     obj.push_back(r.value("objective", 0.0));
   }
-  h.series.push_back(make_series("objective", it, obj, Style::line_points));
+  h.series.push_back(make_series("objective", it, obj, Style::points));
   figs.emplace_back("history", h);
   for (const auto& [id, f] : figs) body += html::figure(id, render_svg(f, out_dir), html::escape(f.title));
 

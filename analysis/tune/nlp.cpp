@@ -82,11 +82,12 @@ class GainNlp : public Ipopt::TNLP {
     std::copy(e->jac.begin(), e->jac.end(), v);
     return true;
   }
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
                              Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     TuneIteration it;
     it.iter = iter;
+    it.restoration = mode == Ipopt::RestorationPhaseMode;  // obj and inf_pr are then the restoration problem's
     it.objective = obj;
     it.inf_pr = inf_pr;
     it.gains = last_value_x_;  // the accepted trial point is the last one whose value was asked for
@@ -111,6 +112,15 @@ class GainNlp : public Ipopt::TNLP {
     if (gradients) ++r_.gradient_evaluations;
     ++r_.evaluations;
     if (!e.ok) ++r_.failed_evaluations;
+    // The best feasible point evaluated, whatever Ipopt's last iterate (what the intermediate
+    // callback reports in the restoration phase is not this problem's objective).
+    const bool feasible =
+        e.ok && std::all_of(e.constraints.begin(), e.constraints.end(), [](double g) { return g <= kConstraintTol; });
+    if (feasible && e.objective < r_.best_objective) {
+      r_.best_objective = e.objective;
+      r_.best_k = k;
+      r_.best_evaluation = r_.evaluations;
+    }
     if (gradients) {
       grad_eval_ = std::move(e);
       grad_x_ = k;

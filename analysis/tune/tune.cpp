@@ -140,30 +140,21 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   R.k = o.k;
   R.after = P.evaluate_ex(R.k, true, true, true);
   // Ipopt hands back its last iterate; when it stopped early (iteration limit, a stalled
-  // line search) that may be infeasible, or an earlier feasible iterate better. The best
-  // feasible iterate is re-evaluated and kept if it is feasible and better (or the last is not).
+  // line search, the restoration phase) that may be infeasible, or an earlier feasible point
+  // better. The best feasible point evaluated is re-evaluated and kept if it is better (or
+  // the last is not feasible).
   auto feasible = [](const TuneEval& e) {
     return e.ok && std::all_of(e.constraints.begin(), e.constraints.end(), [](double g) { return g <= kFeasibleTol; });
   };
-  const double inf = std::numeric_limits<double>::infinity();
-  if (!R.success()) {
-    int best = -1;
-    double best_obj = feasible(R.after) ? R.after.objective : inf;
-    for (size_t i = 0; i < R.history.size(); ++i) {
-      const TuneIteration& it = R.history[i];
-      if (it.inf_pr <= kFeasibleTol && it.objective < best_obj && it.gains.size() == R.k.size()) {
-        best = static_cast<int>(i);
-        best_obj = it.objective;
-      }
-    }
-    if (best >= 0) {
-      const TuneEval e = P.evaluate_ex(R.history[best].gains, true, true, true);
-      if (feasible(e) && (!feasible(R.after) || e.objective < R.after.objective)) {
-        R.k = R.history[best].gains;
-        R.after = e;
-        R.best_iteration = R.history[best].iter;
-        R.status_meaning += "; the gains are those of the best feasible iterate, " + std::to_string(R.best_iteration);
-      }
+  if (!R.success() && !o.best_k.empty() && o.best_k != R.k &&
+      (!feasible(R.after) || o.best_objective < R.after.objective)) {
+    const TuneEval e = P.evaluate_ex(o.best_k, true, true, true);
+    if (feasible(e)) {
+      R.k = o.best_k;
+      R.after = e;
+      R.best_evaluation = o.best_evaluation;
+      R.status_meaning += "; the gains are those of the best feasible point evaluated (evaluation " +
+                          std::to_string(R.best_evaluation) + ")";
     }
   }
   // Never hand back gains worse than the start when Ipopt did not succeed: not evaluable,
@@ -180,7 +171,7 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   if (!R.success() && worse) {
     R.k = R.k0;
     R.after = R.before;
-    R.best_iteration = -1;
+    R.best_evaluation = 0;
     R.status_meaning += "; the starting gains are kept";
   }
   R.tuned = P.with_gains(R.k);
@@ -236,8 +227,8 @@ nlohmann::json TuneResult::to_json() const {
              {"met", level_met}};
   nlohmann::json hist = nlohmann::json::array();
   for (const auto& it : history)
-    hist.push_back({{"iter", it.iter}, {"objective", it.objective}, {"constraint_violation", it.inf_pr},
-                    {"gains", it.gains}});
+    hist.push_back({{"iter", it.iter}, {"restoration", it.restoration}, {"objective", it.objective},
+                    {"constraint_violation", it.inf_pr}, {"gains", it.gains}});
   return {{"schema", "vff.tune/1"},
           {"ipopt", {{"status", status}, {"name", status_name}, {"meaning", status_meaning}, {"success", success()}}},
           {"free_gains", free_names},
@@ -250,7 +241,7 @@ nlohmann::json TuneResult::to_json() const {
           {"evaluations", evaluations},
           {"gradient_evaluations", gradient_evaluations},
           {"failed_evaluations", failed_evaluations},
-          {"best_iteration", best_iteration},
+          {"best_evaluation", best_evaluation},
           {"level", level},
           {"gradient_check",
            {{"method", "central differences, relative step per gain, both at the check tolerances"},

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include <limits>
 #include <memory>
 
 #include "closed_loop/loop_b.hpp"
@@ -198,6 +199,7 @@ inline constexpr double kConstraintTol = 1e-5;
 /// One Ipopt iteration as intermediate_callback saw it.
 struct TuneIteration {
   int iter = 0;
+  bool restoration = false;   ///< Ipopt's restoration phase: objective and inf_pr are its problem's
   double objective = 0, inf_pr = 0;
   std::vector<double> gains;  ///< free gains at that iterate
 };
@@ -238,7 +240,7 @@ struct TuneResult {
   double fd_gradient_time = 0;           ///< [s] one by central differences (2 × free simulations), same tolerances
   double sens_gradient_error = -1;       ///< their errors against the check_rtol sensitivity gradient
   double fd_gradient_error = -1;
-  int best_iteration = -1;               ///< ≥ 0: the gains are that iterate's (better than Ipopt's last)
+  long best_evaluation = 0;              ///< > 0: the gains are those of that evaluation (better than Ipopt's last)
   /// c_req set: the global estimates of c* (estimate_c_star) at the start and at the tuned
   /// gains, and whether the tuned one meets c_req (the constraint itself is tracked locally).
   double c_req = -1;
@@ -258,6 +260,11 @@ struct OptimiseResult {
   std::vector<TuneIteration> history;
   int iterations = 0;
   long evaluations = 0, gradient_evaluations = 0, failed_evaluations = 0;
+  /// The feasible evaluated point with the lowest objective (best_evaluation: its 1-based
+  /// count; 0 if none was feasible).
+  std::vector<double> best_k;
+  double best_objective = std::numeric_limits<double>::infinity();
+  long best_evaluation = 0;
   std::string message;  ///< set if Ipopt could not be set up (an option rejected, …)
 };
 

@@ -4,7 +4,8 @@
 // Reports medians over N runs (default 7) of: one loop-(B) right-hand side (free flight and
 // contact), one root-function and one §8 diagnostics evaluation, and whole simulations with
 // BDF and Adams (3 s, rtol from the scenario, output every 1 ms) with their step and
-// evaluation counts, and the accuracy of each against an rtol = 1e-11 reference.
+// evaluation counts, and the accuracy of each against an rtol = 1e-11 reference; one
+// tuning gradient both ways, and the c* constraint at a new K_e (scenarios with tuning:).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include "roa/estimator.hpp"
 #include "roa/runner.hpp"
 #include "scenario/scenario.hpp"
+#include "tune/tune.hpp"
 
 using namespace vff;
 using Clock = std::chrono::steady_clock;
@@ -141,6 +143,48 @@ int main(int argc, char** argv) {
     }
     std::printf("\nroa sweep sample at the scenario's start [ms]: loop (B) %.2f, estimator alone %.2f, runner total %.2f\n",
                 1e3 * median(t_loop), 1e3 * median(t_est), 1e3 * median(t_all));
+  }
+
+  // One gradient of the tuning problem (all gains free, the scenario's tuning horizon and
+  // tolerances) by forward sensitivities and by central differences (2 × free simulations),
+  // without the c* constraint; and that constraint's cost at one new K_e (one Ipopt solve per
+  // branch, which `vff tune` runs beside the integration).
+  if (m.tuning.present) {
+    Model tm = m;
+    tm.tuning.free = {"K_s", "k_F", "alpha", "K_c", "K_e"};
+    tm.tuning.c_req = -1;
+    tm.tuning.threads = 1;
+    const TuneProblem P(tm);
+    const std::vector<double> k0 = P.initial_free();
+    std::vector<double> t_sens, t_fd;
+    for (int r = 0; r < runs; ++r) {
+      auto t0 = Clock::now();
+      (void)P.evaluate(k0, true);
+      auto t1 = Clock::now();
+      (void)P.central_differences(k0, 1e-4);
+      auto t2 = Clock::now();
+      t_sens.push_back(std::chrono::duration<double>(t1 - t0).count());
+      t_fd.push_back(std::chrono::duration<double>(t2 - t1).count());
+    }
+    std::printf("\ntuning gradient, %d gains, T = %g s, rtol %g [s]: sensitivities %.3f, central differences %.3f "
+                "(ratio FD/sens %.2f)\n",
+                P.num_free(), tm.tuning.t_end, tm.tuning.rtol, median(t_sens), median(t_fd),
+                median(t_fd) / median(t_sens));
+    if (m.tuning.c_req > 0) {
+      Model lm = tm;
+      lm.tuning.c_req = m.tuning.c_req;
+      const TuneProblem PL(lm);
+      std::vector<double> t_level;
+      for (int r = 0; r < runs; ++r) {
+        std::vector<double> k = k0;  // a new K_e each run (levels are cached by K_e)
+        k[k.size() - 6] *= 1.0 + 0.01 * (r + 1);
+        const auto t0 = Clock::now();
+        (void)PL.level(k);
+        t_level.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      }
+      std::printf("c* constraint at a new K_e (%d branches) [s]: %.3f\n", PL.num_constraints() - P.num_constraints(),
+                  median(t_level));
+    }
   }
   return 0;
 }

@@ -3,6 +3,7 @@
 // gains lower the objective within τ_max, and tuned.yaml is a valid scenario.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 
 #include "certificate/certificate.hpp"
 #include "closed_loop/simulate.hpp"
@@ -109,6 +110,51 @@ TEST_CASE("Ipopt finds the LQR gain of a scalar plant (closed-form optimum)", "[
   CHECK(std::abs(c.k[0] - 2.5) <= kOptimumTol);
 }
 
+
+namespace {
+/// A problem that records every evaluation it is asked for.
+class RecordingProblem final : public GainProblem {
+ public:
+  explicit RecordingProblem(const GainProblem& p) : p_(p) {}
+  int num_free() const override { return p_.num_free(); }
+  int num_constraints() const override { return p_.num_constraints(); }
+  std::vector<double> initial_free() const override { return p_.initial_free(); }
+  void bounds(std::vector<double>& lo, std::vector<double>& hi) const override { p_.bounds(lo, hi); }
+  TuneEval evaluate(const std::vector<double>& k, bool gradients) const override {
+    TuneEval e = p_.evaluate(k, gradients);
+    seen.push_back({k, e});
+    return e;
+  }
+  mutable std::vector<std::pair<std::vector<double>, TuneEval>> seen;
+
+ private:
+  const GainProblem& p_;
+};
+}  // namespace
+
+TEST_CASE("optimise: the best feasible point evaluated is kept, whatever Ipopt's last iterate", "[tune]") {
+  // Stopped after 3 iterations with the input bound k ≤ 2.5 active at the optimum: the
+  // iterates approach it from both sides, so the last one need not be the best feasible one.
+  const LqrProblem lqr(2.5);
+  const RecordingProblem rec(lqr);
+  TuneOptions opt;
+  opt.max_iterations = 3;
+  const OptimiseResult r = optimise(rec, opt);
+  CHECK(r.status == -1);  // Maximum_Iterations_Exceeded
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<double> best_k;
+  for (const auto& [k, e] : rec.seen)
+    if (e.ok && e.constraints[0] <= kConstraintTol && e.objective < best) {
+      best = e.objective;
+      best_k = k;
+    }
+  REQUIRE_FALSE(best_k.empty());
+  CHECK(r.best_k == best_k);
+  CHECK(r.best_objective == best);
+  REQUIRE(r.best_evaluation >= 1);
+  REQUIRE(r.best_evaluation <= static_cast<long>(rec.seen.size()));
+  CHECK(rec.seen[r.best_evaluation - 1].first == best_k);
+}
 
 TEST_CASE("tuned.yaml: the echo written as YAML loads back to the same scenario", "[tune]") {
   const Model m = paper();
