@@ -80,11 +80,13 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
     if (gb.is_object())
       before = num(json(std::min(gb.value("c_effective", 1.0), lv.value("tracked_before", 1.0)))) + " (" +
                gb.value("binding", std::string()) + ")";
-    const std::string after = num(lv.value("c_star_after", json())) + " (" +
-                              lv.value("c_star_after_source", std::string()) + "; global search " +
-                              (ga.is_object() ? num(ga.value("c_effective", json())) + ", " + ga.value("binding", std::string())
-                                              : std::string("—")) +
-                              ")";
+    const std::string binding = ga.is_object() ? ga.value("binding", std::string()) : std::string("—");
+    const std::string after =
+        num(lv.value("c_star_after", json())) +
+        (lv.value("c_star_after_source", std::string()) == "followed branch"
+             ? " (followed branch; global search " + (ga.is_object() ? num(ga.value("c_effective", json())) : "—") +
+                   ", " + binding + ")"
+             : " (global search, " + binding + ")");
     cons.rows.push_back({"certified estimator level c* (lowest verified violation), c_req " + num(lv.value("c_req", json())),
                          before, after});
     cons.rows.push_back({"levels of the followed D<=0 branches", arr(lv.value("branches_before", json())),

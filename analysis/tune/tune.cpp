@@ -261,10 +261,14 @@ std::string TuneResult::brief() const {
   s << "objective: " << before.objective << " -> " << after.objective << "\n";
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";
-  if (c_req > 0 && level_before && level_after)
-    s << "c* [c_req " << c_req << "]: " << std::min(level_before->c_effective, before.level) << " -> "
-      << c_star_after << " (" << c_star_after_source << "; global search " << level_after->c_effective << ", "
-      << level_after->binding << ")" << (level_met ? "" : "  BELOW c_req") << "\n";
+  if (c_req > 0 && level_before && level_after) {
+    s << "c* [c_req " << c_req << "]: " << std::min(level_before->c_effective, before.level) << " -> " << c_star_after;
+    if (c_star_after_source == "followed branch")
+      s << " (followed branch; global search " << level_after->c_effective << ", " << level_after->binding << ")";
+    else
+      s << " (global search, " << level_after->binding << ")";
+    s << (level_met ? "" : "  BELOW c_req") << "\n";
+  }
   if (grad_check_error >= 0)
     s << "gradient check (sensitivities vs central differences, tight tolerances): max relative error "
       << grad_check_error << "\n";
