@@ -25,7 +25,10 @@ foreach(area IN LISTS VFF_TEST_AREAS)
   add_dependencies(test_${area} vff)
   # A test that cannot run here (e.g. no headless browser) prints "VFF_SKIPPED: <reason>" and
   # passes; ctest then reports it as Skipped (Catch2 v2 has no skip of its own).
-  catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  # --warn NoTests: a CTest name that selects no Catch test fails instead of passing empty
+  # (a ';' in a test name splits it into two CMake list items, each matching nothing: two
+  # tests passed that way, unrun, until this was added).
+  catch_discover_tests(test_${area} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests
                        PROPERTIES TIMEOUT ${VFF_TEST_TIMEOUT} SKIP_REGULAR_EXPRESSION "VFF_SKIPPED: ")
 endforeach()
 

@@ -130,7 +130,7 @@ TEST_CASE("vff certify: exit 0 on loop (A), 1 on the paper's physical loop, and 
   CHECK(status == 0);
 }
 
-TEST_CASE("vff tune writes tuned.yaml (a valid scenario), tune.json and tune.html; bad tuning input exits 2",
+TEST_CASE("vff tune writes tuned.yaml (a valid scenario), tune.json and tune.html, bad tuning input exits 2",
           "[cli][tune]") {
   {
     std::ofstream f("cli_tune.yaml");  // missing keys take the paper's values

@@ -120,7 +120,7 @@ TEST_CASE("vff roa sweep: 1 and 2 threads, and shards merged, give the same samp
   fs::remove_all(d);
 }
 
-TEST_CASE("vff roa: bad axes and variants are one-line errors (exit 2); a violated certificate exits 1", "[cli][roa]") {
+TEST_CASE("vff roa: bad axes and variants are one-line errors (exit 2), a violated certificate exits 1", "[cli][roa]") {
   const fs::path d = fresh("errors");
   Run r = run_vff("roa sweep " + kPaper + " --axis theta_xx:0:1:3 --axis p_ee_norm:0:1:2 --out " + d.string(), d);
   CHECK(r.status == 2);
