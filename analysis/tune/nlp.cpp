@@ -18,9 +18,16 @@ constexpr Number kInf = 1e19;  ///< Ipopt's "no bound" (nlp_upper_bound_inf)
 
 /// Evaluations are cached per point: Ipopt asks for f and g (and their derivatives) at the
 /// same x in separate calls.
+/// Ipopt works on y = ln k when every lower bound is positive (gains: passivity needs them
+/// > 0), so that a step means the same relative change for a gain of 1 and one of 300; the
+/// gradient is then ∂f/∂y = k ∂f/∂k. Otherwise on k itself.
 class GainNlp : public Ipopt::TNLP {
  public:
-  GainNlp(const GainProblem& p, OptimiseResult& r) : p_(p), r_(r) {}
+  GainNlp(const GainProblem& p, OptimiseResult& r) : p_(p), r_(r) {
+    std::vector<double> lo, hi;
+    p_.bounds(lo, hi);
+    log_ = std::all_of(lo.begin(), lo.end(), [](double l) { return l > 0; });
+  }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = p_.num_free();
@@ -34,8 +41,8 @@ class GainNlp : public Ipopt::TNLP {
     std::vector<double> lo, hi;
     p_.bounds(lo, hi);
     for (Index i = 0; i < n; ++i) {
-      xl[i] = lo[i];
-      xu[i] = hi[i];
+      xl[i] = log_ ? std::log(lo[i]) : lo[i];
+      xu[i] = log_ ? std::log(hi[i]) : hi[i];
     }
     for (Index i = 0; i < m; ++i) {
       gl[i] = -kInf;
@@ -47,7 +54,10 @@ class GainNlp : public Ipopt::TNLP {
     const std::vector<double> k0 = p_.initial_free();
     std::vector<double> lo, hi;
     p_.bounds(lo, hi);
-    for (Index i = 0; i < n; ++i) x[i] = std::clamp(k0[i], lo[i], hi[i]);
+    for (Index i = 0; i < n; ++i) {
+      const double k = std::clamp(k0[i], lo[i], hi[i]);
+      x[i] = log_ ? std::log(k) : k;
+    }
     return true;
   }
   bool eval_f(Index n, const Number* x, bool, Number& f) override {
@@ -59,7 +69,7 @@ class GainNlp : public Ipopt::TNLP {
   bool eval_grad_f(Index n, const Number* x, bool, Number* g) override {
     const TuneEval* e = at(n, x, true);
     if (!e) return false;
-    std::copy(e->grad.begin(), e->grad.end(), g);
+    for (Index j = 0; j < n; ++j) g[j] = e->grad[j] * dk_dy(x, j);
     return true;
   }
   bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
@@ -79,7 +89,8 @@ class GainNlp : public Ipopt::TNLP {
     }
     const TuneEval* e = at(n, x, true);
     if (!e) return false;
-    std::copy(e->jac.begin(), e->jac.end(), v);
+    for (Index i = 0; i < m; ++i)
+      for (Index j = 0; j < n; ++j) v[i * n + j] = e->jac[i * n + j] * dk_dy(x, j);
     return true;
   }
   bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
@@ -97,14 +108,23 @@ class GainNlp : public Ipopt::TNLP {
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
                          const Number*, const Number*, Number, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
-    r_.k.assign(x, x + n);
+    r_.k = gains(n, x);
   }
 
  private:
   /// The evaluation at x (with gradients if asked), from the cache or computed; null if
   /// the point cannot be evaluated (Ipopt then cuts the step).
+  /// The gains at Ipopt's point x.
+  std::vector<double> gains(Index n, const Number* x) const {
+    std::vector<double> k(x, x + n);
+    if (log_)
+      for (double& v : k) v = std::exp(v);
+    return k;
+  }
+  double dk_dy(const Number* x, Index j) const { return log_ ? std::exp(x[j]) : 1.0; }
+
   const TuneEval* at(Index n, const Number* x, bool gradients) {
-    const std::vector<double> k(x, x + n);
+    const std::vector<double> k = gains(n, x);
     if (!gradients) last_value_x_ = k;
     if (have_grad_ && k == grad_x_) return grad_eval_.ok ? &grad_eval_ : nullptr;
     if (!gradients && have_value_ && k == value_x_) return value_eval_.ok ? &value_eval_ : nullptr;
@@ -138,6 +158,7 @@ class GainNlp : public Ipopt::TNLP {
   TuneEval value_eval_, grad_eval_;
   std::vector<double> value_x_, grad_x_, last_value_x_;
   bool have_value_ = false, have_grad_ = false;
+  bool log_ = false;
 };
 }  // namespace
 
