@@ -269,7 +269,8 @@ struct OptimiseResult {
 };
 
 /// Minimise p's objective subject to its constraints with Ipopt 3.11's TNLP interface
-/// (exact gradients from p, limited-memory Hessian, no options file: pitfalls 2 and 3).
+/// (exact gradients from p, limited-memory Hessian, no options file: pitfalls 2 and 3), in
+/// the variables ln k when every lower bound is positive.
 OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt);
 
 /// Tune the gains of m (its tuning section) with Ipopt (limited-memory Hessian).
