@@ -1,6 +1,5 @@
 #include "tune_report.hpp"
 
-#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -76,10 +75,8 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
   const json lv = doc.value("level", json());
   if (lv.is_object()) {
     const json gb = lv.value("global_before", json()), ga = lv.value("global_after", json());
-    std::string before = num(lv.value("tracked_before", json()));
-    if (gb.is_object())
-      before = num(json(std::min(gb.value("c_effective", 1.0), lv.value("tracked_before", 1.0)))) + " (" +
-               gb.value("binding", std::string()) + ")";
+    const std::string before = num(lv.value("c_star_before", json())) + " (" +
+                               (gb.is_object() ? gb.value("binding", std::string()) : std::string("—")) + ")";
     const std::string binding = ga.is_object() ? ga.value("binding", std::string()) : std::string("—");
     const std::string after =
         num(lv.value("c_star_after", json())) +

@@ -247,7 +247,6 @@ void search_ray(Search& S, const Pose<double>& end, const EstimatorRoaOptions& o
   }
 }
 
-
 /// The lowest-E candidates that are pairwise at least `min_dist` apart.
 std::vector<Candidate> distinct_lowest(std::vector<Candidate> v, int count, double min_dist) {
   std::stable_sort(v.begin(), v.end(), [](const Candidate& a, const Candidate& b) { return a.E < b.E; });
@@ -468,7 +467,6 @@ nlohmann::json pose_json(const Pose<double>& g) {
           {"quaternion_wxyz", vec_json(quat_from_R<double>(g.R))}};
 }
 
-
 }  // namespace
 
 double pose_distance(const Pose<double>& a, const Pose<double>& b) {
@@ -615,7 +613,7 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
       }
   }
   // Refinement of the smooth conditions, from distinct low-E candidates of each.
-  for (int q = 0; q < (opt.refine_K_e_independent ? kSmoothConditions : 1); ++q)
+  for (int q = 0; q < kSmoothConditions; ++q)
     for (const Candidate& start : distinct_lowest(S.candidates[q], opt.refine_per_condition, kDistinctMinima))
       R.solves.push_back(refine(c, q, start, opt, S, R.per_condition[q]));
 
@@ -767,7 +765,6 @@ nlohmann::json to_json(const EstimatorRoa& r) {
                   {"ray_steps", o.ray_steps},
                   {"bisection_iters", o.bisection_iters},
                   {"refine_per_condition", o.refine_per_condition},
-                  {"refine_K_e_independent", o.refine_K_e_independent},
                   {"e_min", o.e_min},
                   {"margin", o.margin},
                   {"ipopt_tol", o.ipopt_tol},

@@ -126,9 +126,6 @@ struct EstimatorRoaOptions {
   int ray_steps = 16;            ///< uniform scan points per ray (≥ 2; 0 disables the rays)
   int bisection_iters = 30;      ///< halvings of a violating scan interval (≥ 1)
   int refine_per_condition = 3;  ///< Ipopt starts per smooth condition (0: no refinement)
-  /// Refine |eR|>1 and feature_behind_camera too; false: only D<=0, the one condition that
-  /// depends on K_e (what the tuning re-estimates at each K_e).
-  bool refine_K_e_independent = true;
   double e_min = 1e-6;           ///< E below which g counts as g = I (> 0)
   double margin = 1e-9;          ///< strict violation demanded of a refined point (> 0)
   double ipopt_tol = 1e-8;       ///< Ipopt's tol (> 0); constr_viol_tol is margin / 10
@@ -200,14 +197,6 @@ struct EstimatorRoa {
 /// options (validate()) or a model estimator_point rejects.
 EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt = {});
 
-/// A minimum of one smooth condition followed from a start near it, as K_e changes (the
-/// tuning's c*(K_e) ≥ c_req constraint, MODEL.md §10): one refinement solve of step 3 from
-/// `start`, and for D<=0 the derivative of its level E* with respect to K_e by the envelope
-/// theorem: at the solve's KKT point ∇E + μ∇h = 0 (μ ≥ 0, h as in step 3), so
-///   ∂E*/∂K_e,i = μ ∂h/∂K_e,i,  ∂D/∂K_e,i = ±e_e,i ê_e,i.
-/// The other conditions do not depend on K_e (derivative zero). Since h is homogeneous of
-/// degree 0 in K_e, Σ_i K_e,i ∂E*/∂K_e,i = 0: a uniform scaling leaves c* unchanged.
-/// A local result: the minimum nearest the start, not the global search of estimate_c_star.
 /// ∂E*/∂K_e of a D<=0 minimum at g_min (a KKT point of step 3's solve) by the envelope
 /// theorem, see TrackedMinimum; kkt_residual says how well g_min satisfies ∇E + μ∇h = 0.
 struct LevelDerivative {
@@ -217,6 +206,14 @@ struct LevelDerivative {
 };
 LevelDerivative level_derivative(const Model& m, const Pose<double>& g_min);
 
+/// A minimum of one smooth condition followed from a start near it, as K_e changes (the
+/// tuning's c*(K_e) ≥ c_req constraint, MODEL.md §10): one refinement solve of step 3 from
+/// `start`, and for D<=0 the derivative of its level E* with respect to K_e by the envelope
+/// theorem: at the solve's KKT point ∇E + μ∇h = 0 (μ ≥ 0, h as in step 3), so
+///   ∂E*/∂K_e,i = μ ∂h/∂K_e,i,  ∂D/∂K_e,i = ±e_e,i ê_e,i.
+/// The other conditions do not depend on K_e (derivative zero). Since h is homogeneous of
+/// degree 0 in K_e, Σ_i K_e,i ∂E*/∂K_e,i = 0: a uniform scaling leaves c* unchanged.
+/// A local result: the minimum nearest the start, not the global search of estimate_c_star.
 struct TrackedMinimum {
   bool ok = false;                 ///< the solve's point violates the condition (re-evaluated in double)
   double E = std::numeric_limits<double>::infinity();  ///< its level

@@ -112,8 +112,6 @@ class GainNlp : public Ipopt::TNLP {
   }
 
  private:
-  /// The evaluation at x (with gradients if asked), from the cache or computed; null if
-  /// the point cannot be evaluated (Ipopt then cuts the step).
   /// The gains at Ipopt's point x.
   std::vector<double> gains(Index n, const Number* x) const {
     std::vector<double> k(x, x + n);
@@ -123,6 +121,8 @@ class GainNlp : public Ipopt::TNLP {
   }
   double dk_dy(const Number* x, Index j) const { return log_ ? std::exp(x[j]) : 1.0; }
 
+  /// The evaluation at x (with gradients if asked), from the cache or computed; null if
+  /// the point cannot be evaluated (Ipopt then cuts the step).
   const TuneEval* at(Index n, const Number* x, bool gradients) {
     const std::vector<double> k = gains(n, x);
     if (!gradients) last_value_x_ = k;
@@ -134,9 +134,7 @@ class GainNlp : public Ipopt::TNLP {
     if (!e.ok) ++r_.failed_evaluations;
     // The best feasible point evaluated, whatever Ipopt's last iterate (what the intermediate
     // callback reports in the restoration phase is not this problem's objective).
-    const bool feasible =
-        e.ok && std::all_of(e.constraints.begin(), e.constraints.end(), [](double g) { return g <= kConstraintTol; });
-    if (feasible && e.objective < r_.best_objective) {
+    if (feasible(e) && e.objective < r_.best_objective) {
       r_.best_objective = e.objective;
       r_.best_k = k;
       r_.best_evaluation = r_.evaluations;

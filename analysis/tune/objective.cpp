@@ -186,7 +186,7 @@ TuneProblem::TuneProblem(const Model& m, const roa::EstimatorRoaOptions& level_o
     if (g == "K_c")
       for (int i = 0; i < 6; ++i) free_.push_back(n + 2 + i);
     if (g == "K_e")
-      for (int i = 0; i < 6; ++i) free_.push_back(n + 8 + i);
+      for (int i = 0; i < 6; ++i) free_.push_back(K_e_first() + i);
   }
   std::sort(free_.begin(), free_.end());
   if (free_.empty()) throw std::invalid_argument(m.source + ": tuning.free: no gain to tune");
@@ -244,7 +244,7 @@ void TuneProblem::init_level(const roa::EstimatorRoaOptions& o) {
   }
   const roa::ConditionMinimum& d0 = R.per_condition[static_cast<int>(roa::EstimatorCondition::D_nonpositive)];
   if (branches_.empty() && d0.found) branches_.push_back(d0.g_ee);  // refinement off: the sampled minimum
-  const bool K_e_free = std::any_of(free_.begin(), free_.end(), [&](int i) { return i >= model_.plant.robot.dof() + 8; });
+  const bool K_e_free = std::any_of(free_.begin(), free_.end(), [&](int i) { return i >= K_e_first(); });
   if (!K_e_free && R.c_effective < c_req)
     throw std::invalid_argument(key + shortest(c_req) + " exceeds c* = " + shortest(R.c_effective) + " (" + R.binding +
                                 ") and K_e is not in tuning.free: no tuned gain can change c*");
@@ -273,7 +273,6 @@ TuneProblem::Level TuneProblem::level(const std::vector<double>& k) const {
     }
     L.branch_c.push_back(T.E);
     L.branch_dc.push_back(T.dE_dK_e);
-    L.kkt_residual = std::max(L.kkt_residual, T.kkt_residual);
     if (T.E < L.c) {
       L.c = T.E;
       L.binding = condition_name(roa::EstimatorCondition::D_nonpositive);
@@ -480,7 +479,7 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
     } else {
       // One row per branch: 1 − min(c_b, c_fixed)/c_req (the minimum of the branches is not smooth).
       const double c_req = sp.c_req;
-      const int K_e0 = model_.plant.robot.dof() + 8;
+      const int K_e0 = K_e_first();
       for (size_t b = 0; b < L.branch_c.size(); ++b) {
         const bool binds = L.branch_c[b] < c_fixed_;
         ev.constraints.push_back(1.0 - std::min(L.branch_c[b], c_fixed_) / c_req);

@@ -12,7 +12,6 @@
 namespace vff {
 
 namespace {
-constexpr double kFeasibleTol = kConstraintTol;  ///< a constraint (or Ipopt's inf_pr) this small counts as met
 
 /// Gradient entries below this are integration noise at the check's tolerances, not
 /// derivatives (e.g. of a constraint that is far from active and flat): the relative error
@@ -143,9 +142,6 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   // line search, the restoration phase) that may be infeasible, or an earlier feasible point
   // better. The best feasible point evaluated is re-evaluated and kept if it is better (or
   // the last is not feasible).
-  auto feasible = [](const TuneEval& e) {
-    return e.ok && std::all_of(e.constraints.begin(), e.constraints.end(), [](double g) { return g <= kFeasibleTol; });
-  };
   if (!R.success() && !o.best_k.empty() && o.best_k != R.k &&
       (!feasible(R.after) || o.best_objective < R.after.objective)) {
     const TuneEval e = P.evaluate_ex(o.best_k, true, true, true);
@@ -177,20 +173,21 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   R.tuned = P.with_gains(R.k);
   R.tuned.echo = tuned_echo(m, R.tuned);
   if (P.level_constraint()) {
-    // g_c follows one branch of D <= 0; the global search at the tuned gains says whether
-    // another one lies below c_req.
+    // g_c follows the branches of D <= 0 found at the start; the global search at the tuned
+    // gains says whether another one lies below c_req.
     R.c_req = m.tuning.c_req;
-    R.level_before = std::make_shared<const roa::EstimatorRoa>(*P.level_estimate());
+    R.level_before = P.level_estimate();
     R.level_after = std::make_shared<const roa::EstimatorRoa>(roa::estimate_c_star(R.tuned, opt.level_options));
     // Both are verified violating points, so c* is at most the lower: the global search can
     // miss a followed branch (it samples), and a branch can appear that was not followed.
+    R.c_star_before = std::min(R.level_before->c_effective, R.before.ok ? R.before.level : R.level_before->c_effective);
     R.c_star_after = R.level_after->c_effective;
     R.c_star_after_source = "global search";
     if (R.after.ok && R.after.level < R.c_star_after) {
       R.c_star_after = R.after.level;
       R.c_star_after_source = "followed branch";
     }
-    R.level_met = R.c_star_after >= R.c_req * (1 - kFeasibleTol);
+    R.level_met = R.c_star_after >= R.c_req * (1 - kConstraintTol);
     if (!R.level_met)
       R.status_meaning += R.c_star_after_source == "followed branch"
                               ? "; c* = " + sig(R.c_star_after, 10) + " at the returned gains is below c_req = " +
@@ -222,6 +219,7 @@ nlohmann::json TuneResult::to_json() const {
              {"tracked_after", after.level},
              {"branches_before", before.level_branches},
              {"branches_after", after.level_branches},
+             {"c_star_before", c_star_before},
              {"c_star_after", c_star_after},
              {"c_star_after_source", c_star_after_source},
              {"met", level_met}};
@@ -262,7 +260,7 @@ std::string TuneResult::brief() const {
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";
   if (c_req > 0 && level_before && level_after) {
-    s << "c* [c_req " << c_req << "]: " << std::min(level_before->c_effective, before.level) << " -> " << c_star_after;
+    s << "c* [c_req " << c_req << "]: " << c_star_before << " -> " << c_star_after;
     if (c_star_after_source == "followed branch")
       s << " (followed branch; global search " << level_after->c_effective << ", " << level_after->binding << ")";
     else

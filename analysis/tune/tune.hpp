@@ -158,11 +158,10 @@ class TuneProblem final : public GainProblem {
     std::vector<double> branch_c;   ///< each branch's level c_b
     std::vector<Vec6d> branch_dc;   ///< ∂c_b/∂K_e
     std::string binding;
-    double kkt_residual = 0;        ///< the largest of the branches'
   };
   Level level(const std::vector<double>& k) const;
   /// The global estimate of c* at the scenario's gains (null unless c_req is set).
-  const roa::EstimatorRoa* level_estimate() const { return level0_.get(); }
+  const std::shared_ptr<const roa::EstimatorRoa>& level_estimate() const { return level0_; }
   /// This problem at other integration tolerances (the same c* estimate).
   TuneProblem with_tolerances(double rtol, double atol) const;
   /// The model with the free gains set to k (frozen ones as in the scenario).
@@ -189,12 +188,20 @@ class TuneProblem final : public GainProblem {
   std::vector<Pose<double>> branches_;               ///< minimiser of each D<=0 branch at the start
   struct LevelCache;                                 ///< levels by K_e (one Ipopt solve per branch)
   std::shared_ptr<LevelCache> cache_;
+  /// Index of K_e[0] in the layout of gains_to_vector (K_s, k_F, α, K_c, K_e).
+  int K_e_first() const { return model_.plant.robot.dof() + 8; }
   void init_level(const roa::EstimatorRoaOptions& o);  ///< c* at the start, c_fixed; throws if no gains can meet c_req
 };
 
 /// A constraint g ≤ this counts as met: Ipopt's constr_viol_tol, and the test of the
 /// returned gains (for the logarithmic torque bounds, a peak at most 1e-5 relative over τ_max).
 inline constexpr double kConstraintTol = 1e-5;
+/// Evaluable, and every constraint met to kConstraintTol.
+inline bool feasible(const TuneEval& e) {
+  for (double g : e.constraints)
+    if (!(g <= kConstraintTol)) return false;
+  return e.ok;
+}
 
 /// One Ipopt iteration as intermediate_callback saw it.
 struct TuneIteration {
@@ -245,7 +252,8 @@ struct TuneResult {
   /// gains, and whether the tuned one meets c_req (the constraint itself is tracked locally).
   double c_req = -1;
   std::shared_ptr<const roa::EstimatorRoa> level_before, level_after;
-  double c_star_after = -1;              ///< min(global estimate, lowest followed branch) at the tuned gains
+  double c_star_before = -1;             ///< min(global estimate, lowest followed branch) at the start
+  double c_star_after = -1;              ///< the same at the tuned gains
   std::string c_star_after_source;       ///< "global search" or "followed branch"
   bool level_met = true;                 ///< c_star_after ≥ c_req
   Model tuned;                           ///< the model with the tuned gains

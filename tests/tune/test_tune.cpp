@@ -245,7 +245,7 @@ TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differ
   // and its image under the features' square symmetry, (0, ±0.30, −0.06) rotated about x.
   // Under a diagonal K_e they move apart (K_e,0 raises one, K_e,1 the other): one row each.
   REQUIRE(P.num_constraints() == 2);
-  const roa::EstimatorRoa* est = P.level_estimate();
+  const roa::EstimatorRoa* est = P.level_estimate().get();
   REQUIRE(est != nullptr);
   REQUIRE(est->binding == "D<=0");
   const auto k0 = P.initial_free();
