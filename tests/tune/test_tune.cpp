@@ -269,8 +269,15 @@ TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differ
     UNSCOPED_INFO("row " << j / nf << ", " << P.name(j % nf) << ": envelope " << ev.jac[j] << ", differences " << fd.jac[j]);
   CHECK(test::rel_inf_error(ev.jac, fd.jac) <= kGradTol);
   CHECK(test::rel_inf_error(ev.grad, fd.grad) <= kGradTol);
-  // Same K_e, same level: the constraint is a function of K_e, not of the evaluation order.
-  CHECK(P.evaluate(k0, false).constraints[0] == ev.constraints[0]);
+  // Same K_e, same level: the constraint is a function of K_e, not of the evaluation order
+  // (a fresh problem, whose level cache first sees another K_e).
+  const TuneProblem P2(m, level_options());
+  std::vector<double> k1 = k0;
+  k1[0] *= 1.5;
+  REQUIRE(P2.evaluate(k1, false).ok);
+  const TuneEval again = P2.evaluate(k0, false);
+  REQUIRE(again.ok);
+  CHECK(again.constraints == ev.constraints);
 
   // Above the level of |eR|>1, which K_e cannot move, and with K_e frozen below c_req.
   Model high = m;
