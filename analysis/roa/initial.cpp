@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "control/gain_layout.hpp"
 #include "control/lsq.hpp"
 
 namespace vff::roa {
@@ -27,12 +28,11 @@ struct GainRef {
 };
 
 GainRef gain(Gains& g, const std::string& base) {
-  if (base == "K_s") return {nullptr, g.K_s.data(), static_cast<int>(g.K_s.size())};
-  if (base == "K_c") return {nullptr, g.K_c.data(), 6};
-  if (base == "K_e") return {nullptr, g.K_e.data(), 6};
-  if (base == "k_F") return {&g.k_F, nullptr, 0};
-  if (base == "alpha") return {&g.alpha, nullptr, 0};
-  return {};
+  const auto group = gain_group_from_name(base);
+  if (!group) return {};
+  double* p = GainLayout::data(g, *group);
+  if (GainLayout::is_scalar(*group)) return {p, nullptr, 0};
+  return {nullptr, p, GainLayout(static_cast<int>(g.K_s.size())).count(*group)};
 }
 
 /// Splits "K_c.3" into ("K_c", 3); ("K_c", 0) without an index; index −1 if malformed.
@@ -63,9 +63,10 @@ bool known(Model& m, const std::string& name) {
 }  // namespace
 
 std::vector<std::string> initial_condition_names(const Model& m) {
-  std::vector<std::string> v = {"theta_ee", "p_ee_x", "p_ee_y",   "p_ee_z", "p_ee_norm", "p_ee_angle", "theta_ec",
-                                "p_ec_x",   "p_ec_y", "p_ec_z",   "K_s",    "k_F",       "alpha",      "K_c",
-                                "K_e",      "lambda_d"};
+  std::vector<std::string> v = {"theta_ee", "p_ee_x", "p_ee_y", "p_ee_z", "p_ee_norm", "p_ee_angle", "theta_ec",
+                                "p_ec_x",   "p_ec_y", "p_ec_z"};
+  for (GainGroup g : kGainGroups) v.push_back(gain_group_name(g));
+  v.push_back("lambda_d");
   const int n = m.plant.robot.dof();
   for (int i = 1; i <= n; ++i) v.push_back("K_s." + std::to_string(i));
   for (const char* b : {"K_c", "K_e"})

@@ -52,15 +52,11 @@ nlohmann::json eval_json(const TuneEval& e) {
 nlohmann::json tuned_echo(const Model& original, const Model& tuned) {
   nlohmann::json e = original.echo;
   const Gains& G = tuned.ctrl.gains;
-  auto vec = [](const auto& v) {
-    std::vector<double> out(v.data(), v.data() + v.size());
-    return out;
-  };
-  e["controller"]["K_s"] = vec(G.K_s);
-  e["controller"]["k_F"] = G.k_F;
-  e["controller"]["alpha"] = G.alpha;
-  e["controller"]["K_c"] = vec(G.K_c);
-  e["controller"]["K_e"] = vec(G.K_e);
+  const GainLayout layout(tuned.plant.robot.dof());
+  for (GainGroup g : kGainGroups) {
+    const double* p = GainLayout::data(G, g);
+    e["controller"][gain_group_name(g)] = GainLayout::is_scalar(g) ? nlohmann::json(*p) : nlohmann::json(std::vector<double>(p, p + layout.count(g)));
+  }
   e["description"] = original.echo.value("description", std::string()) +
                      (original.echo.value("description", std::string()).empty() ? "" : " ") +
                      "[gains tuned by vff tune]";

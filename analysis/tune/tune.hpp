@@ -1,38 +1,7 @@
-// Gain tuning (MODEL.md §10): objective, constraints and their exact gradients by CVODES
-// forward sensitivities through contact events, and an Ipopt TNLP over the gains.
-//
-// Decision vector: the free entries of k = (K_s, k_F, α, K_c, K_e) (diagonals; layout of
-// gains_to_vector, groups frozen by the scenario's tuning.free), bounded by
-// [tuning.lower, tuning.upper]. For each initial condition c (the scenario's own start and
-// tuning.initial_conditions) loop (B) is integrated to T = tuning.t_end with three
-// augmented states,
-//   J_c = ∫ e_cᵀ W_c e_c + w_e |e_e|² + w_λ e_λ² + w_τ |τ|² dt,
-//   A_τ = ∫ Σ_i (τ_i/τ_max)^{2p} dt,   A_f = ∫_contact (f_n / ((1 + o) f_n_d))^{2p} dt,
-// whose sensitivities come with the state's. Objective Σ_c J_c (summed in a fixed order,
-// whatever the thread count); constraints per c, each ≤ 0:
-//   g_τ  = ln(A_τ/δ + ε)/(2p)  (peak |τ_i| ≤ τ_max through a smooth aggregate: for a peak
-//          wider than δ the aggregate is ≥ the peak ratio, so the bound is conservative),
-//   g_τ0 = ln(Σ_i (τ_i(0)/τ_max)^{2p})/(2p)  (the same bound at t = 0, exactly: the start's
-//          torque is a spike far narrower than δ, which the integral alone misses — on
-//          paper_fig4 it let a 470 N m spike through a 400 N m bound; x(0) does not depend on
-//          the gains, so its gradient is ∂τ(0)/∂k, by the same AD),
-//   g_f  = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o),
-//   g_T  = (|e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²)/r² − 1  (terminal_error r: the
-//          errors at T below r; without it a finite-horizon objective trades convergence
-//          after T for a cheaper transient — on paper_fig4 the tuned gains then failed the
-//          certificate's convergence check at 3 s). Its gradient is (∂g_T/∂x) s(T) + ∂g_T/∂k.
-// and, once for all conditions (tuning.c_req set; E(g_ee) < c* certifies the small-angle
-// assumption, MODEL.md §9):
-//   g_c  = 1 − c(K_e)/c_req,  c = min(c_D(K_e), c_fixed, 1),
-//          c_fixed: the lowest level of the conditions that do not depend on K_e (|ê_R| > 1,
-//          a feature behind the camera, a rank drop), from estimate_c_star at the start;
-//          c_D = min_b c_b: each branch b of D ≤ 0 (a distinct minimum that the start's
-//          search refined to) followed to K_e by one Ipopt solve from its minimiser
-//          (roa::track_minimum), its gradient by the envelope theorem. One row per branch,
-//          1 − min(c_b, c_fixed)/c_req ≤ 0, since the minimum over branches has kinks (the
-//          paper's symmetric features give two branches at one level). Branches that appear
-//          only away from the start are not followed: tune() re-estimates c* globally at
-//          the tuned gains and says if one lies below c_req.
+// Gain tuning (MODEL.md §10): the objective and constraints of the gains k = (K_s, k_F, α,
+// K_c, K_e) as augmented states of loop (B), their exact gradients by CVODES forward
+// sensitivities through contact events, and an Ipopt TNLP over the free gains (in ln k).
+// The rows and why each is there: analysis/tune/evaluate.cpp; docs/tuning.md.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -175,6 +144,8 @@ class TuneProblem final : public GainProblem {
   /// Objective and constraints by central differences (2 × free simulations, relative step h).
   TuneEval central_differences(const std::vector<double>& k, double h) const;
   const Model& model() const { return model_; }
+  /// The flat layout of the gains (K_s, k_F, α, K_c, K_e) that free_params() index.
+  GainLayout layout() const { return GainLayout(model_.plant.robot.dof()); }
   int threads() const;
 
  private:
@@ -188,9 +159,9 @@ class TuneProblem final : public GainProblem {
   std::vector<Pose<double>> branches_;               ///< minimiser of each D<=0 branch at the start
   struct LevelCache;                                 ///< levels by K_e (one Ipopt solve per branch)
   std::shared_ptr<LevelCache> cache_;
-  /// Index of K_e[0] in the layout of gains_to_vector (K_s, k_F, α, K_c, K_e).
-  int K_e_first() const { return model_.plant.robot.dof() + 8; }
   void init_level(const roa::EstimatorRoaOptions& o);  ///< c* at the start, c_fixed; throws if no gains can meet c_req
+  /// The c* rows of L, from constraint row `row` on, into ev (ev.ok false if L is not).
+  void add_level_rows(const Level& L, bool gradients, TuneEval& ev, int row) const;
 };
 
 /// A constraint g ≤ this counts as met: Ipopt's constr_viol_tol, and the test of the

@@ -11,6 +11,7 @@
 
 #include "closed_loop/ad.hpp"
 #include "closed_loop/closed_loop.hpp"
+#include "control/gain_layout.hpp"
 
 namespace vff {
 
@@ -111,11 +112,5 @@ class LoopB final : public ClosedLoop {
   std::string fail_kind_, fail_detail_;
   std::vector<int> sens_params_;
 };
-
-/// Gain vector in the sensitivity layout [K_s (n), k_F, α, K_c (6), K_e (6)] and back.
-template <class S> std::vector<S> gains_to_vector(const GainsT<S>& G);
-template <class S> GainsT<S> gains_from_vector(const std::vector<S>& v, int n);
-/// Name of entry i of the layout (K_s[0], k_F, alpha, K_c[3], …).
-std::string gain_name(int i, int n);
 
 }  // namespace vff

@@ -7,38 +7,6 @@
 
 namespace vff {
 
-template <class S> std::vector<S> gains_to_vector(const GainsT<S>& G) {
-  std::vector<S> v;
-  for (int i = 0; i < G.K_s.size(); ++i) v.push_back(G.K_s(i));
-  v.push_back(G.k_F);
-  v.push_back(G.alpha);
-  for (int i = 0; i < 6; ++i) v.push_back(G.K_c(i));
-  for (int i = 0; i < 6; ++i) v.push_back(G.K_e(i));
-  return v;
-}
-
-template <class S> GainsT<S> gains_from_vector(const std::vector<S>& v, int n) {
-  GainsT<S> G;
-  G.K_s.resize(n);
-  for (int i = 0; i < n; ++i) G.K_s(i) = v[i];
-  G.k_F = v[n];
-  G.alpha = v[n + 1];
-  for (int i = 0; i < 6; ++i) G.K_c(i) = v[n + 2 + i];
-  for (int i = 0; i < 6; ++i) G.K_e(i) = v[n + 8 + i];
-  return G;
-}
-
-template std::vector<double> gains_to_vector<double>(const GainsT<double>&);
-template GainsT<double> gains_from_vector<double>(const std::vector<double>&, int);
-
-std::string gain_name(int i, int n) {
-  if (i < n) return "K_s[" + std::to_string(i) + "]";
-  if (i == n) return "k_F";
-  if (i == n + 1) return "alpha";
-  if (i < n + 8) return "K_c[" + std::to_string(i - n - 2) + "]";
-  return "K_e[" + std::to_string(i - n - 8) + "]";
-}
-
 void LoopB::seed(const double* x, int k0, int nb, const double* const* dx, bool with_params, ADp* xa,
                  GainsT<ADp>& Ga) const {
   const int nx = size();
@@ -47,7 +15,8 @@ void LoopB::seed(const double* x, int k0, int nb, const double* const* dx, bool 
     xa[i].derivatives().setZero();
     for (int l = 0; l < nb; ++l) xa[i].derivatives()(l) = dx[k0 + l][i];
   }
-  const std::vector<double> gv = gains_to_vector(model_.ctrl.gains);
+  const GainLayout layout(n_);
+  const std::vector<double> gv = layout.pack(model_.ctrl.gains);
   std::vector<ADp> ga(gv.size());
   for (size_t j = 0; j < gv.size(); ++j) {
     ga[j].value() = gv[j];
@@ -55,7 +24,7 @@ void LoopB::seed(const double* x, int k0, int nb, const double* const* dx, bool 
   }
   if (with_params)
     for (int l = 0; l < nb && k0 + l < num_sensitivities(); ++l) ga[sens_params_[k0 + l]].derivatives()(l) = 1.0;
-  Ga = gains_from_vector<ADp>(ga, n_);
+  Ga = layout.unpack(ga);
 }
 
 bool LoopB::sens_evaluate(double t, const double* x, int mode, int k0, int nb, const double* const* dirs, ADp* xa,

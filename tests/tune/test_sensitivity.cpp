@@ -31,9 +31,9 @@ Model paper() { return load_scenario(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); 
 Model with_gain(const Model& m, int idx, double value) {
   Model out = m;
   const int n = m.plant.robot.dof();
-  std::vector<double> v = gains_to_vector(m.ctrl.gains);
+  std::vector<double> v = GainLayout(m.plant.robot.dof()).pack(m.ctrl.gains);
   v[idx] = value;
-  out.ctrl.gains = gains_from_vector(v, n);
+  out.ctrl.gains = GainLayout(n).unpack(v);
   return out;
 }
 
@@ -84,7 +84,7 @@ template <class Make> void check_sens_rhs(const Model& m, Make make) {
     }
     REQUIRE(sys->sens_rhs(0.1, x.data(), mode, Sp.data(), Sdp.data()));
     for (int k = 0; k < np; ++k) {
-      const double g0 = gains_to_vector(m.ctrl.gains)[k], scale = std::max(1.0, std::abs(g0));
+      const double g0 = GainLayout(m.plant.robot.dof()).pack(m.ctrl.gains)[k], scale = std::max(1.0, std::abs(g0));
       auto f = [&](double e) {
         const Model mk = with_gain(m, k, g0 + e * scale);  // outlives the loop, which refers to it
         auto sk = make(mk, std::vector<int>{});
@@ -108,7 +108,7 @@ template <class Make> void check_sens_rhs(const Model& m, Make make) {
       const Eigen::VectorXd fd = (4 * d2 - d1) / 3 / scale;
       Eigen::VectorXd ad(nx);
       for (int i = 0; i < nx; ++i) ad(i) = Sd[k][i];
-      INFO("mode " << mode << ", parameter " << gain_name(k, n));
+      INFO("mode " << mode << ", parameter " << GainLayout(n).name(k));
       for (int i = 0; i < nx; ++i) {
         INFO("component " << i << " of " << nx << ": AD " << ad(i) << ", FD " << fd(i));
         CHECK(std::abs(ad(i) - fd(i)) <= kSensRhsTol * std::max(1.0, std::abs(fd(i))));
@@ -142,7 +142,7 @@ TEST_CASE("dx(T)/dk through the paper scenario's impact: saltation jump needed a
   const int n = m.plant.robot.dof();
   const double T = 0.32;  // the impact is at t ≈ 0.289 s
   // A representative subset: one gain of each kind.
-  const std::vector<int> params = {1, n, n + 1, n + 2, n + 8 + 5};
+  const std::vector<int> params = {1, n, n + 1, n + 2, GainLayout(n).offset(GainGroup::K_e) + 5};
   LoopB loop(m);
   loop.set_sensitivity_parameters(params);
   int mode = 0;
@@ -150,7 +150,7 @@ TEST_CASE("dx(T)/dk through the paper scenario's impact: saltation jump needed a
   Integrator integ;
   IntegratorOptions o = opts(m, T);
   o.sensitivities = true;
-  const std::vector<double> gv = gains_to_vector(m.ctrl.gains);
+  const std::vector<double> gv = GainLayout(m.plant.robot.dof()).pack(m.ctrl.gains);
   for (int p : params) o.sens_scale.push_back(gv[p]);
   const RunResult with_jump = integ.run(loop, x0, mode, o);
   REQUIRE(with_jump.outcome == RunOutcome::finished);
@@ -169,7 +169,7 @@ TEST_CASE("dx(T)/dk through the paper scenario's impact: saltation jump needed a
       sj[i] = with_jump.sens_final[k * nx + i];
       sn[i] = no_jump.sens_final[k * nx + i];
     }
-    INFO("parameter " << gain_name(p, n) << ": error with jump " << test::rel_inf_error(sj, fd) << ", without " << test::rel_inf_error(sn, fd));
+    INFO("parameter " << GainLayout(n).name(p) << ": error with jump " << test::rel_inf_error(sj, fd) << ", without " << test::rel_inf_error(sn, fd));
     CHECK(test::rel_inf_error(sj, fd) <= kGradTol);
     CHECK(test::rel_inf_error(sn, fd) >= kNoJumpError);
   }
