@@ -82,7 +82,7 @@ bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   }
   w.u_c = G.K_c.cwiseProduct(w.e_c) + w.u_ext_c;
   w.u_h = Ad_apply(P.g_d, w.u_c);
-  w.u_e = G.K_e.cwiseProduct(w.e_e) + w.u_ext_e;
+  w.u_e = estimator_input<double>(P, G.K_e, w.e_e) + w.u_ext_e;
 
   // q̇_r = Q_φ J_b† u_h + α J_φ F_e from the true e_c (the paper's model always projects).
   w.kin = forward_kinematics<double>(M.plant.robot, q);
@@ -109,7 +109,15 @@ bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   const VecNd& u_s = w.u_s;
   w.u_F = alpha * G.k_F * F + w.u_ext_F;
   const Pose<double> gd_inv = P.g_d.inverse();
-  const VecNd rhs_s = -w.C * s + w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_c) + u_s + w.cg.J_phi * w.u_F;
+  const Vec6d wrench = P.fault == Fault::drop_wrench_term ? Vec6d(Vec6d::Zero()) : Ad_transpose_apply(gd_inv, w.e_c);
+  VecNd rhs_s = -w.C * s + w.kin.J_b.transpose() * wrench + u_s + w.cg.J_phi * w.u_F;
+  if (P.fault == Fault::non_christoffel_coriolis) {
+    // The controller's τ uses C' = Ṁ for C in front of q̇_r (18): with s = q̇ − q̇_r the plant
+    // M q̈ + C q̇ = τ + … leaves (C' − C) q̇_r on the right of (27)'s s equation.
+    MatNd Mdot = MatNd::Zero(n, n);
+    for (int k = 0; k < n; ++k) Mdot += w.dyn.dM[k] * w.qd(k);
+    rhs_s += (Mdot - w.C) * w.qd_r;
+  }
   Eigen::LDLT<MatNd> ldlt(w.dyn.M);
   const VecNd a = ldlt.solve(rhs_s);
   const VecNd Minv_J = ldlt.solve(w.cg.J_phi);

@@ -115,8 +115,7 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
     w.u_ext_c.setZero();
     w.u_ext_e.setZero();
   }
-  const double e_sign = P.fault == Fault::flip_u_e ? -1.0 : 1.0;
-  w.u_e = S(e_sign) * G.K_e.cwiseProduct(e_hat_e) + w.u_ext_e;
+  w.u_e = estimator_input<S>(P, G.K_e, e_hat_e) + w.u_ext_e;
 
   // Controller with one tangent: d/dt along (q̇, ḡ_co û_e), F_e held (its rate enters via α J_φ e_λ).
   VecN<I> q_ad(n);

@@ -76,6 +76,17 @@ struct ControllerParams {
   Fault fault = Fault::none;
 };
 
+/// Sign of the estimator's gain in (33): −1 under Fault::flip_u_e, else +1.
+inline double estimator_gain_sign(Fault f) { return f == Fault::flip_u_e ? -1.0 : 1.0; }
+
+/// The estimator input u_e = K_e ê_e of (33) (MODEL.md §6), with the sign of
+/// Fault::flip_u_e applied: the one place where that fault acts on u_e.
+/// \param P the controller (its fault)  \param K_e gains, dim 6  \param e_hat_e ê_e, dim 6 [m, rad]
+/// \return u_e, dim 6 (a body twist of ḡ_co's rate, [m/s, rad/s]), without any excitation
+template <class S> Vec6<S> estimator_input(const ControllerParams& P, const Vec6<S>& K_e, const Vec6<S>& e_hat_e) {
+  return S(estimator_gain_sign(P.fault)) * K_e.cwiseProduct(e_hat_e);
+}
+
 /// Everything the law computes on the way to q̇_r (frames in the names).
 template <class S> struct ControlSignals {
   Kinematics<S> kin;          ///< controller's forward kinematics at q
@@ -86,7 +97,7 @@ template <class S> struct ControlSignals {
   Pose<S> g_hat_ec;           ///< ĝ_ec = g_d⁻¹ ḡ_ho ĝ_ee
   Vec6<S> e_hat_c;            ///< e(ĝ_ec)
   Vec6<S> u_h;                ///< Ad_{g_d} K_c ê_c (33)
-  Vec6<S> u_e;                ///< K_e ê_e (33)
+  Vec6<S> u_e;                ///< K_e ê_e (33), fault sign applied (estimator_input)
   VecN<S> Jb_pinv_uh;         ///< J_b† u_h
   VecN<S> qd_r;               ///< Q_φ J_b† u_h + α J_φ F_e (19), (24)
   double eR_norm2 = 0;        ///< |ê_R|² before clamping
@@ -154,7 +165,7 @@ ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const
   Vec6<S> u_c = K_c.cwiseProduct(c.e_hat_c);  // Ad_{g_d⁻¹} u_h
   if (u_c_ext) u_c += *u_c_ext;
   c.u_h = Ad_apply<S>(P.g_d.cast<S>(), u_c);
-  c.u_e = K_e.cwiseProduct(c.e_hat_e);
+  c.u_e = estimator_input<S>(P, K_e, c.e_hat_e);
   const LsqMat<S> Jb = c.kin.J_b;
   c.Jb_pinv_uh = lsq_solve(Jb, LsqVecR<S>(c.u_h), &c.jb_info);
   const S a = gains ? gains->alpha : S(P.gains.alpha);

@@ -238,6 +238,37 @@ TEST_CASE("loop (A): Theorem 1's identity to integrator accuracy, and the arm en
   CHECK_THAT(r.initial.e_kin, test::IsNear(r.initial.e_c, kIc));
 }
 
+TEST_CASE("loop (A): every deliberately broken controller breaks Theorem 1's identity", "[closed_loop][A][broken]") {
+  // Loop (A) once ignored controller.fault: a broken controller certified as sound. Each
+  // fault must now move V̇ off −νᵀKν by far more than the integrator's error (kIdentityA).
+  Model m = paper("paper_model_a.yaml");
+  m.sim.t_end = 0.5;
+  Integrator integ;
+  auto identity_residual = [&](const Model& mm) {
+    const SimulationResult r = simulate(mm, integ);
+    REQUIRE(r.outcome() == "finished");
+    double max_id = 0, max_nuKnu = 0;
+    for (const auto& d : r.diag) {
+      max_id = std::max(max_id, std::abs(d.Vdot + d.nuKnu));
+      max_nuKnu = std::max(max_nuKnu, d.nuKnu);
+    }
+    return max_id / max_nuKnu;
+  };
+  // From the scenario's s(0) = 0, dropping J_bᵀAd_{g_d⁻¹}ᵀe_c from the s equation leaves s ≡ 0,
+  // and with it the identity exact: the fault only shows once s moves. Start with a tangent
+  // s(0) (J_φᵀ s = 0 = −α F_e keeps (26)).
+  const ConstraintGeometry<double> cg =
+      constraint_geometry(m.plant.surface, forward_kinematics<double>(m.plant.robot, m.init.q));
+  const VecNd v = VecNd::Constant(m.plant.robot.dof(), 0.2);
+  m.init.s = v - cg.J_phi * (cg.J_phi.dot(v) / cg.J_phi.squaredNorm());
+  CHECK(identity_residual(m) <= kIdentityA);
+  for (const Fault f : {Fault::drop_wrench_term, Fault::flip_u_e, Fault::non_christoffel_coriolis}) {
+    m.ctrl.fault = f;
+    INFO("fault " << static_cast<int>(f));
+    CHECK(identity_residual(m) > 1e3 * kIdentityA);
+  }
+}
+
 namespace {
 /// Unforced, undamped, gravity-free arm: M q̈ + C q̇ = 0 (energy is conserved).
 class FreeArm final : public HybridSystem {
