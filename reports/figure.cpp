@@ -205,21 +205,26 @@ std::string gnuplot_literal(std::string_view text) {
   return out;
 }
 
-std::string render_svg(const Figure& fig, const std::string& work_dir, const std::string& gnuplot) {
-  const TempDir tmp(work_dir);
-  const fs::path svg_path = tmp.path() / "figure.svg";
+namespace {
 
-  // Data files: one per drawable series; the others are named in a note.
+/// The drawable series of a figure, each written to a data file, and their x range.
+struct SeriesFiles {
   struct Drawn {
     std::size_t index;
     fs::path file;
     std::string color;
   };
   std::vector<Drawn> drawn;
-  std::vector<std::string> left_out;
-  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
-  std::size_t palette_next = 0;
+  std::vector<std::string> left_out;  ///< named series with no drawable point
+  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -std::numeric_limits<double>::infinity();
   bool any_y2 = false;
+  bool have_x_range() const { return x_lo <= x_hi; }
+};
+
+/// Data files: one per drawable series; the others are named in a note.
+SeriesFiles write_series(const Figure& fig, const fs::path& dir) {
+  SeriesFiles out;
+  std::size_t palette_next = 0;
   for (std::size_t i = 0; i < fig.series.size(); ++i) {
     const Series& s = fig.series[i];
     const bool y_log = s.second_axis ? fig.y2.log : fig.y.log;
@@ -231,8 +236,8 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
       const bool ok_x = drawable(s.x[k], fig.x.log), ok_y = drawable(s.y[k], y_log);
       if (ok_x && ok_y) {
         any = true;
-        x_lo = std::min(x_lo, s.x[k]);
-        x_hi = std::max(x_hi, s.x[k]);
+        out.x_lo = std::min(out.x_lo, s.x[k]);
+        out.x_hi = std::max(out.x_hi, s.x[k]);
       }
       data += num(ok_x ? s.x[k] : NAN);
       data += ' ';
@@ -241,19 +246,21 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
     }
     const std::string color = s.color.empty() ? kPalette[palette_next++ % kPaletteSize] : s.color;
     if (!any) {
-      if (!s.name.empty()) left_out.push_back(s.name);
+      if (!s.name.empty()) out.left_out.push_back(s.name);
       continue;
     }
-    const fs::path file = tmp.path() / ("series" + std::to_string(i) + ".dat");
+    const fs::path file = dir / ("series" + std::to_string(i) + ".dat");
     write_text(file, data);
-    drawn.push_back({i, file, color});
-    any_y2 = any_y2 || s.second_axis;
+    out.drawn.push_back({i, file, color});
+    out.any_y2 = out.any_y2 || s.second_axis;
   }
-  if (fig.x.min) x_lo = *fig.x.min;
-  if (fig.x.max) x_hi = *fig.x.max;
-  const bool have_x_range = x_lo <= x_hi;
+  if (fig.x.min) out.x_lo = *fig.x.min;
+  if (fig.x.max) out.x_hi = *fig.x.max;
+  return out;
+}
 
-  std::ostringstream gp;
+/// Terminal, output, title, grid, axes and legend.
+void write_setup(std::ostringstream& gp, const Figure& fig, const fs::path& svg_path, bool any_y2) {
   gp << "set terminal svg size " << fig.width << "," << fig.height << " dynamic enhanced font 'sans,11'\n";
   gp << "set encoding utf8\n";
   gp << "set output " << quote(svg_path.string()) << "\n";
@@ -277,14 +284,16 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
     gp << "unset key\n";
   else
     gp << "set key " << legend_position(fig.legend) << " box lc rgb '#bbbbbb' opaque samplen 2.5 spacing 1.15\n";
+}
 
-  // Bands and markers, clipped to the drawn x range; one legend entry per label.
+/// Bands and markers, clipped to the drawn x range; returns one legend entry per label.
+std::vector<std::string> write_bands_and_markers(std::ostringstream& gp, const Figure& fig, const SeriesFiles& d) {
   std::vector<std::string> legend_entries;
   std::map<std::string, bool> seen_label;
   int object_id = 1;
   for (const ShadedInterval& b : fig.shaded) {
-    if (!have_x_range || !std::isfinite(b.x0) || !std::isfinite(b.x1)) continue;
-    const double a = std::max(std::min(b.x0, b.x1), x_lo), c = std::min(std::max(b.x0, b.x1), x_hi);
+    if (!d.have_x_range() || !std::isfinite(b.x0) || !std::isfinite(b.x1)) continue;
+    const double a = std::max(std::min(b.x0, b.x1), d.x_lo), c = std::min(std::max(b.x0, b.x1), d.x_hi);
     if (!(a < c)) continue;
     gp << "set object " << object_id++ << " rect from first " << num(a) << ", graph 0 to first " << num(c)
        << ", graph 1 behind fc rgb " << quote(b.color) << " fs solid " << num(kBandOpacity) << " noborder\n";
@@ -296,7 +305,7 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
   }
   int arrow_id = 1;
   for (const VerticalMarker& m : fig.markers) {
-    if (!have_x_range || !std::isfinite(m.x) || m.x < x_lo || m.x > x_hi) continue;
+    if (!d.have_x_range() || !std::isfinite(m.x) || m.x < d.x_lo || m.x > d.x_hi) continue;
     gp << "set arrow " << arrow_id++ << " from first " << num(m.x) << ", graph 0 to first " << num(m.x)
        << ", graph 1 nohead front lw 1.2 dt 2 lc rgb " << quote(m.color) << "\n";
     if (!m.label.empty() && !seen_label[m.label]) {
@@ -305,19 +314,24 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
                                quote(m.label));
     }
   }
-  if (!left_out.empty()) {
+  if (!d.left_out.empty()) {
     std::string names;
-    for (const std::string& n : left_out) names += (names.empty() ? "" : ", ") + n;
-    const bool any_log = fig.y.log || (any_y2 && fig.y2.log) || fig.x.log;
+    for (const std::string& n : d.left_out) names += (names.empty() ? "" : ", ") + n;
+    const bool any_log = fig.y.log || (d.any_y2 && fig.y2.log) || fig.x.log;
     gp << "set label " << quote("not drawn (no finite" + std::string(any_log ? ", positive" : "") +
                                 " value): " + names)
        << " at screen 0.01, screen 0.025 left font ',9' textcolor rgb '#666666'\n";
   }
+  return legend_entries;
+}
 
-  if (drawn.empty()) {
+/// The plot command (or, with nothing to draw, fixed ranges and a note).
+void write_plot(std::ostringstream& gp, const Figure& fig, const SeriesFiles& d,
+                const std::vector<std::string>& legend_entries) {
+  if (d.drawn.empty()) {
     // Nothing to autoscale on: fix the ranges so that gnuplot still draws the axes.
     const double* yr = fig.y.log ? kEmptyLogRange : kEmptyLinRange;
-    if (!have_x_range) gp << "set xrange [0:1]\n";
+    if (!d.have_x_range()) gp << "set xrange [0:1]\n";
     if (!fig.y.min && !fig.y.max)
       gp << "set yrange [" << num(yr[0]) << ":" << num(yr[1]) << "]" << (fig.y.reversed ? " reverse" : "") << "\n";
     gp << "set label 'no finite data to plot' at graph 0.5, graph 0.5 center textcolor rgb '#666666'\n";
@@ -326,16 +340,43 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
   } else {
     gp << "plot ";
     bool first = true;
-    for (const Drawn& d : drawn) {
-      const Series& s = fig.series[d.index];
-      gp << (first ? "" : ", \\\n     ") << quote(d.file.string()) << " using 1:2 axes x1y" << (s.second_axis ? 2 : 1)
-         << " " << with_clause(s, d.color) << " " << (s.name.empty() ? "notitle" : "title " + quote(s.name));
+    for (const SeriesFiles::Drawn& dr : d.drawn) {
+      const Series& s = fig.series[dr.index];
+      gp << (first ? "" : ", \\\n     ") << quote(dr.file.string()) << " using 1:2 axes x1y" << (s.second_axis ? 2 : 1)
+         << " " << with_clause(s, dr.color) << " " << (s.name.empty() ? "notitle" : "title " + quote(s.name));
       first = false;
     }
     for (const std::string& e : legend_entries) gp << ", \\\n     " << e;
     gp << "\n";
   }
   gp << "unset output\n";
+}
+
+/// gnuplot titles every SVG "Gnuplot" (a browser shows it as the tooltip): use ours.
+void retitle(std::string& svg, const std::string& title) {
+  const std::string generic = "<title>Gnuplot</title>";
+  if (const auto at = svg.find(generic); at != std::string::npos) {
+    std::string t;
+    for (char c : title.empty() ? std::string("figure") : title) {
+      if (c == '<') t += "&lt;";
+      else if (c == '>') t += "&gt;";
+      else if (c == '&') t += "&amp;";
+      else t += c;
+    }
+    svg.replace(at, generic.size(), "<title>" + t + "</title>");
+  }
+}
+
+}  // namespace
+
+std::string render_svg(const Figure& fig, const std::string& work_dir, const std::string& gnuplot) {
+  const TempDir tmp(work_dir);
+  const fs::path svg_path = tmp.path() / "figure.svg";
+  const SeriesFiles data = write_series(fig, tmp.path());
+  std::ostringstream gp;
+  write_setup(gp, fig, svg_path, data.any_y2);
+  const std::vector<std::string> legend_entries = write_bands_and_markers(gp, fig, data);
+  write_plot(gp, fig, data, legend_entries);
 
   const fs::path script = tmp.path() / "figure.gp";
   const fs::path log = tmp.path() / "gnuplot.log";
@@ -348,19 +389,7 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
   std::string svg = read_text(svg_path);
   if (svg.find("<svg") == std::string::npos || svg.find("</svg>") == std::string::npos)
     throw std::runtime_error(what + ": gnuplot wrote no SVG");
-
-  // gnuplot titles every SVG "Gnuplot" (a browser shows it as the tooltip): use ours.
-  const std::string generic = "<title>Gnuplot</title>";
-  if (const auto at = svg.find(generic); at != std::string::npos) {
-    std::string t;
-    for (char c : fig.title.empty() ? std::string("figure") : fig.title) {
-      if (c == '<') t += "&lt;";
-      else if (c == '>') t += "&gt;";
-      else if (c == '&') t += "&amp;";
-      else t += c;
-    }
-    svg.replace(at, generic.size(), "<title>" + t + "</title>");
-  }
+  retitle(svg, fig.title);
   return svg;
 }
 

@@ -252,188 +252,245 @@ void apply_saltation(HybridSystem& sys, const IntegratorOptions& o, double t, co
   }
   res.event_dtau.push_back(dtau);
 }
+
+/// One Integrator::run, split into its steps. Impl is Integrator::Impl (a template
+/// parameter, so that this helper need not name the private type).
+template <class Impl> class RunLoop {
+ public:
+  RunLoop(Impl& m, HybridSystem& sys, const IntegratorOptions& o, const std::vector<double>& x0, int mode0)
+      : m_(m), sys_(sys), o_(o), nx_(sys.size()), nq_(sys.num_quadratures()), x_(x0), qv_(nq_, 0.0),
+        q_offset_(nq_, 0.0), t_(o.t0) {
+    sys_.project(x_.data());
+    res_.traj.nx = nx_;
+    res_.traj.nq = nq_;
+    m_.mode = mode0;
+    m_.last_error.clear();
+    ns_ = o.sensitivities ? sys.num_sensitivities() : 0;
+    if (o.sensitivities && ns_ <= 0) throw std::invalid_argument("Integrator::run: the system carries no sensitivities");
+    S_.assign(static_cast<size_t>(ns_) * nx_, 0.0);
+    if (ns_ > 0 && !o.sens0.empty()) {
+      if (o.sens0.size() != S_.size()) throw std::invalid_argument("Integrator::run: sens0 must hold Ns × size() values");
+      S_ = o.sens0;
+    }
+    m_.sens_calls = 0;
+    m_.start(sys_, o_, o_.t0, x_.data(), ns_, S_.data());
+    record(o_.t0, x_.data(), mode0);
+    n_grid_ = std::max<long>(1, static_cast<long>(std::ceil((o_.t_end - o_.t0) / o_.output_dt - 1e-9)));
+    ytmp_ = N_VClone(m_.y);
+    qtmp_ = nq_ > 0 ? N_VClone(m_.yQ) : nullptr;
+    t_hist_.assign(kStallWindow, -std::numeric_limits<double>::infinity());
+    stall_advance_ = kStallWindow * 1e-10 * std::max(1.0, std::abs(o_.t_end - o_.t0));
+  }
+  ~RunLoop() {
+    N_VDestroy(ytmp_);
+    if (qtmp_) N_VDestroy(qtmp_);
+  }
+  RunLoop(const RunLoop&) = delete;
+  RunLoop& operator=(const RunLoop&) = delete;
+
+  /// One step at a time; the output grid is filled by CVODES's interpolant (CVodeGetDky), so
+  /// that an output point costs neither a step nor a root-function evaluation.
+  RunResult run() {
+    bool done = false;
+    while (!done) {
+      if (!guard_step()) break;
+      const int flag = CVode(m_.mem, o_.t_end, m_.y, &t_, CV_ONE_STEP);
+      if (flag < 0) {
+        step_failed(flag);
+        break;
+      }
+      if (!fill_grid()) break;
+      double* y = N_VGetArrayPointer(m_.y);
+      if (nq_ > 0) {
+        sunrealtype tq;
+        CVodeGetQuad(m_.mem, &tq, m_.yQ);  // at t (the root time on a root return)
+        std::copy(N_VGetArrayPointer(m_.yQ), N_VGetArrayPointer(m_.yQ) + nq_, qv_.begin());
+      }
+      if (flag == CV_ROOT_RETURN) {
+        if (!handle_roots(y)) break;
+        continue;
+      }
+      done = flag == CV_TSTOP_RETURN || t_ >= o_.t_end;
+    }
+    return finish();
+  }
+
+ private:
+  static constexpr long kStallWindow = 500;  ///< steps over which the time must advance
+
+  void record(double t, const double* xs, int mode) {
+    if (!o_.record) return;
+    Trajectory& tr = res_.traj;
+    tr.t.push_back(t);
+    tr.mode.push_back(mode);
+    tr.x.insert(tr.x.end(), xs, xs + nx_);
+    for (int i = 0; i < nq_; ++i) tr.Q.push_back(q_offset_[i] + qv_[i]);
+  }
+  double grid_time(long k) const { return k >= n_grid_ ? o_.t_end : o_.t0 + static_cast<double>(k) * o_.output_dt; }
+  /// A terminal failure event of kind `kind` at tf; the run's outcome becomes failed.
+  Event* fail(double tf, const std::string& kind) {
+    Event ev;
+    ev.t = tf;
+    ev.kind = kind;
+    ev.terminal = true;
+    ev.mode_before = ev.mode_after = m_.mode;
+    res_.events.push_back(ev);
+    res_.outcome = RunOutcome::failed;
+    res_.failure = kind;
+    return &res_.events.back();
+  }
+  /// The step budget and the stall detection (CV_ONE_STEP: CVodeSetMaxNumSteps bounds one
+  /// call, this the run). False: the run has failed.
+  bool guard_step() {
+    if (++steps_taken_ > o_.max_steps) {
+      Event* ev = fail(t_, "too_many_steps");
+      ev->data["max_steps"] = o_.max_steps;
+      return false;
+    }
+    double& t_then = t_hist_[static_cast<size_t>(steps_taken_ % kStallWindow)];
+    if (t_ - t_then < stall_advance_) {
+      Event* ev = fail(t_, "integration_stalled");
+      ev->data["window_steps"] = kStallWindow;
+      ev->data["advance_s"] = t_ - t_then;
+      return false;
+    }
+    t_then = t_;
+    return true;
+  }
+  /// A failed CVode call: the system's own failure label, or CVODES's flag.
+  void step_failed(int flag) {
+    sunrealtype tc = t_;
+    CVodeGetCurrentTime(m_.mem, &tc);
+    t_ = tc;
+    if (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
+      fail(tc, sys_.failure_kind())->data["detail"] = sys_.failure_detail();
+    } else {
+      Event* ev = fail(tc, "integrator_failure");
+      ev->data["flag"] = CVodeGetReturnFlagName(flag);
+      ev->data["detail"] = m_.last_error;
+    }
+  }
+  /// The grid points passed by this step (up to the root time on a root return). False: a
+  /// non-finite state was interpolated (the run has failed).
+  bool fill_grid() {
+    while (k_ <= n_grid_ && grid_time(k_) <= t_) {
+      const double tk = grid_time(k_);
+      CVodeGetDky(m_.mem, tk, 0, ytmp_);
+      if (nq_ > 0) {
+        CVodeGetQuadDky(m_.mem, tk, 0, qtmp_);
+        std::copy(N_VGetArrayPointer(qtmp_), N_VGetArrayPointer(qtmp_) + nq_, qv_.begin());
+      }
+      const double* yk = N_VGetArrayPointer(ytmp_);
+      if (!std::all_of(yk, yk + nx_, [](double v) { return std::isfinite(v); })) {
+        fail(tk, "non_finite_state");
+        return false;
+      }
+      record(tk, yk, m_.mode);
+      ++k_;
+    }
+    return true;
+  }
+  /// x⁻, f⁻ and the sensitivities just before the event at t_ (for the saltation jump).
+  void capture_before_event(const double* y, std::vector<double>& x_minus, std::vector<double>& f_minus) {
+    x_minus.assign(y, y + nx_);
+    f_minus.resize(nx_);
+    sunrealtype ts;
+    CVodeGetSens(m_.mem, &ts, m_.yS);
+    for (int kk = 0; kk < ns_; ++kk)
+      std::copy(N_VGetArrayPointer(m_.yS[kk]), N_VGetArrayPointer(m_.yS[kk]) + nx_, S_.begin() + kk * nx_);
+    if (!sys_.rhs(t_, x_minus.data(), m_.mode, f_minus.data()))
+      throw std::runtime_error("Integrator::run: right-hand side failed at an event it had just passed");
+  }
+  /// A root return: the system's reset and events, the Zeno bound, the restart. False: the
+  /// run ends here.
+  bool handle_roots(double* y) {
+    record(t_, y, m_.mode);
+    std::vector<int> found(sys_.num_roots());
+    CVodeGetRootInfo(m_.mem, found.data());
+    const size_t before = res_.events.size();
+    int mode = m_.mode;
+    const std::vector<double> y_before(y, y + nx_);
+    const int mode_minus = m_.mode;
+    std::vector<double> x_minus, f_minus;
+    if (ns_ > 0) capture_before_event(y, x_minus, f_minus);
+    bool terminal = sys_.on_roots(t_, y, mode, found.data(), res_.events);
+    n_events_ += static_cast<int>(res_.events.size() - before);
+    if (!terminal && n_events_ > o_.max_events) {
+      Event* ev = fail(t_, "zeno");
+      ev->mode_before = ev->mode_after = mode;
+      ev->data["events"] = n_events_;
+      ev->data["max_events"] = o_.max_events;
+      terminal = true;
+    }
+    // An event that changes neither the state nor the mode (e.g. the small-angle domain
+    // left) needs no restart: CVODES goes on from its own state past the root. A restart
+    // there would start on the root's zero, where round-off can report it again and again.
+    if (!terminal && mode == m_.mode && std::equal(y_before.begin(), y_before.end(), y)) return true;
+    m_.mode = mode;
+    sys_.project(y);
+    record(t_, y, m_.mode);
+    if (ns_ > 0 && !terminal)
+      apply_saltation(sys_, o_, t_, x_minus, mode_minus, found.data(), f_minus, y, mode, S_, res_);
+    if (terminal) {
+      res_.outcome = RunOutcome::failed;
+      for (const auto& ev : res_.events)
+        if (ev.terminal) {
+          res_.failure = ev.kind;
+          break;
+        }
+      return false;
+    }
+    m_.accumulate(res_.stats);
+    ++res_.stats.restarts;
+    for (int i = 0; i < nq_; ++i) q_offset_[i] += qv_[i];
+    std::fill(qv_.begin(), qv_.end(), 0.0);
+    m_.start(sys_, o_, t_, y, ns_, S_.data());
+    return true;
+  }
+  /// Final state, sensitivities and counters.
+  RunResult finish() {
+    m_.accumulate(res_.stats);
+    for (int i = 0; i < nq_; ++i) q_offset_[i] += qv_[i];
+    res_.t_final = t_;
+    const double* y = N_VGetArrayPointer(m_.y);
+    res_.x_final.assign(y, y + nx_);
+    res_.mode_final = m_.mode;
+    if (ns_ > 0) {
+      sunrealtype ts;
+      if (CVodeGetSens(m_.mem, &ts, m_.yS) >= 0) {
+        res_.sens_final.resize(static_cast<size_t>(ns_) * nx_);
+        for (int kk = 0; kk < ns_; ++kk)
+          std::copy(N_VGetArrayPointer(m_.yS[kk]), N_VGetArrayPointer(m_.yS[kk]) + nx_,
+                    res_.sens_final.begin() + kk * nx_);
+      }
+      res_.sens_rhs_evals = m_.sens_calls;
+    }
+    return std::move(res_);
+  }
+
+  Impl& m_;
+  HybridSystem& sys_;
+  const IntegratorOptions& o_;
+  const int nx_, nq_;
+  int ns_ = 0;
+  RunResult res_;
+  std::vector<double> x_, S_, qv_, q_offset_;  ///< state, sensitivities, quadratures (this segment, before it)
+  double t_;
+  long n_grid_ = 1, k_ = 1, steps_taken_ = 0;
+  int n_events_ = 0;
+  N_Vector ytmp_ = nullptr, qtmp_ = nullptr;
+  std::vector<double> t_hist_;  ///< the time reached kStallWindow steps ago (a ring buffer)
+  double stall_advance_ = 0;
+};
 }  // namespace
 
 Integrator::Integrator() : impl_(std::make_unique<Impl>()) {}
 Integrator::~Integrator() = default;
 int Integrator::creations() const { return impl_->creations; }
 
-RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0_in, int mode0, const IntegratorOptions& o) {
+RunResult Integrator::run(HybridSystem& sys, const std::vector<double>& x0, int mode0, const IntegratorOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
-  Impl& m = *impl_;
-  RunResult res;
-  const int nx = sys.size(), nq = sys.num_quadratures();
-  std::vector<double> x(x0_in);
-  sys.project(x.data());
-  Trajectory& tr = res.traj;
-  tr.nx = nx;
-  tr.nq = nq;
-  std::vector<double> qv(nq, 0.0), q_offset(nq, 0.0);
-  auto record = [&](double t, const double* xs, int mode) {
-    if (!o.record) return;
-    tr.t.push_back(t);
-    tr.mode.push_back(mode);
-    tr.x.insert(tr.x.end(), xs, xs + nx);
-    for (int i = 0; i < nq; ++i) tr.Q.push_back(q_offset[i] + qv[i]);
-  };
-  m.mode = mode0;
-  m.last_error.clear();
-  const int ns = o.sensitivities ? sys.num_sensitivities() : 0;
-  if (o.sensitivities && ns <= 0) throw std::invalid_argument("Integrator::run: the system carries no sensitivities");
-  std::vector<double> S(static_cast<size_t>(ns) * nx, 0.0);
-  if (ns > 0 && !o.sens0.empty()) {
-    if (o.sens0.size() != S.size()) throw std::invalid_argument("Integrator::run: sens0 must hold Ns × size() values");
-    S = o.sens0;
-  }
-  m.sens_calls = 0;
-  m.start(sys, o, o.t0, x.data(), ns, S.data());
-  record(o.t0, x.data(), mode0);
-
-  // One step at a time; the output grid is filled by CVODES's interpolant (CVodeGetDky), so
-  // that an output point costs neither a step nor a root-function evaluation.
-  const long n_grid = std::max<long>(1, static_cast<long>(std::ceil((o.t_end - o.t0) / o.output_dt - 1e-9)));
-  auto grid_time = [&](long k) { return k >= n_grid ? o.t_end : o.t0 + static_cast<double>(k) * o.output_dt; };
-  N_Vector ytmp = N_VClone(m.y), qtmp = nq > 0 ? N_VClone(m.yQ) : nullptr;
-  long k = 1;
-  double t = o.t0;
-  int n_events = 0;
-  auto fail = [&](double tf, const std::string& kind) {
-    Event ev;
-    ev.t = tf;
-    ev.kind = kind;
-    ev.terminal = true;
-    ev.mode_before = ev.mode_after = m.mode;
-    res.events.push_back(ev);
-    res.outcome = RunOutcome::failed;
-    res.failure = kind;
-    return &res.events.back();
-  };
-  bool done = false;
-  long steps_taken = 0;  // CV_ONE_STEP: CVodeSetMaxNumSteps bounds one call, this the run
-  // Stall detection: the time reached kStallWindow steps ago (a ring buffer).
-  constexpr long kStallWindow = 500;
-  const double stall_advance = kStallWindow * 1e-10 * std::max(1.0, std::abs(o.t_end - o.t0));
-  std::vector<double> t_hist(kStallWindow, -std::numeric_limits<double>::infinity());
-  while (!done) {
-    if (++steps_taken > o.max_steps) {
-      Event* ev = fail(t, "too_many_steps");
-      ev->data["max_steps"] = o.max_steps;
-      break;
-    }
-    double& t_then = t_hist[static_cast<size_t>(steps_taken % kStallWindow)];
-    if (t - t_then < stall_advance) {
-      Event* ev = fail(t, "integration_stalled");
-      ev->data["window_steps"] = kStallWindow;
-      ev->data["advance_s"] = t - t_then;
-      break;
-    }
-    t_then = t;
-    const int flag = CVode(m.mem, o.t_end, m.y, &t, CV_ONE_STEP);
-    if (flag < 0) {
-      sunrealtype tc = t;
-      CVodeGetCurrentTime(m.mem, &tc);
-      t = tc;
-      if (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
-        fail(tc, sys.failure_kind())->data["detail"] = sys.failure_detail();
-      } else {
-        Event* ev = fail(tc, "integrator_failure");
-        ev->data["flag"] = CVodeGetReturnFlagName(flag);
-        ev->data["detail"] = m.last_error;
-      }
-      break;
-    }
-    // Grid points passed by this step (up to the root time on a root return).
-    while (k <= n_grid && grid_time(k) <= t) {
-      const double tk = grid_time(k);
-      CVodeGetDky(m.mem, tk, 0, ytmp);
-      if (nq > 0) {
-        CVodeGetQuadDky(m.mem, tk, 0, qtmp);
-        std::copy(N_VGetArrayPointer(qtmp), N_VGetArrayPointer(qtmp) + nq, qv.begin());
-      }
-      const double* yk = N_VGetArrayPointer(ytmp);
-      if (!std::all_of(yk, yk + nx, [](double v) { return std::isfinite(v); })) {
-        fail(tk, "non_finite_state");
-        done = true;
-        break;
-      }
-      record(tk, yk, m.mode);
-      ++k;
-    }
-    if (done) break;
-    double* y = N_VGetArrayPointer(m.y);
-    if (nq > 0) {
-      sunrealtype tq;
-      CVodeGetQuad(m.mem, &tq, m.yQ);  // at t (the root time on a root return)
-      std::copy(N_VGetArrayPointer(m.yQ), N_VGetArrayPointer(m.yQ) + nq, qv.begin());
-    }
-    if (flag == CV_ROOT_RETURN) {
-      record(t, y, m.mode);
-      std::vector<int> found(sys.num_roots());
-      CVodeGetRootInfo(m.mem, found.data());
-      const size_t before = res.events.size();
-      int mode = m.mode;
-      const std::vector<double> y_before(y, y + nx);
-      const int mode_minus = m.mode;
-      std::vector<double> x_minus, f_minus;
-      if (ns > 0) {
-        x_minus.assign(y, y + nx);
-        f_minus.resize(nx);
-        sunrealtype ts;
-        CVodeGetSens(m.mem, &ts, m.yS);
-        for (int kk = 0; kk < ns; ++kk)
-          std::copy(N_VGetArrayPointer(m.yS[kk]), N_VGetArrayPointer(m.yS[kk]) + nx, S.begin() + kk * nx);
-        if (!sys.rhs(t, x_minus.data(), mode_minus, f_minus.data()))
-          throw std::runtime_error("Integrator::run: right-hand side failed at an event it had just passed");
-      }
-      bool terminal = sys.on_roots(t, y, mode, found.data(), res.events);
-      n_events += static_cast<int>(res.events.size() - before);
-      if (!terminal && n_events > o.max_events) {
-        Event* ev = fail(t, "zeno");
-        ev->mode_before = ev->mode_after = mode;
-        ev->data["events"] = n_events;
-        ev->data["max_events"] = o.max_events;
-        terminal = true;
-      }
-      // An event that changes neither the state nor the mode (e.g. the small-angle domain
-      // left) needs no restart: CVODES goes on from its own state past the root. A restart
-      // there would start on the root's zero, where round-off can report it again and again.
-      if (!terminal && mode == m.mode && std::equal(y_before.begin(), y_before.end(), y)) continue;
-      m.mode = mode;
-      sys.project(y);
-      record(t, y, m.mode);
-      if (ns > 0 && !terminal) apply_saltation(sys, o, t, x_minus, mode_minus, found.data(), f_minus, y, mode, S, res);
-      if (terminal) {
-        res.outcome = RunOutcome::failed;
-        for (const auto& ev : res.events)
-          if (ev.terminal) { res.failure = ev.kind; break; }
-        break;
-      }
-      m.accumulate(res.stats);
-      ++res.stats.restarts;
-      for (int i = 0; i < nq; ++i) q_offset[i] += qv[i];
-      std::fill(qv.begin(), qv.end(), 0.0);
-      m.start(sys, o, t, y, ns, S.data());
-      continue;
-    }
-    done = flag == CV_TSTOP_RETURN || t >= o.t_end;
-  }
-  N_VDestroy(ytmp);
-  if (qtmp) N_VDestroy(qtmp);
-  m.accumulate(res.stats);
-  for (int i = 0; i < nq; ++i) q_offset[i] += qv[i];
-  res.t_final = t;
-  const double* y = N_VGetArrayPointer(m.y);
-  res.x_final.assign(y, y + nx);
-  res.mode_final = m.mode;
-  if (ns > 0) {
-    sunrealtype ts;
-    if (CVodeGetSens(m.mem, &ts, m.yS) >= 0) {
-      res.sens_final.resize(static_cast<size_t>(ns) * nx);
-      for (int kk = 0; kk < ns; ++kk)
-        std::copy(N_VGetArrayPointer(m.yS[kk]), N_VGetArrayPointer(m.yS[kk]) + nx, res.sens_final.begin() + kk * nx);
-    }
-    res.sens_rhs_evals = m.sens_calls;
-  }
+  RunResult res = RunLoop<Impl>(*impl_, sys, o, x0, mode0).run();
   res.stats.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;
 }

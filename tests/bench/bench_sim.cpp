@@ -51,31 +51,9 @@ double grid_error(const SimulationResult& a, const SimulationResult& b, int n) {
   return worst;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
-  int runs = 7;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
-    else file = argv[i];
-  }
-  Model m;
-  try {
-    m = load_scenario(file);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return 2;
-  }
-  m.sim.loop = LoopKind::B;
-  const int n = m.plant.robot.dof();
-  Integrator integ;
-  Model ref_model = m;
-  ref_model.sim.rtol = 1e-11;
-  ref_model.sim.atol = 1e-13;
-  const SimulationResult ref = simulate(ref_model, integ, false);
-
-  // Right-hand side at a free-flight and a contact state of the reference run.
+/// One right-hand side, root-function and diagnostics evaluation at a free-flight and a
+/// contact state of the reference run.
+void bench_evaluations(const Model& m, const SimulationResult& ref, int runs) {
   LoopB loop(m);
   std::vector<double> xdot(loop.size()), g(loop.num_roots());
   std::printf("vff_bench: %s, median of %d runs\n\n", m.name.c_str(), runs);
@@ -93,7 +71,11 @@ int main(int argc, char** argv) {
     std::printf("root functions (B), %-14s %12.3f\n", where, 1e6 * t_root);
     std::printf("diagnostics §8 (B), %-14s %12.3f\n", where, 1e6 * t_diag);
   }
+}
 
+/// Whole simulations with BDF and Adams, their counters and their error against ref.
+void bench_methods(const Model& m, const SimulationResult& ref, Integrator& integ, int runs) {
+  const int n = m.plant.robot.dof();
   std::printf("\n%-8s %10s %10s %8s %8s %8s %8s %8s %12s\n", "method", "wall [ms]", "+diag [ms]", "steps", "rhs",
               "rhs(jac)", "jacs", "roots", "max|dq| ref");
   for (Method meth : {Method::bdf, Method::adams}) {
@@ -117,38 +99,40 @@ int main(int argc, char** argv) {
                 s.root_evals, grid_error(last, ref, n), last.outcome().c_str());
   }
   std::printf("\nreference rtol 1e-11: %ld steps, %s\n", ref.run.stats.steps, ref.outcome().c_str());
+}
 
-  // One sample of `vff roa sweep` at the scenario's own start, and its parts: the loop-(B)
-  // run on the sweep's 10 ms grid, the estimator-only run, and the whole runner call (both
-  // runs plus the per-row checks).
-  {
-    const std::vector<roa::Axis> axes = {roa::parse_axis("theta_ee:0:1:2"), roa::parse_axis("p_ee_norm:0:1:2")};
-    roa::LoopRunner runner(m, axes, roa::LoopSweepOptions{}, 1);
-    const double angle = log_so3<double>(m.init.g_ee.R).norm();
-    const std::vector<double> at = {angle, std::hypot(m.init.g_ee.p(0), m.init.g_ee.p(1))};
-    const Model sm = runner.sample_model(at);
-    Integrator i1, i2;
-    std::vector<double> t_loop, t_est, t_all;
-    for (int r = 0; r < runs; ++r) {
-      auto t0 = std::chrono::steady_clock::now();
-      (void)simulate(sm, i1, false);
-      auto t1 = std::chrono::steady_clock::now();
-      (void)roa::simulate_estimator(sm, sm.init.g_ee, sm.sim.t_end, 0.01, i2);
-      auto t2 = std::chrono::steady_clock::now();
-      (void)runner.run(at, 0);
-      auto t3 = std::chrono::steady_clock::now();
-      t_loop.push_back(std::chrono::duration<double>(t1 - t0).count());
-      t_est.push_back(std::chrono::duration<double>(t2 - t1).count());
-      t_all.push_back(std::chrono::duration<double>(t3 - t2).count());
-    }
-    std::printf("\nroa sweep sample at the scenario's start [ms]: loop (B) %.2f, estimator alone %.2f, runner total %.2f\n",
-                1e3 * median(t_loop), 1e3 * median(t_est), 1e3 * median(t_all));
+/// One sample of `vff roa sweep` at the scenario's own start, and its parts: the loop-(B)
+/// run on the sweep's 10 ms grid, the estimator-only run, and the whole runner call (both
+/// runs plus the per-row checks).
+void bench_roa_sample(const Model& m, int runs) {
+  const std::vector<roa::Axis> axes = {roa::parse_axis("theta_ee:0:1:2"), roa::parse_axis("p_ee_norm:0:1:2")};
+  roa::LoopRunner runner(m, axes, roa::LoopSweepOptions{}, 1);
+  const double angle = log_so3<double>(m.init.g_ee.R).norm();
+  const std::vector<double> at = {angle, std::hypot(m.init.g_ee.p(0), m.init.g_ee.p(1))};
+  const Model sm = runner.sample_model(at);
+  Integrator i1, i2;
+  std::vector<double> t_loop, t_est, t_all;
+  for (int r = 0; r < runs; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    (void)simulate(sm, i1, false);
+    auto t1 = std::chrono::steady_clock::now();
+    (void)roa::simulate_estimator(sm, sm.init.g_ee, sm.sim.t_end, 0.01, i2);
+    auto t2 = std::chrono::steady_clock::now();
+    (void)runner.run(at, 0);
+    auto t3 = std::chrono::steady_clock::now();
+    t_loop.push_back(std::chrono::duration<double>(t1 - t0).count());
+    t_est.push_back(std::chrono::duration<double>(t2 - t1).count());
+    t_all.push_back(std::chrono::duration<double>(t3 - t2).count());
   }
+  std::printf("\nroa sweep sample at the scenario's start [ms]: loop (B) %.2f, estimator alone %.2f, runner total %.2f\n",
+              1e3 * median(t_loop), 1e3 * median(t_est), 1e3 * median(t_all));
+}
 
-  // One gradient of the tuning problem (all gains free, the scenario's tuning horizon and
-  // tolerances) by forward sensitivities and by central differences (2 × free simulations),
-  // without the c* constraint; and that constraint's cost at one new K_e (one Ipopt solve per
-  // branch, which `vff tune` runs beside the integration).
+/// One gradient of the tuning problem (all gains free, the scenario's tuning horizon and
+/// tolerances) by forward sensitivities and by central differences (2 × free simulations),
+/// without the c* constraint; and that constraint's cost at one new K_e (one Ipopt solve per
+/// branch, which `vff tune` runs beside the integration).
+void bench_tuning(const Model& m, int runs) {
   if (m.tuning.present) {
     Model tm = m;
     tm.tuning.free = {"K_s", "k_F", "alpha", "K_c", "K_e"};
@@ -186,5 +170,33 @@ int main(int argc, char** argv) {
                   median(t_level));
     }
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
+  int runs = 7;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else file = argv[i];
+  }
+  Model m;
+  try {
+    m = load_scenario(file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  m.sim.loop = LoopKind::B;
+  Integrator integ;
+  Model ref_model = m;
+  ref_model.sim.rtol = 1e-11;
+  ref_model.sim.atol = 1e-13;
+  const SimulationResult ref = simulate(ref_model, integ, false);
+  bench_evaluations(m, ref, runs);
+  bench_methods(m, ref, integ, runs);
+  bench_roa_sample(m, runs);
+  bench_tuning(m, runs);
   return 0;
 }
