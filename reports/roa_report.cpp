@@ -12,6 +12,8 @@
 #include "figure.hpp"
 #include "html.hpp"
 #include "output.hpp"
+#include "roa/label.hpp"
+#include "roa_json.hpp"
 
 namespace vff::reports {
 
@@ -42,12 +44,13 @@ std::string text(const json& j) {
 }
 
 std::string label_color(const std::string& l) {
-  if (l == "converged") return "#1b9e77";
-  if (l == "converged_outside_domain") return "#7570b3";
-  if (l == "not_converged") return "#d95f02";
-  if (l == "failed:kinematic_singularity") return "#e7298a";
-  if (l == "failed:feature_behind_camera") return "#e6ab02";
-  if (l == "failed:ik_unreachable") return "#a6761d";
+  using roa::SampleLabel;
+  if (roa::has_label(l, SampleLabel::converged)) return "#1b9e77";
+  if (roa::has_label(l, SampleLabel::converged_outside_domain)) return "#7570b3";
+  if (roa::has_label(l, SampleLabel::not_converged)) return "#d95f02";
+  if (l == roa::failed_label("kinematic_singularity")) return "#e7298a";
+  if (l == roa::failed_label("feature_behind_camera")) return "#e6ab02";
+  if (l == roa::failed_label("ik_unreachable")) return "#a6761d";
   return "#666666";
 }
 
@@ -300,28 +303,6 @@ std::string throughput_section(const json& doc, const std::vector<json>& variant
 
 }  // namespace
 
-json compare_sweeps(const json& main_doc, const std::vector<json>& variants) {
-  json out = json::array();
-  const json& ml = at(at(main_doc, "map"), "label");
-  for (const json& v : variants) {
-    const json& vl = at(at(v, "map"), "label");
-    long both = 0, main_only = 0, var_only = 0;
-    for (size_t i = 0; ml.is_array() && vl.is_array() && i < ml.size() && i < vl.size(); ++i) {
-      const bool a = ml[i] == "converged", b = vl[i] == "converged";
-      both += a && b;
-      main_only += a && !b;
-      var_only += !a && b;
-    }
-    out.push_back({{"variant", at(v, "variant")},
-                   {"both", both},
-                   {"main_only", main_only},
-                   {"variant_only", var_only},
-                   {"main_area", number(at(at(at(main_doc, "regions"), "converged"), "measure"))},
-                   {"variant_area", number(at(at(at(v, "regions"), "converged"), "measure"))}});
-  }
-  return out;
-}
-
 std::string roa_brief(const json& doc) {
   std::string s;
   auto one = [&](const json& d) {
@@ -395,6 +376,19 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
           "scripts, no external resources.</footer>\n";
   const std::string page = html::page("vff ROA: " + text(at(doc, "scenario")), body);
   write_text((fs::path(out_dir) / "roa.html").string(), page);
+}
+
+std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r) {
+  ensure_directory(out_dir);
+  write_json(out_dir + "/estimator.json", estimator_json(r));
+  return r.full() + "\nwrote " + out_dir + "/estimator.json\n";
+}
+
+std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r) {
+  const json doc = roa_json(r.main, r.variants, r.comparison);
+  write_json(out_dir + "/roa.json", doc);
+  write_roa_report(out_dir, doc);
+  return roa_brief(doc) + "wrote " + out_dir + "/roa.html, " + out_dir + "/roa.json, " + out_dir + "/samples.csv\n";
 }
 
 }  // namespace vff::reports

@@ -1,6 +1,6 @@
 // The report of `vff roa sweep` / `vff roa merge` (MODEL.md §9): roa.html, one
 // self-contained page rendered from the roa.json document (schema vff.roa/1, written by
-// analysis/roa/summary): the slice map (samples coloured by label, the boundary of the
+// reports/roa_json from the typed results of analysis/roa): the slice map (samples coloured by label, the boundary of the
 // converged region, the certified curve E(g_ee(0)) = c*), the label table, c* and how it
 // was found, areas, the soundness verdict, the comparison with the variants (--compare),
 // throughput. Rendering only: every number comes from the document.
@@ -10,11 +10,10 @@
 #include <string>
 #include <vector>
 
-namespace vff::reports {
+#include "roa/estimator.hpp"
+#include "roa/region_sweep.hpp"
 
-/// Per variant: samples converged in the main sweep only, in the variant only, in both,
-/// and the two converged areas (the "comparison" member of roa.json).
-nlohmann::json compare_sweeps(const nlohmann::json& main_doc, const std::vector<nlohmann::json>& variants);
+namespace vff::reports {
 
 /// Writes out_dir/roa.html. Missing keys show as "—"; throws std::runtime_error (one line)
 /// if the page cannot be written or gnuplot fails.
@@ -22,5 +21,14 @@ void write_roa_report(const std::string& out_dir, const nlohmann::json& doc);
 
 /// A few lines for the terminal: labels, c*, areas, ratio, soundness, throughput.
 std::string roa_brief(const nlohmann::json& doc);
+
+/// Writes out_dir/estimator.json (reports/roa_json). \return the text for the terminal
+/// (r.full() and what was written)
+std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r);
+
+/// Writes out_dir/roa.json and out_dir/roa.html of a summarised region sweep.
+/// \pre r.summarised()
+/// \return the text for the terminal (roa_brief and what was written)
+std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r);
 
 }  // namespace vff::reports

@@ -8,13 +8,8 @@
 //  * alpha shape (CGAL, REGULARIZED): the region spanned by the inside samples themselves.
 //    It passes through the outermost inside samples, so it lies within the true region by
 //    up to one spacing; it fills gaps narrower than alpha and keeps larger holes.
-//    On a grid the points are taken in grid units (sample (i, j) at (i, j)), so the squared
-//    alpha is `alpha_sq = (k · cell)² = k²`; a cell's triangles have squared circumradius
-//    ½ (tetrahedra ¾), so any k ≥ 1 turns a full block of inside samples into one region.
-//    A gap survives only if some point of it is farther than 2k cells from every inside
-//    sample: the default k = 1.5 closes gaps of up to about 4 × 4 missing samples (isolated
-//    failures, noise) and keeps larger holes; so the alpha region may cover a few outside
-//    samples, and the cells region is the one that never does.
+//    On a grid the points are in grid units (sample (i, j) at (i, j)); alpha_sq = k² for a
+//    squared alpha of k cells (the choice of k: geometry_cgal.cpp).
 // And the convex hull in 3-D (volume of the hull of the inside samples: an upper bound for a
 // convex region only).
 //

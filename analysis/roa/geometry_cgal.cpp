@@ -15,11 +15,15 @@
 #include <CGAL/convex_hull_3.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
+#include <vector>
 
 #include "roa/geometry.hpp"
 
@@ -126,19 +130,40 @@ using Cb3 = CGAL::Alpha_shape_cell_base_3<K>;
 using Tds3 = CGAL::Triangulation_data_structure_3<Vb3, Cb3>;
 using Alpha3 = CGAL::Alpha_shape_3<CGAL::Delaunay_triangulation_3<K, Tds3>>;
 
+/// Our points (std::array of 2 or 3 coordinates) as CGAL points of K.
+template <class CgalPoint, size_t N> std::vector<CgalPoint> cgal_points(const std::vector<std::array<double, N>>& v) {
+  std::vector<CgalPoint> pts;
+  pts.reserve(v.size());
+  for (const auto& p : v) pts.push_back(std::apply([](auto... c) { return CgalPoint(c...); }, p));
+  return pts;
+}
+
+/// The regularised alpha shape of N-D points, or null with fewer than N + 1 points or when
+/// they span fewer than N dimensions.
+template <class Alpha, class CgalPoint, size_t N>
+std::unique_ptr<Alpha> alpha_shape(const std::vector<std::array<double, N>>& points, double alpha_sq) {
+  if (points.size() < N + 1) return nullptr;
+  const std::vector<CgalPoint> pts = cgal_points<CgalPoint>(points);
+  auto A = std::make_unique<Alpha>(pts.begin(), pts.end(), K::FT(alpha_sq), Alpha::REGULARIZED);
+  if (A->dimension() < static_cast<int>(N)) return nullptr;
+  return A;
+}
+
 }  // namespace
 
+// Why alpha_sq = k² in grid units, and k = 1.5 by default: a cell's triangles have squared
+// circumradius ½ (tetrahedra ¾), so any k ≥ 1 turns a full block of inside samples into one
+// region. A gap survives only if some point of it is farther than 2k cells from every inside
+// sample: k = 1.5 closes gaps of up to about 4 × 4 missing samples (isolated failures, noise)
+// and keeps larger holes; so the alpha region may cover a few outside samples, and the cells
+// region is the one that never does.
 Region2D alpha_region_2d(const std::vector<Point2>& inside_points, double alpha_sq) {
   Region2D g;
   g.method = "alpha_shape";
-  if (inside_points.size() < 3) return g;
-  std::vector<K::Point_2> pts;
-  pts.reserve(inside_points.size());
-  for (const auto& p : inside_points) pts.emplace_back(p[0], p[1]);
-  Alpha2 A(pts.begin(), pts.end(), K::FT(alpha_sq), Alpha2::REGULARIZED);
-  if (A.dimension() < 2) return g;
-  for (auto f = A.finite_faces_begin(); f != A.finite_faces_end(); ++f) {
-    if (A.classify(f) != Alpha2::INTERIOR) continue;
+  const std::unique_ptr<Alpha2> A = alpha_shape<Alpha2, K::Point_2>(inside_points, alpha_sq);
+  if (!A) return g;
+  for (auto f = A->finite_faces_begin(); f != A->finite_faces_end(); ++f) {
+    if (A->classify(f) != Alpha2::INTERIOR) continue;
     g.area += std::abs(CGAL::to_double(CGAL::area(f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point())));
   }
   // Regular edges, each oriented with its interior face on the left.
@@ -150,11 +175,11 @@ Region2D alpha_region_2d(const std::vector<Point2>& inside_points, double alpha_
     return it->second;
   };
   std::vector<std::pair<int, int>> edges;
-  for (auto e = A.alpha_shape_edges_begin(); e != A.alpha_shape_edges_end(); ++e) {
-    if (A.classify(*e) != Alpha2::REGULAR) continue;
+  for (auto e = A->alpha_shape_edges_begin(); e != A->alpha_shape_edges_end(); ++e) {
+    if (A->classify(*e) != Alpha2::REGULAR) continue;
     auto f = e->first;
     int i = e->second;
-    if (A.classify(f) != Alpha2::INTERIOR) {
+    if (A->classify(f) != Alpha2::INTERIOR) {
       const auto n = f->neighbor(i);
       i = n->index(f);
       f = n;
@@ -215,9 +240,7 @@ Solid3D hull_3d(const std::vector<Point3>& points) {
   Solid3D s;
   s.method = "convex_hull";
   if (points.size() < 4) return s;
-  std::vector<K::Point_3> pts;
-  pts.reserve(points.size());
-  for (const auto& p : points) pts.emplace_back(p[0], p[1], p[2]);
+  const std::vector<K::Point_3> pts = cgal_points<K::Point_3>(points);
   CGAL::Surface_mesh<K::Point_3> mesh;
   CGAL::convex_hull_3(pts.begin(), pts.end(), mesh);
   s.vertices = static_cast<int>(mesh.number_of_vertices());
@@ -230,23 +253,19 @@ Solid3D hull_3d(const std::vector<Point3>& points) {
 Solid3D alpha_solid_3d(const std::vector<Point3>& points, double alpha_sq) {
   Solid3D s;
   s.method = "alpha_shape";
-  if (points.size() < 4) return s;
-  std::vector<K::Point_3> pts;
-  pts.reserve(points.size());
-  for (const auto& p : points) pts.emplace_back(p[0], p[1], p[2]);
-  Alpha3 A(pts.begin(), pts.end(), K::FT(alpha_sq), Alpha3::REGULARIZED);
-  if (A.dimension() < 3) return s;
-  for (auto c = A.finite_cells_begin(); c != A.finite_cells_end(); ++c) {
-    if (A.classify(c) != Alpha3::INTERIOR) continue;
+  const std::unique_ptr<Alpha3> A = alpha_shape<Alpha3, K::Point_3>(points, alpha_sq);
+  if (!A) return s;
+  for (auto c = A->finite_cells_begin(); c != A->finite_cells_end(); ++c) {
+    if (A->classify(c) != Alpha3::INTERIOR) continue;
     s.volume += std::abs(CGAL::to_double(
         CGAL::volume(c->vertex(0)->point(), c->vertex(1)->point(), c->vertex(2)->point(), c->vertex(3)->point())));
     ++s.cells;
   }
   std::vector<Alpha3::Facet> facets;
-  A.get_alpha_shape_facets(std::back_inserter(facets), Alpha3::REGULAR);
+  A->get_alpha_shape_facets(std::back_inserter(facets), Alpha3::REGULAR);
   s.facets = static_cast<int>(facets.size());
   std::vector<Alpha3::Vertex_handle> verts;
-  A.get_alpha_shape_vertices(std::back_inserter(verts), Alpha3::REGULAR);
+  A->get_alpha_shape_vertices(std::back_inserter(verts), Alpha3::REGULAR);
   s.vertices = static_cast<int>(verts.size());
   return s;
 }

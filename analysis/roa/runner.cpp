@@ -6,6 +6,7 @@
 
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
+#include "roa/estimator_system.hpp"
 #include "roa/initial.hpp"
 
 namespace vff::roa {
@@ -77,7 +78,7 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
   res.E_ee0 = energy(m.init.g_ee);
   for (const auto& c : loop_extra_columns()) res.extra[c] = kNaN;
   if (!why.empty()) {
-    res.label = "failed:ik_unreachable";
+    res.label = failed_label("ik_unreachable");
     res.reason = why;
     return res;
   }
@@ -134,21 +135,21 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
   const bool converged = !r.failed() && f.mode == Mode::contact && f.e_c.norm() <= tol_ && f.e_e.norm() <= tol_ &&
                          lam_err <= tol_;
   if (r.failed()) {
-    res.label = "failed:" + r.run.failure;
+    res.label = failed_label(r.run.failure);
     for (const Event& e : r.run.events)
       if (e.terminal) res.reason = event_reason(e);
     // A run that grinds to a halt where |ê_R| = 1 is at the edge of (11)'s domain, where
     // d/dt asin|ê_R| and so q̈_r are unbounded: name that cause.
     const std::string& kind = r.run.failure;
     if ((kind == "integration_stalled" || kind == "too_many_steps") && std::abs(r.final.eR_norm - 1.0) < 1e-3) {
-      res.label = "failed:small_angle_rebuild_singular";
+      res.label = failed_label("small_angle_rebuild_singular");
       res.reason = kind + " at |ê_R| = " + std::to_string(r.final.eR_norm) + " (the edge of the (11) domain), " + res.reason;
     }
   } else if (converged) {
-    res.label = domain_left ? "converged_outside_domain" : "converged";
+    res.label = label_name(domain_left ? SampleLabel::converged_outside_domain : SampleLabel::converged);
     res.t_converge = t_conv;
   } else {
-    res.label = "not_converged";
+    res.label = label_name(SampleLabel::not_converged);
     char buf[200];
     if (f.mode != Mode::contact)
       std::snprintf(buf, sizeof buf, "not in contact at T (phi = %.3g m)", f.phi);

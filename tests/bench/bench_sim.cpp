@@ -15,6 +15,7 @@
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
+#include "roa/estimator_system.hpp"
 #include "roa/runner.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"

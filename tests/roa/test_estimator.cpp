@@ -13,6 +13,8 @@
 
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
+#include "roa/estimator_system.hpp"
+#include "roa_json.hpp"
 #include "scenario/scenario.hpp"
 #include "support/fd.hpp"
 #include "support/matchers.hpp"
@@ -130,11 +132,11 @@ TEST_CASE("estimator: c* on paper_fig4 is deterministic, positive and sound", "[
   CHECK(a.c_star == b.c_star);
   CHECK(a.binding == b.binding);
   CHECK(a.evaluations == b.evaluations);
-  CHECK(to_json(a)["per_condition"] == to_json(b)["per_condition"]);
+  CHECK(vff::reports::estimator_json(a)["per_condition"] == vff::reports::estimator_json(b)["per_condition"]);
   CHECK(a.c_star > 0);
   CHECK(a.c_effective == std::min(a.c_star, 1.0));
   CHECK(a.c_analytic == 1.0);
-  CHECK(to_json(a)["schema"] == "vff.roa_estimator/1");
+  CHECK(vff::reports::estimator_json(a)["schema"] == "vff.roa_estimator/1");
   CHECK(a.statement.find("UPPER bound") != std::string::npos);
 
   // The minimiser violates its binding condition at E = c*.

@@ -14,6 +14,7 @@
 #include "roa/initial.hpp"
 #include "roa/runner.hpp"
 #include "roa/summary.hpp"
+#include "roa_json.hpp"
 #include "scenario/scenario.hpp"
 #include "support/matchers.hpp"
 
@@ -167,16 +168,19 @@ TEST_CASE("roa: soundness holds at the estimated c* and fires on a deliberately 
   CHECK_FALSE(check_soundness({s}, c_star, base.sim.t_end, base.cert.convergence_tol).sound());
   s.result.extra["E_ee_rise"] = 0.5 * rise_tolerance(s.result.E_ee0);
   CHECK(check_soundness({s}, c_star, base.sim.t_end, base.cert.convergence_tol).sound());
-  // The summary carries the verdict, the regions and the ratio.
+  // The summary carries the verdict, the regions and the ratio; roa.json writes them.
   SweepSummaryInputs in;
   in.base = &base;
   in.axes = axes;
   in.samples = r.samples;
-  in.c_star = 10.0;
-  in.c_source = "--c-star";
+  in.level = {10.0, "--c-star", std::nullopt};
   in.tol = base.cert.convergence_tol;
   in.output_dt = 0.01;
-  const nlohmann::json doc = sweep_summary(in);
+  const SweepSummary sum = summarise_sweep(in);
+  CHECK_FALSE(sum.soundness.sound());
+  CHECK(sum.samples.size() == 12);
+  CHECK(sum.regions.certified.measure() > 0);
+  const nlohmann::json doc = vff::reports::sweep_json(sum);
   CHECK(doc["schema"] == "vff.roa/1");
   CHECK(doc["soundness"]["sound"] == false);
   CHECK(doc["samples"] == 12);
@@ -184,3 +188,26 @@ TEST_CASE("roa: soundness holds at the estimated c* and fires on a deliberately 
   CHECK(doc["map"]["label"].size() == 12);
   fs::remove_all(dir);
 }
+
+TEST_CASE("roa: variants compare sample by sample on the converged label", "[roa][compare]") {
+  auto summary = [](const std::string& variant, const std::vector<std::string>& labels) {
+    SweepSummary s;
+    s.variant = variant;
+    for (size_t i = 0; i < labels.size(); ++i) {
+      Sample x;
+      x.index = static_cast<std::int64_t>(i);
+      x.result.label = labels[i];
+      s.samples.push_back(x);
+    }
+    return s;
+  };
+  const SweepSummary main = summary("", {"converged", "converged", "not_converged", "failed:zeno"});
+  const SweepSummary var = summary("k=v", {"converged", "converged_outside_domain", "converged", "failed:zeno"});
+  const std::vector<SweepComparison> c = compare_sweeps(main, {var});
+  REQUIRE(c.size() == 1);
+  CHECK(c[0].variant == "k=v");
+  CHECK(c[0].both == 1);
+  CHECK(c[0].main_only == 1);      // converged_outside_domain is not converged
+  CHECK(c[0].variant_only == 1);
+}
+

@@ -1,0 +1,222 @@
+// The orchestration of `vff roa sweep` / `vff roa merge`: variants, one engine run each, the
+// certified level, the summaries and their comparison.
+#include "roa/region_sweep.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <yaml-cpp/yaml.h>
+
+#include "roa/initial.hpp"
+#include "roa/runner.hpp"
+#include "scenario/format.hpp"
+#include "scenario/scenario.hpp"
+
+namespace vff::roa {
+
+// Moved unchanged from src/cli/cmd_roa.cpp (its body is to become a call of the scenario's
+// override function).
+/// The scenario with KEY=VALUE applied (KEY a dotted path of the scenario, VALUE a YAML
+/// scalar), validated by the loader like a key in the file.
+Model variant_model(const Model& m, const std::string& spec) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError("--compare \"" + spec + "\": expected KEY=VALUE, e.g. controller.project_in_free_flight=false");
+  const std::string key = spec.substr(0, eq), value = spec.substr(eq + 1);
+  nlohmann::json e = m.echo;
+  nlohmann::json* node = &e;
+  size_t start = 0;
+  while (true) {
+    const auto dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!node->is_object() || !node->contains(part))
+      throw ScenarioError("--compare \"" + spec + "\": the scenario has no key " + key.substr(0, dot));
+    node = &(*node)[part];
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  const YAML::Node v = YAML::Load(value);
+  bool b;
+  double d;
+  if (YAML::convert<bool>::decode(v, b) && (value == "true" || value == "false")) *node = b;
+  else if (YAML::convert<double>::decode(v, d)) *node = d;
+  else *node = value;
+  return load_scenario_string(e.dump(), m.source + " with " + spec);
+}
+
+std::string slug(const std::string& spec) {
+  std::string s;
+  for (char c : spec) s += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-') ? c : '_';
+  return s;
+}
+
+CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level) {
+  if (!std::isnan(c_override)) return {c_override, "--c-star", std::nullopt};
+  EstimatorRoa r = estimate_c_star(m, level);
+  const double c = r.c_star;
+  return {c, "estimate_c_star", std::move(r)};
+}
+
+std::string region_axes_error(const Model& m, const std::vector<Axis>& axes) {
+  if (auto e = validate_axes(axes); !e.empty()) return e;
+  if (axes.size() < 2) return "a region sweep needs 2 or 3 axes, got " + std::to_string(axes.size());
+  return validate_axis_names(m, axes);
+}
+
+std::string RegionSweepOptions::validate() const {
+  if (auto e = validate_axes(axes); !e.empty()) return "axes: " + e;
+  if (axes.size() < 2) return "axes: a region sweep needs 2 or 3 axes, got " + std::to_string(axes.size());
+  if (out_dir.empty()) return "out_dir is empty";
+  if (threads < 0) return "threads: must be >= 0, got " + std::to_string(threads);
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count)
+    return "shard: must be I/N with 0 <= I < N, got " + std::to_string(shard.index) + "/" + std::to_string(shard.count);
+  if (!(output_dt > 0) || !std::isfinite(output_dt)) return "output_dt: must be > 0, got " + sig(output_dt, 17);
+  if (max_steps < 1) return "max_steps: must be >= 1, got " + std::to_string(max_steps);
+  return level.validate();
+}
+
+const char* outcome_name(RegionSweepOutcome o) {
+  switch (o) {
+    case RegionSweepOutcome::sound: return "sound";
+    case RegionSweepOutcome::violated: return "violated";
+    case RegionSweepOutcome::interrupted: return "interrupted";
+    case RegionSweepOutcome::shard_done: return "shard_done";
+    case RegionSweepOutcome::incomplete: return "incomplete";
+  }
+  return "unknown";
+}
+
+std::string RegionSweepResult::brief() const {
+  std::string s = std::string("region sweep: ") + outcome_name(outcome);
+  if (!message.empty()) s += ": " + message;
+  return s;
+}
+
+namespace {
+
+void say(const RegionSweepOptions& opt, const std::string& line) {
+  if (opt.log) opt.log(line);
+}
+
+void make_directory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir + ": cannot create directory: " + ec.message());
+}
+
+LoopSweepOptions loop_options(const RegionSweepOptions& opt) {
+  LoopSweepOptions lo;
+  lo.output_dt = opt.output_dt;
+  lo.max_steps = opt.max_steps;
+  return lo;
+}
+
+SweepSummary summarise(const Model& m, const RegionSweepOptions& opt, std::vector<Sample> samples,
+                       const LoopRunner& runner, const std::string& variant, std::optional<Throughput> throughput) {
+  SweepSummaryInputs in;
+  in.base = &m;
+  in.axes = opt.axes;
+  in.samples = std::move(samples);
+  in.level = certified_level(m, opt.c_star, opt.level);
+  in.tol = runner.tolerance();
+  in.output_dt = opt.output_dt;
+  in.variant = variant;
+  in.throughput = std::move(throughput);
+  return summarise_sweep(in);
+}
+
+/// The verdict over the main sweep and its variants, and their comparison.
+void conclude(RegionSweepResult& R) {
+  R.comparison = compare_sweeps(R.main, R.variants);
+  bool sound = R.main.soundness.sound();
+  for (const SweepSummary& v : R.variants) sound = sound && v.soundness.sound();
+  R.outcome = sound ? RegionSweepOutcome::sound : RegionSweepOutcome::violated;
+  R.message = sound ? "every certified set is sound" : "a certified set is violated";
+}
+
+void check_options(const Model& base, const RegionSweepOptions& opt) {
+  if (auto e = region_axes_error(base, opt.axes); !e.empty()) throw ScenarioError("--axis: " + e);
+  if (auto e = opt.validate(); !e.empty()) throw ScenarioError("roa sweep options: " + e);
+}
+
+}  // namespace
+
+RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& opt) {
+  check_options(base, opt);
+  std::vector<std::pair<std::string, Model>> models = {{"", base}};
+  for (const auto& spec : opt.compare) models.emplace_back(spec, variant_model(base, spec));
+  const int threads = resolve_threads(opt.threads);
+  make_directory(opt.out_dir);
+
+  RegionSweepResult R;
+  for (const auto& [variant, m] : models) {
+    const std::string dir = variant.empty() ? opt.out_dir : opt.out_dir + "/" + slug(variant);
+    make_directory(dir);
+    LoopRunner runner(m, opt.axes, loop_options(opt), threads);
+    SweepOptions so;
+    so.axes = opt.axes;
+    so.threads = threads;
+    so.shard = opt.shard;
+    so.csv_path = dir + "/samples.csv";
+    so.resume = opt.resume;
+    so.progress = opt.progress;
+    so.extra_columns = loop_extra_columns();
+    so.stop = opt.stop;
+    say(opt, "sweep" + std::string(variant.empty() ? "" : " with ") + variant + ": " +
+                 std::to_string(grid_size(opt.axes)) + " samples on " + std::to_string(threads) + " threads -> " +
+                 so.csv_path);
+    SweepResult r = run_sweep(so, runner.runner());
+    say(opt, r.full());
+    if (r.outcome == SweepOutcome::interrupted) {
+      R.outcome = RegionSweepOutcome::interrupted;
+      R.message = "run the same command again to resume from " + so.csv_path;
+      R.runs.push_back(std::move(r));
+      return R;
+    }
+    if (opt.shard.count > 1) {
+      say(opt, "shard " + std::to_string(opt.shard.index) + "/" + std::to_string(opt.shard.count) +
+                   " done: join the shards with `vff roa merge` for the region and the report");
+      R.runs.push_back(std::move(r));
+      continue;
+    }
+    SweepSummary s = summarise(m, opt, r.samples, runner, variant, throughput_of(r));
+    if (variant.empty()) R.main = std::move(s);
+    else R.variants.push_back(std::move(s));
+    R.runs.push_back(std::move(r));
+  }
+  if (opt.shard.count > 1) {
+    R.outcome = RegionSweepOutcome::shard_done;
+    R.message = "shard " + std::to_string(opt.shard.index) + "/" + std::to_string(opt.shard.count) + " done";
+    return R;
+  }
+  conclude(R);
+  return R;
+}
+
+RegionSweepResult merge_region_sweep(const Model& base, const RegionSweepOptions& opt,
+                                     const std::vector<std::string>& shard_csvs) {
+  check_options(base, opt);
+  make_directory(opt.out_dir);
+  const std::string csv = opt.out_dir + "/samples.csv";
+  MergeResult mr;
+  try {
+    mr = merge_shards(shard_csvs, csv, opt.axes);
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(std::string("merge: ") + e.what());
+  }
+  say(opt, mr.message);
+  RegionSweepResult R;
+  if (!mr.complete()) {
+    R.outcome = RegionSweepOutcome::incomplete;
+    R.missing = mr.missing;
+    R.message = std::to_string(mr.missing) + " samples of the grid have no row yet; the region needs all of them";
+    return R;
+  }
+  const std::vector<Sample> samples = read_samples(csv, opt.axes, loop_extra_columns());
+  const LoopRunner runner(base, opt.axes, loop_options(opt), 1);
+  R.main = summarise(base, opt, samples, runner, "", std::nullopt);
+  conclude(R);
+  return R;
+}
+
+}  // namespace vff::roa
