@@ -20,7 +20,7 @@ Context make_context(const Model& m) {
     throw std::invalid_argument("estimator: need at least 3 features, got " + std::to_string(s_true.size()));
   Context c{m, m.g_co(), {}, {}, 1, m.plant.camera.z_min, 0, static_cast<int>(s_true.size())};
   c.min_depth_true = project_features(m.plant.camera, s_true, c.g_co, c.f_meas);
-  const double sign = m.ctrl.fault == Fault::flip_u_e ? -1.0 : 1.0;
+  const double sign = estimator_gain_sign(m.ctrl.fault);
   c.u_gain = sign * m.ctrl.gains.K_e;
   c.k_scale = m.ctrl.gains.K_e.cwiseAbs().mean();
   if (!(c.k_scale > 0)) throw std::invalid_argument("estimator: controller.K_e must be > 0");

@@ -17,7 +17,6 @@ EstimatorSystem::EstimatorSystem(const Model& m) : model_(m) {
   const Context c = make_context(m);
   g_co_ = c.g_co;
   f_meas_ = c.f_meas;
-  sign_ = m.ctrl.fault == Fault::flip_u_e ? -1.0 : 1.0;
 }
 
 int EstimatorSystem::num_roots() const { return 2 + static_cast<int>(model_.ctrl.features.size()); }
@@ -37,7 +36,7 @@ bool EstimatorSystem::rhs(double, const double* x, int, double* xdot) {
     fail_detail_ = "rank " + std::to_string(info.rank) + " < 6";
     return false;
   }
-  const Vec6d u_e = sign_ * model_.ctrl.gains.K_e.cwiseProduct(e_hat);
+  const Vec6d u_e = estimator_input<double>(model_.ctrl, model_.ctrl.gains.K_e, e_hat);
   if (!u_e.allFinite()) {
     fail_kind_ = "non_finite_state";
     fail_detail_ = "u_e is not finite";

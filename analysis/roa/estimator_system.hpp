@@ -38,7 +38,6 @@ class EstimatorSystem final : public HybridSystem {
   const Model& model_;
   Pose<double> g_co_;
   VecImg<double> f_meas_;
-  double sign_;
   std::string fail_kind_, fail_detail_;
 };
 

@@ -21,7 +21,7 @@ LevelDerivative level_derivative(const Model& m, const Pose<double>& g_min) {
   LevelDerivative L;
   L.multiplier = -d.dE.dot(dh) / dh.squaredNorm();
   L.kkt_residual = (d.dE + L.multiplier * dh).norm() / d.dE.norm();
-  const double sign = m.ctrl.fault == Fault::flip_u_e ? -1.0 : 1.0;
+  const double sign = estimator_gain_sign(m.ctrl.fault);
   const Vec6d& K = m.ctrl.gains.K_e;
   for (int i = 0; i < 6; ++i) {
     const double K_sign = K(i) > 0 ? 1.0 : (K(i) < 0 ? -1.0 : 0.0);
