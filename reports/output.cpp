@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 
 namespace vff::reports {
@@ -82,63 +83,35 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Simulat
   if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
 }
 
-nlohmann::json run_metrics(const Model& m, const SimulationResult& r) {
+nlohmann::json metrics_json(const RunMetrics& mt) {
+  auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   nlohmann::json j;
-  double max_phi_contact = 0, max_drift_contact = 0, max_eR = 0, max_quat = 0, max_nuKnu = 0;
-  double max_identity = 0, max_closure_abs = 0, max_closure_rel = 0, min_V = 1e300;
-  bool any_contact = false;
-  for (const auto& d : r.diag) max_nuKnu = std::max(max_nuKnu, d.nuKnu);
-  // Relative to max(νᵀKν, floor): the floor keeps the ratio meaningful once νᵀKν → 0 at convergence.
-  const double floor = 1e-9 * max_nuKnu;
-  for (const auto& d : r.diag) {
-    if (d.mode == Mode::contact) {
-      any_contact = true;
-      max_phi_contact = std::max(max_phi_contact, std::abs(d.phi));
-      max_drift_contact = std::max(max_drift_contact, std::abs(d.drift));
-    }
-    max_eR = std::max(max_eR, d.eR_norm);
-    max_quat = std::max(max_quat, d.quat_norm_err);
-    min_V = std::min(min_V, d.V);
-    max_identity = std::max(max_identity, std::abs(d.Vdot + d.nuKnu));
-    const double closure = std::abs(d.Vdot - d.budget_Vdot());
-    max_closure_abs = std::max(max_closure_abs, closure);
-    max_closure_rel = std::max(max_closure_rel, closure / std::max(d.nuKnu, floor));
-  }
-  j["max_abs_phi_in_contact_m"] = any_contact ? nlohmann::json(max_phi_contact) : nlohmann::json(nullptr);
-  j["max_abs_drift_in_contact"] = any_contact ? nlohmann::json(max_drift_contact) : nlohmann::json(nullptr);
-  j["max_eR_norm"] = max_eR;
-  j["max_quat_norm_error"] = max_quat;
-  j["min_V"] = min_V;
-  j["max_nuKnu"] = max_nuKnu;
-  j["identity_max_abs"] = max_identity;
-  j["identity_max_rel"] = max_nuKnu > 0 ? max_identity / max_nuKnu : 0.0;
-  j["budget_closure_max_abs"] = max_closure_abs;
-  j["budget_closure_max_rel"] = max_closure_rel;
-  j["budget_closure_floor"] = floor;
-  int impacts = 0, separations = 0;
-  for (const auto& e : r.run.events) {
-    if (e.kind == "impact" || e.kind == "contact") {
-      if (impacts == 0) {
-        j["first_impact_time_s"] = e.t;
-        if (e.data.contains("impulse_P_N_s")) j["first_impulse_P_N_s"] = e.data["impulse_P_N_s"];
-        if (e.data.contains("impulse_Lambda")) j["first_impulse_Lambda"] = e.data["impulse_Lambda"];
-      }
-      ++impacts;
-    }
-    if (e.kind == "separation") ++separations;
-  }
-  j["impacts"] = impacts;
-  j["separations"] = separations;
-  const Diagnostics& f = r.final;
-  j["final_lambda_error"] = f.lambda - m.ctrl.lambda_d;
-  j["final_f_n_N"] = f.f_n;
-  j["final_norm_e_c"] = f.e_c.norm();
-  j["final_norm_e_e"] = f.e_e.norm();
-  j["final_norm_e_kin"] = f.e_kin.norm();
+  j["max_abs_phi_in_contact_m"] = opt(mt.max_abs_phi_in_contact_m);
+  j["max_abs_drift_in_contact"] = opt(mt.max_abs_drift_in_contact);
+  j["max_eR_norm"] = mt.max_eR_norm;
+  j["max_quat_norm_error"] = mt.max_quat_norm_error;
+  j["min_V"] = mt.min_V;
+  j["max_nuKnu"] = mt.max_nuKnu;
+  j["identity_max_abs"] = mt.identity_max_abs;
+  j["identity_max_rel"] = mt.identity_max_rel;
+  j["budget_closure_max_abs"] = mt.budget_closure_max_abs;
+  j["budget_closure_max_rel"] = mt.budget_closure_max_rel;
+  j["budget_closure_floor"] = mt.budget_closure_floor;
+  // absent, not null, when the run has no impact (or the impact carries no impulse)
+  if (mt.first_impact_time_s) j["first_impact_time_s"] = *mt.first_impact_time_s;
+  if (mt.first_impulse_P_N_s) j["first_impulse_P_N_s"] = *mt.first_impulse_P_N_s;
+  if (mt.first_impulse_Lambda) j["first_impulse_Lambda"] = *mt.first_impulse_Lambda;
+  j["impacts"] = mt.impacts;
+  j["separations"] = mt.separations;
+  j["final_lambda_error"] = mt.final_lambda_error;
+  j["final_f_n_N"] = mt.final_f_n_N;
+  j["final_norm_e_c"] = mt.final_norm_e_c;
+  j["final_norm_e_e"] = mt.final_norm_e_e;
+  j["final_norm_e_kin"] = mt.final_norm_e_kin;
   return j;
 }
 
-nlohmann::json summary_json(const Model& m, const SimulationResult& r) {
+nlohmann::json summary_json(const Model& m, const SimulationResult& r, const RunMetrics& metrics) {
   nlohmann::json j;
   j["vff_version"] = VFF_VERSION;
   j["scenario"] = m.echo;
@@ -155,7 +128,7 @@ nlohmann::json summary_json(const Model& m, const SimulationResult& r) {
     ev.push_back({{"t", e.t}, {"kind", e.kind}, {"terminal", e.terminal}, {"mode_before", e.mode_before},
                   {"mode_after", e.mode_after}, {"data", e.data}});
   j["events"] = ev;
-  j["metrics"] = run_metrics(m, r);
+  j["metrics"] = metrics_json(metrics);
   j["integrator"] = r.run.stats.to_json();
   j["integrator"]["method"] = m.sim.method == Method::bdf ? "bdf" : "adams";
   j["integrator"]["rtol"] = m.sim.rtol;

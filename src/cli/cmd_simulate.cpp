@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "closed_loop/metrics.hpp"
 #include "closed_loop/simulate.hpp"
 #include "commands.hpp"
 #include "output.hpp"
@@ -20,17 +21,15 @@ int run_simulate(const SimulateArgs& a) {
   const SimulationResult r = simulate(m, integ);
   reports::ensure_directory(a.out);
   reports::write_trajectory_csv(a.out + "/trajectory.csv", m, r);
-  const nlohmann::json s = reports::summary_json(m, r);
-  reports::write_json(a.out + "/summary.json", s);
-  const auto& mt = s["metrics"];
-  std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), s["loop"].get<std::string>().c_str(),
+  const RunMetrics mt = run_metrics(m, r);
+  reports::write_json(a.out + "/summary.json", reports::summary_json(m, r, mt));
+  std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), m.sim.loop == LoopKind::A ? "A" : "B",
               r.outcome().c_str(), r.run.t_final);
   for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.kind.c_str(), e.t);
   std::printf("  |e_c(T)| = %.3e  |e_e(T)| = %.3e  lambda(T) - lambda_d = %.3e  f_n(T) = %.6g N\n",
-              mt["final_norm_e_c"].get<double>(), mt["final_norm_e_e"].get<double>(),
-              mt["final_lambda_error"].get<double>(), mt["final_f_n_N"].get<double>());
+              mt.final_norm_e_c, mt.final_norm_e_e, mt.final_lambda_error, mt.final_f_n_N);
   std::printf("  budget closure max rel %.2e; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n",
-              mt["budget_closure_max_rel"].get<double>(), r.run.stats.steps, r.run.stats.rhs_evals,
+              mt.budget_closure_max_rel, r.run.stats.steps, r.run.stats.rhs_evals,
               r.run.stats.rhs_evals_jac, r.run.stats.jac_evals, r.run.stats.wall_time);
   std::printf("  wrote %s/trajectory.csv, %s/summary.json\n", a.out.c_str(), a.out.c_str());
   return r.failed() ? kExitFailureEvent : kExitOk;

@@ -1,0 +1,78 @@
+#include "closed_loop/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vff {
+
+double ratio_floor(const std::vector<Diagnostics>& D, double rel_floor) {
+  double max_nuKnu = 0;
+  for (const auto& d : D) max_nuKnu = std::max(max_nuKnu, d.nuKnu);
+  return rel_floor * max_nuKnu;
+}
+
+// The two ratios differ in how the floor enters on purpose: closure compares an error with
+// the dissipation (max: the floor only matters once νᵀKν is round-off), the identity's
+// intervals are assessed only where νᵀKν ≥ floor, and there the + keeps the ratio finite.
+double closure_ratio(const Diagnostics& d, double floor) {
+  return std::abs(d.Vdot - d.budget_Vdot()) / std::max(d.nuKnu, floor);
+}
+
+double identity_ratio(const Diagnostics& d, double floor) { return std::abs(d.Vdot + d.nuKnu) / (d.nuKnu + floor); }
+
+namespace {
+std::optional<double> number_in(const Event& e, const char* key) {
+  if (!e.data.contains(key) || !e.data[key].is_number()) return std::nullopt;
+  return e.data[key].get<double>();
+}
+}  // namespace
+
+// summary.json's closure ratio had its own floor, 1e-9 · max νᵀKν, while the certificate's
+// was CertificateOptions::floor (1e-15 · max νᵀKν): two numbers under one name. Both now
+// come from closure_ratio() with the scenario's certificate floor.
+RunMetrics run_metrics(const Model& m, const SimulationResult& r) {
+  RunMetrics mt;
+  const double floor = ratio_floor(r.diag, m.cert.floor);
+  double max_phi = 0, max_drift = 0;
+  bool any_contact = false;
+  for (const auto& d : r.diag) {
+    if (d.mode == Mode::contact) {
+      any_contact = true;
+      max_phi = std::max(max_phi, std::abs(d.phi));
+      max_drift = std::max(max_drift, std::abs(d.drift));
+    }
+    mt.max_nuKnu = std::max(mt.max_nuKnu, d.nuKnu);
+    mt.max_eR_norm = std::max(mt.max_eR_norm, d.eR_norm);
+    mt.max_quat_norm_error = std::max(mt.max_quat_norm_error, d.quat_norm_err);
+    mt.min_V = std::min(mt.min_V, d.V);
+    mt.identity_max_abs = std::max(mt.identity_max_abs, std::abs(d.Vdot + d.nuKnu));
+    mt.budget_closure_max_abs = std::max(mt.budget_closure_max_abs, std::abs(d.Vdot - d.budget_Vdot()));
+    mt.budget_closure_max_rel = std::max(mt.budget_closure_max_rel, closure_ratio(d, floor));
+  }
+  if (any_contact) {
+    mt.max_abs_phi_in_contact_m = max_phi;
+    mt.max_abs_drift_in_contact = max_drift;
+  }
+  mt.identity_max_rel = mt.max_nuKnu > 0 ? mt.identity_max_abs / mt.max_nuKnu : 0.0;
+  mt.budget_closure_floor = floor;
+  for (const auto& e : r.run.events) {
+    if (e.kind == "impact" || e.kind == "contact") {
+      if (mt.impacts == 0) {
+        mt.first_impact_time_s = e.t;
+        mt.first_impulse_P_N_s = number_in(e, "impulse_P_N_s");
+        mt.first_impulse_Lambda = number_in(e, "impulse_Lambda");
+      }
+      ++mt.impacts;
+    }
+    if (e.kind == "separation") ++mt.separations;
+  }
+  const Diagnostics& f = r.final;
+  mt.final_lambda_error = f.lambda - m.ctrl.lambda_d;
+  mt.final_f_n_N = f.f_n;
+  mt.final_norm_e_c = f.e_c.norm();
+  mt.final_norm_e_e = f.e_e.norm();
+  mt.final_norm_e_kin = f.e_kin.norm();
+  return mt;
+}
+
+}  // namespace vff
