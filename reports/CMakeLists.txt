@@ -3,4 +3,4 @@ file(GLOB VFF_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 add_library(vff_reports STATIC ${VFF_REPORTS_SOURCES})
 add_library(vff::reports ALIAS vff_reports)
 target_include_directories(vff_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vff_reports PUBLIC vff::core PRIVATE vff_warnings)
+target_link_libraries(vff_reports PUBLIC vff::core vff::analysis PRIVATE vff_warnings)

@@ -7,27 +7,204 @@
 //   4 lemma2 / lemma1  storage balance and ∫uᵀν ≥ −V(0) under a test excitation u_ext(t)
 //   5 convergence      |x(T)|, V(T)/V(0), |λ(T) − λ_d|, exponential rate of V in contact
 //   6 V_nonnegative    min λ_min(M), min V, α > 0, gains > 0; jumps of V at impacts
+//
+// The result is typed; reports/certificate_json serialises it (schema vff.certificate/1).
 #pragma once
 
+#include <array>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "closed_loop/simulate.hpp"
 
 namespace vff {
 
+/// The checks, in the order of the certificate (MODEL.md §8).
+enum class CheckId { budget_closure, identity, integral_balance, lemma2, lemma1, convergence, V_nonnegative };
+inline constexpr int kCheckCount = 7;
+/// Every check id in certificate order.
+inline constexpr std::array<CheckId, kCheckCount> kCheckIds = {
+    CheckId::budget_closure, CheckId::identity, CheckId::integral_balance, CheckId::lemma2,
+    CheckId::lemma1,         CheckId::convergence, CheckId::V_nonnegative};
+/// The id as certificate.json spells it ("budget_closure", …, "V_nonnegative").
+const char* name(CheckId id);
+/// The check's one-line title (certificate.json "title").
+const char* title(CheckId id);
+
+enum class Verdict { pass, fail, not_applicable };
+/// "pass", "fail", "not applicable".
+const char* name(Verdict v);
+
+/// Whether a claim of the paper holds on the trajectory.
+enum class Holds { yes, no, partly, not_applicable };
+/// "yes", "no", "partly", "not applicable".
+const char* name(Holds h);
+
+/// The residual terms of the budget V̇ = −νᵀKν + Σ r (MODEL.md §8).
+enum class Residual { r_est, r_feas, r_free, r_w, r_model };
+inline constexpr int kResidualCount = 5;
+/// "r_est", "r_feas", "r_free", "r_w", "r_model".
+const char* name(Residual r);
+
+/// Free flight (modes free_untouched, free_touched) or contact.
+enum class Phase { free, contact };
+/// "free" or "contact" (certificate.json "mode").
+const char* name(Phase p);
+/// "free flight" or "contact" (the keys of dominant_residuals_where_failing).
+const char* label(Phase p);
+
+/// What every check has. value, tolerance: NaN or ±inf when there is none (JSON null).
+struct CheckResult {
+  CheckId id{};
+  Verdict verdict = Verdict::fail;
+  std::string reason;  ///< why it fails or is not applicable ("" when it passes)
+  double value = 0;
+  double tolerance = 0;
+};
+
+/// Check 1: max closure_ratio() over the rows.
+struct ClosureCheck : CheckResult {
+  double worst_time_s = 0;  ///< t of the largest ratio [s]
+  double floor = 0;         ///< absolute floor of the ratio [1/s]
+};
+
+/// A maximal run of output rows with one identity status in one phase.
+struct IdentityInterval {
+  double t0 = 0, t1 = 0;  ///< [s]
+  Phase mode = Phase::free;
+  bool holds = false;     ///< ratio ≤ tolerance on every row
+  bool assessed = false;  ///< νᵀKν ≥ floor (below it the rows are round-off and not assessed)
+  double max_ratio = 0;   ///< max identity_ratio() over the interval [1]
+  /// Where it fails: the largest |r| over the interval and every other within a factor 10,
+  /// largest first (ties by name); empty where it holds or is not assessed.
+  std::vector<Residual> dominant;
+};
+
+/// Check 2: Theorem 1's identity, at the tolerance and again at the looser one.
+struct IdentityCheck : CheckResult {
+  double holds_fraction = 1;  ///< share of the assessed horizon where it holds
+  double floor = 0;           ///< absolute floor [1/s]
+  std::vector<IdentityInterval> intervals;
+  /// Residuals dominant where it fails, by phase, sorted by name.
+  std::vector<Residual> dominant_failing_free, dominant_failing_contact;
+  double contact_max_ratio = 0;              ///< max identity ratio in contact (νᵀKν > floor)
+  double contact_max_r_feas_over_nuKnu = 0;  ///< max |r_feas|/νᵀKν in contact
+  std::optional<Residual> contact_dominant;  ///< largest |r|/νᵀKν in contact; none if all zero
+  double loose_tolerance = 0;
+  Verdict loose_verdict = Verdict::fail;
+  double loose_holds_fraction = 1;
+  std::vector<IdentityInterval> loose_intervals;
+};
+
+/// Check 3: V(t) − V(0) − Σ jumps against the quadratures.
+struct BalanceCheck : CheckResult {
+  double max_abs_error = 0;  ///< [1]
+  double scale = 0;          ///< V(0) + ∫νᵀKν [1]
+};
+
+/// Check 4: Lemma 2 under u = −Kν + u_ext (the excited run).
+struct Lemma2Check : CheckResult {
+  double storage_balance_max_abs = 0, supply_integral = 0, V0 = 0, VT = 0, supply_plus_V0 = 0;
+  double residual_integral = 0;  ///< V(T) − V(0) − ∫uᵀν
+  unsigned long long seed = 0;   ///< of the excitation
+  std::string outcome;           ///< of the excited run
+};
+
+/// Check 4': Lemma 1 on (13) alone.
+struct Lemma1Check : CheckResult {
+  double V_ce0 = 0, supply_integral = 0, supply_plus_V0 = 0;
+  long steps = 0;  ///< integrator steps of the (13) run
+};
+
+/// Check 5: the errors at T.
+struct ConvergenceCheck : CheckResult {
+  double norm_x_T = 0, V_T_over_V_0 = 0, norm_e_c_T = 0, norm_e_e_T = 0, norm_e_kin_T = 0;
+  double lambda_error_T = 0;  ///< λ(T) − λ_d
+  double f_n_T_N = 0;         ///< [N]
+  bool in_contact_at_T = false;
+  double rate_V_per_s = 0;    ///< fitted exponential rate of V in the last contact phase; NaN: none
+  double rate_t0 = 0, rate_t1 = 0;  ///< the fit's interval [s]
+};
+
+/// A jump of V at an event (rows before and after it at the same t).
+struct VJump {
+  double t = 0;
+  std::string kind;
+  double V_jump = 0;
+};
+
+/// Check 6: V ≥ 0.
+struct NonnegativeCheck : CheckResult {
+  double min_lambda_min_M = 0, min_V = 0, alpha = 0;
+  bool gains_positive = false;
+  std::vector<VJump> V_jumps;
+};
+
+/// One row of the claims table: a claim of the paper in plain words.
+struct Claim {
+  std::string claim;
+  Holds holds = Holds::no;
+  std::string text;
+  std::vector<CheckId> checks;  ///< the checks behind it
+};
+
+/// A contiguous run of free flight or contact.
+struct PhaseInterval {
+  double t0 = 0, t1 = 0;
+  Phase mode = Phase::free;
+};
+
+/// Image-plane features for the report's figure (image coordinates, focal-length units).
+struct FeaturePaths {
+  std::vector<std::array<double, 2>> truth;               ///< true features (static target)
+  std::vector<std::vector<std::array<double, 2>>> estimate;  ///< loop B: f(ḡ_co) at sampled rows
+  std::vector<double> estimate_t;                          ///< [s], one per estimate row
+};
+
 struct CertificateResult {
   SimulationResult run;      ///< the trajectory that is certified (with quadratures)
   SimulationResult excited;  ///< the run under u = −Kν + u_ext (check 4)
-  nlohmann::json certificate;  ///< the certificate.json document (schema vff.certificate/1)
-  nlohmann::json series;       ///< time series for the report's figures
-  bool pass = false;           ///< every applicable check passed
-  bool failed_run = false;     ///< the certified run ended in a failure event
+  std::string name;          ///< the scenario's name
+  nlohmann::json scenario;   ///< the completed scenario (its echo)
+  LoopKind loop = LoopKind::B;
+  unsigned long long seed = 0;  ///< of the excitation
+  double lambda_d = 0;          ///< set point λ_d
+  double f_n_d_N = 0;           ///< λ_d / |∇φ| at the goal [N]
+  Method method = Method::bdf;  ///< integrator settings of the run
+  double rtol = 0, atol = 0;
+
+  ClosureCheck closure;
+  IdentityCheck identity;
+  BalanceCheck integral_balance;
+  Lemma2Check lemma2;
+  Lemma1Check lemma1;
+  ConvergenceCheck convergence;
+  NonnegativeCheck V_nonnegative;
+
+  std::vector<Claim> claims;
+  std::vector<PhaseInterval> phases;
+  std::vector<std::optional<double>> event_V_jumps;  ///< one per run.run.events: V⁺ − V⁻
+  FeaturePaths features;
+  double wall_time_s = 0;
+
+  bool pass = false;        ///< every applicable check passed
+  bool failed_run = false;  ///< the certified run ended in a failure event
+
+  /// The check with this id.
+  const CheckResult& check(CheckId id) const;
+  /// pass or fail (pass: no check fails).
+  Verdict verdict() const { return pass ? Verdict::pass : Verdict::fail; }
   /// The verdict table and the checks as plain text (what the CLI prints).
   std::string brief() const;
 };
 
-/// Certify the scenario (its loop, tolerances and excitation are the model's).
+/// @brief Certify the scenario (MODEL.md §8): simulate it with quadratures, run the six
+///        checks, then the excited run and (13) alone for the lemmas.
+/// @param m     the scenario (its loop, tolerances m.cert and excitation m.ctrl.excitation).
+/// @param integ integrator whose CVODES memory is reused across the runs.
+/// @return the typed certificate; never throws for a failing check or a failed run.
 CertificateResult certify(const Model& m, Integrator& integ);
 
 /// Parse an excitation spec "key=value,key=value" (keys of the scenario's `excitation:`

@@ -3,9 +3,8 @@
 #include <memory>
 
 #include "certificate/certificate.hpp"
-#include "certificate_report.hpp"
+#include "certificate_json.hpp"
 #include "commands.hpp"
-#include "output.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff::cli {
@@ -28,13 +27,10 @@ int run_certify(const CertifyArgs& a) {
   }
   Integrator integ;
   const CertificateResult c = certify(m, integ);
-  reports::ensure_directory(a.out);
-  reports::write_trajectory_csv(a.out + "/trajectory.csv", m, c.run);
-  reports::write_json(a.out + "/certificate.json", c.certificate);
-  reports::write_certificate_report(a.out, c.certificate, c.series);
+  reports::write_certificate(a.out, m, c);
   std::fputs(c.brief().c_str(), stdout);
   std::printf("\nwrote %s/report.html, %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),
-              a.out.c_str(), c.certificate["wall_time_s"].get<double>());
+              a.out.c_str(), c.wall_time_s);
   if (c.failed_run) return kExitFailureEvent;
   return c.pass ? kExitOk : kExitCheckFailed;
 }

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "certificate/certificate.hpp"
+#include "certificate_json.hpp"
 #include "closed_loop/simulate.hpp"
 #include "commands.hpp"
 #include "output.hpp"
@@ -57,7 +58,7 @@ int run_tune(const TuneArgs& a) {
     Integrator integ;
     const CertificateResult before = certify(m, integ);
     const CertificateResult after = certify(reloaded, integ);
-    certs = certificate_verdicts(before.certificate, after.certificate);
+    certs = certificate_verdicts(reports::certificate_json(before), reports::certificate_json(after));
   }
   doc["certificates"] = certs;
   // Trajectories of both, for the report's overlays.

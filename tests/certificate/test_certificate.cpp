@@ -3,11 +3,20 @@
 // residual or check, where it does not.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include "certificate/certificate.hpp"
+#include "certificate_json.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace vff;
-using json = nlohmann::json;
+
+namespace Catch {  // failures print the names, not the enumerators' values
+template <> struct StringMaker<Verdict> { static std::string convert(Verdict v) { return name(v); } };
+template <> struct StringMaker<Holds> { static std::string convert(Holds h) { return name(h); } };
+template <> struct StringMaker<Phase> { static std::string convert(Phase p) { return name(p); } };
+template <> struct StringMaker<Residual> { static std::string convert(Residual r) { return name(r); } };
+}  // namespace Catch
 
 namespace {
 constexpr double kContactLevelLo = 3e-4;  ///< MODEL.md §11: ≈ 1e-3 of νᵀKν in contact
@@ -15,34 +24,34 @@ constexpr double kContactLevelHi = 1e-2;
 
 Model paper(const char* file = "paper_fig4.yaml") { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/" + file); }
 
-const json& check_of(const CertificateResult& c, const std::string& id) {
-  for (const auto& ch : c.certificate["checks"])
-    if (ch["id"] == id) return ch;
-  FAIL("no check " << id);
-  static json none;
-  return none;
+Verdict verdict(const CertificateResult& c, CheckId id) { return c.check(id).verdict; }
+
+/// Residuals named where the identity fails in the given phase.
+const std::vector<Residual>& dominant(const CertificateResult& c, Phase phase) {
+  return phase == Phase::free ? c.identity.dominant_failing_free : c.identity.dominant_failing_contact;
 }
 
-std::string verdict(const CertificateResult& c, const std::string& id) { return check_of(c, id)["verdict"]; }
-
-/// Residuals named where the identity fails in the given phase ("free flight" or "contact").
-std::vector<std::string> dominant(const CertificateResult& c, const std::string& phase) {
-  const json& d = check_of(c, "identity")["details"]["dominant_residuals_where_failing"];
-  return d.contains(phase) ? d[phase].get<std::vector<std::string>>() : std::vector<std::string>{};
-}
-
-bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+bool contains(const std::vector<Residual>& v, Residual r) { return std::find(v.begin(), v.end(), r) != v.end(); }
 }  // namespace
 
 TEST_CASE("certificate: loop (A) passes every check", "[certificate][A]") {
   Integrator integ;
   const CertificateResult c = certify(paper("paper_model_a.yaml"), integ);
-  for (const auto& ch : c.certificate["checks"]) {
-    INFO(ch["id"] << ": " << ch["reason"]);
-    CHECK(ch["verdict"] == "pass");
+  for (CheckId id : kCheckIds) {
+    INFO(name(id) << ": " << c.check(id).reason);
+    CHECK(verdict(c, id) == Verdict::pass);
   }
   CHECK(c.pass);
-  CHECK(c.certificate["verdict"] == "pass");
+  CHECK(c.verdict() == Verdict::pass);
+  // certificate.json says the same, in certificate order, under the names of the one table
+  const nlohmann::json doc = reports::certificate_json(c);
+  CHECK(doc["verdict"] == "pass");
+  REQUIRE(doc["checks"].size() == kCheckIds.size());
+  for (size_t k = 0; k < kCheckIds.size(); ++k) {
+    CHECK(doc["checks"][k]["id"] == name(kCheckIds[k]));
+    CHECK(doc["checks"][k]["verdict"] == name(c.check(kCheckIds[k]).verdict));
+  }
+  CHECK(doc["claims"].size() == c.claims.size());
 }
 
 TEST_CASE("certificate: the physical loop on the paper scenario", "[certificate][B][paper]") {
@@ -50,40 +59,41 @@ TEST_CASE("certificate: the physical loop on the paper scenario", "[certificate]
   const CertificateResult c = certify(paper(), integ);
   REQUIRE_FALSE(c.failed_run);
   // vff's own consistency: the budget closes and the integration balances
-  CHECK(verdict(c, "budget_closure") == "pass");
-  CHECK(verdict(c, "integral_balance") == "pass");
-  CHECK(verdict(c, "convergence") == "pass");
-  CHECK(verdict(c, "V_nonnegative") == "pass");
-  CHECK(verdict(c, "lemma1") == "pass");
+  CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);
+  CHECK(verdict(c, CheckId::integral_balance) == Verdict::pass);
+  CHECK(verdict(c, CheckId::convergence) == Verdict::pass);
+  CHECK(verdict(c, CheckId::V_nonnegative) == Verdict::pass);
+  CHECK(verdict(c, CheckId::lemma1) == Verdict::pass);
   // Theorem 1's identity fails in free flight (r_free, r_feas) and, at about 1e-3, in contact (r_feas)
-  CHECK(verdict(c, "identity") == "fail");
-  const auto free = dominant(c, "free flight"), contact = dominant(c, "contact");
-  CHECK(contains(free, "r_free"));
-  CHECK(contains(free, "r_feas"));
-  CHECK(contains(contact, "r_feas"));
-  const json& det = check_of(c, "identity")["details"];
-  CHECK(det["contact_dominant_residual"] == "r_feas");
-  const double level = det["contact_max_r_feas_over_nuKnu"];
+  CHECK(verdict(c, CheckId::identity) == Verdict::fail);
+  const auto &free = dominant(c, Phase::free), &contact = dominant(c, Phase::contact);
+  CHECK(contains(free, Residual::r_free));
+  CHECK(contains(free, Residual::r_feas));
+  CHECK(contains(contact, Residual::r_feas));
+  const IdentityCheck& det = c.identity;
+  CHECK(det.contact_dominant == Residual::r_feas);
+  const double level = det.contact_max_r_feas_over_nuKnu;
   CHECK(level > kContactLevelLo);
   CHECK(level < kContactLevelHi);
-  CHECK(det["loose_verdict"] == "fail");  // free flight fails even at the loose level
+  CHECK(det.loose_verdict == Verdict::fail);  // free flight fails even at the loose level
   CHECK_FALSE(c.pass);
   // the plain-words table says so
   bool theorem_named = false;
-  for (const auto& cl : c.certificate["claims"])
-    if (cl["claim"].get<std::string>().rfind("Theorem 1", 0) == 0) {
+  for (const Claim& cl : c.claims)
+    if (cl.claim.rfind("Theorem 1", 0) == 0) {
       theorem_named = true;
-      CHECK(cl["holds"] != "yes");
-      CHECK(cl["text"].get<std::string>().find("r_feas") != std::string::npos);
+      CHECK(cl.holds != Holds::yes);
+      CHECK(cl.text.find("r_feas") != std::string::npos);
     }
   CHECK(theorem_named);
   // phases: free flight, then contact from the impact on
-  REQUIRE(c.certificate["phases"].size() == 2);
-  CHECK(c.certificate["phases"][0]["mode"] == "free");
-  CHECK(c.certificate["phases"][1]["mode"] == "contact");
+  REQUIRE(c.phases.size() == 2);
+  CHECK(c.phases[0].mode == Phase::free);
+  CHECK(c.phases[1].mode == Phase::contact);
   // the impact's V jump is reported
-  REQUIRE(c.certificate["events"].size() == 1);
-  CHECK(c.certificate["events"][0]["V_jump"].is_number());
+  REQUIRE(c.run.run.events.size() == 1);
+  REQUIRE(c.event_V_jumps.size() == 1);
+  CHECK(c.event_V_jumps[0].has_value());
 }
 
 TEST_CASE("certificate: dropping J_bᵀAd_{g_d⁻¹}ᵀê_c from (18) is caught and named r_model", "[certificate][broken]") {
@@ -91,9 +101,9 @@ TEST_CASE("certificate: dropping J_bᵀAd_{g_d⁻¹}ᵀê_c from (18) is caught 
   m.ctrl.fault = Fault::drop_wrench_term;
   Integrator integ;
   const CertificateResult c = certify(m, integ);
-  CHECK(verdict(c, "budget_closure") == "pass");  // the budget still accounts for every term …
-  const auto free = dominant(c, "free flight"), contact = dominant(c, "contact");
-  CHECK((contains(free, "r_model") || contains(contact, "r_model")));  // … and names the broken one
+  CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);  // the budget still accounts for every term …
+  const auto &free = dominant(c, Phase::free), &contact = dominant(c, Phase::contact);
+  CHECK((contains(free, Residual::r_model) || contains(contact, Residual::r_model)));  // … and names the broken one
   CHECK_FALSE(c.pass);
 }
 
@@ -103,8 +113,8 @@ TEST_CASE("certificate: flipping the sign of u_e breaks the budget and the conve
   m.sim.t_end = 1.0;
   Integrator integ;
   const CertificateResult c = certify(m, integ);
-  CHECK(verdict(c, "budget_closure") == "fail");
-  CHECK(verdict(c, "convergence") == "fail");
+  CHECK(verdict(c, CheckId::budget_closure) == Verdict::fail);
+  CHECK(verdict(c, CheckId::convergence) == Verdict::fail);
   CHECK_FALSE(c.pass);
 }
 
@@ -113,9 +123,9 @@ TEST_CASE("certificate: a Coriolis matrix that is not the Christoffel form is ca
   m.ctrl.fault = Fault::non_christoffel_coriolis;
   Integrator integ;
   const CertificateResult c = certify(m, integ);
-  CHECK(verdict(c, "budget_closure") == "pass");
-  const auto free = dominant(c, "free flight"), contact = dominant(c, "contact");
-  CHECK((contains(free, "r_model") || contains(contact, "r_model")));
+  CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);
+  const auto &free = dominant(c, Phase::free), &contact = dominant(c, Phase::contact);
+  CHECK((contains(free, Residual::r_model) || contains(contact, Residual::r_model)));
   CHECK_FALSE(c.pass);
 }
 
@@ -126,12 +136,12 @@ TEST_CASE("certificate: started on the surface, the dropped term is the dominant
   m.sim.loop = LoopKind::B;
   m.init.qd = VecNd::Zero(m.plant.robot.dof());
   const CertificateResult ok = certify(m, integ);
-  CHECK(verdict(ok, "convergence") == "pass");
-  CHECK_FALSE(contains(dominant(ok, "contact"), "r_model"));
+  CHECK(verdict(ok, CheckId::convergence) == Verdict::pass);
+  CHECK_FALSE(contains(dominant(ok, Phase::contact), Residual::r_model));
   m.ctrl.fault = Fault::drop_wrench_term;
   const CertificateResult bad = certify(m, integ);
-  CHECK(contains(dominant(bad, "contact"), "r_model"));
-  CHECK(check_of(bad, "identity")["details"]["contact_dominant_residual"] == "r_model");
+  CHECK(contains(dominant(bad, Phase::contact), Residual::r_model));
+  CHECK(bad.identity.contact_dominant == Residual::r_model);
 }
 
 TEST_CASE("certificate: the excitation is deterministic in its seed", "[certificate][excitation]") {
@@ -139,11 +149,12 @@ TEST_CASE("certificate: the excitation is deterministic in its seed", "[certific
   Integrator integ;
   const CertificateResult a = certify(m, integ);
   const CertificateResult b = certify(m, integ);
-  CHECK(check_of(a, "lemma2")["details"]["supply_integral"] == check_of(b, "lemma2")["details"]["supply_integral"]);
+  CHECK(a.lemma2.supply_integral == b.lemma2.supply_integral);
   apply_excitation_spec(m, "seed=7,amplitude_s=2");
   const CertificateResult c = certify(m, integ);
-  CHECK(check_of(c, "lemma2")["details"]["supply_integral"] != check_of(a, "lemma2")["details"]["supply_integral"]);
-  CHECK(c.certificate["seed"] == 7);
+  CHECK(c.lemma2.supply_integral != a.lemma2.supply_integral);
+  CHECK(c.seed == 7);
+  CHECK(c.lemma2.seed == 7);
   CHECK_THROWS_WITH(apply_excitation_spec(m, "sead=3"), Catch::Contains("--excite: sead: unknown key"));
   CHECK_THROWS_WITH(apply_excitation_spec(m, "amplitude_c=-1"), Catch::Contains("must be >= 0"));
 }

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "certificate/certificate.hpp"
+#include "certificate_json.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
 #include "support/matchers.hpp"
@@ -226,7 +227,7 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   Integrator integ;
   const CertificateResult before = certify(m, integ);
   const CertificateResult after = certify(back, integ);
-  const nlohmann::json v = certificate_verdicts(before.certificate, after.certificate);
+  const nlohmann::json v = certificate_verdicts(reports::certificate_json(before), reports::certificate_json(after));
   INFO(v.dump(1));
   CHECK(v["passes_what_the_original_passes"].get<bool>());
 }

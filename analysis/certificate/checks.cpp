@@ -1,0 +1,347 @@
+// The six checks of MODEL.md §8 on a simulated run (certificate.hpp lists them).
+#include "certificate/checks.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+
+#include "certificate/lemma1.hpp"
+#include "closed_loop/metrics.hpp"
+
+namespace vff::certificate_checks {
+
+namespace {
+
+double residual(const Diagnostics& d, int k) {
+  const double r[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model};
+  return r[k];
+}
+
+Phase phase_of(int mode) { return mode == Mode::contact ? Phase::contact : Phase::free; }
+
+void judge(CheckResult& c, CheckId id, bool ok, double value, double tol, std::string reason) {
+  c.id = id;
+  c.verdict = ok ? Verdict::pass : Verdict::fail;
+  c.value = value;
+  c.tolerance = tol;
+  c.reason = std::move(reason);
+}
+
+/// Σ of V jumps up to each row: rows i−1, i with the same t are the two sides of an event.
+std::vector<double> jump_sums(const std::vector<Diagnostics>& D) {
+  std::vector<double> J(D.size(), 0.0);
+  for (size_t i = 1; i < D.size(); ++i) J[i] = J[i - 1] + (D[i].t == D[i - 1].t ? D[i].V - D[i - 1].V : 0.0);
+  return J;
+}
+
+struct Balance {
+  double max_abs = 0, scale = 0;
+  double rel() const { return scale > 0 ? max_abs / scale : max_abs; }
+};
+
+/// V(t) − V(0) − Σ jumps against ∫(−νᵀKν + Σ r + u_extᵀν): checks the integration (checks 3, 4).
+Balance balance_of(const SimulationResult& r) {
+  Balance b;
+  const auto& D = r.diag;
+  const Trajectory& tr = r.run.traj;
+  if (D.empty() || tr.nq < ClosedLoop::kQuadratures) return b;
+  const std::vector<double> J = jump_sums(D);
+  for (size_t i = 0; i < D.size(); ++i) {
+    const double* Q = tr.quad(i);
+    const double rhs = -Q[0] + Q[1] + Q[2] + Q[3] + Q[4] + Q[5] + Q[6];
+    b.max_abs = std::max(b.max_abs, std::abs((D[i].V - D[0].V - J[i]) - rhs));
+  }
+  b.scale = D[0].V + tr.quad(D.size() - 1)[0];
+  return b;
+}
+
+double min_mass_eigenvalue(const Model& m, const std::vector<Diagnostics>& D) {
+  double lo = 1e300;
+  for (const auto& d : D) {
+    if (d.q.size() == 0) continue;
+    Eigen::SelfAdjointEigenSolver<MatNd> es(mass_matrix<double>(m.plant.robot, d.q), Eigen::EigenvaluesOnly);
+    lo = std::min(lo, es.eigenvalues()(0));
+  }
+  return lo;
+}
+
+/// Exponential rate of V over the last contact phase: −slope of the least-squares line
+/// through log V(t), using the samples where V is above 1e-12 of its phase maximum
+/// (below that, round-off sets V).
+double fitted_rate(const std::vector<Diagnostics>& D, double* t0_out, double* t1_out) {
+  long end = static_cast<long>(D.size()) - 1;
+  while (end >= 0 && D[end].mode != Mode::contact) --end;
+  if (end < 0) return std::numeric_limits<double>::quiet_NaN();
+  long start = end;
+  while (start > 0 && D[start - 1].mode == Mode::contact) --start;
+  // skip the first 10 % of the phase (the impact transient)
+  start += (end - start) / 10;
+  double vmax = 0;
+  for (long i = start; i <= end; ++i) vmax = std::max(vmax, D[i].V);
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  long n = 0;
+  for (long i = start; i <= end; ++i) {
+    if (!(D[i].V > 1e-12 * vmax)) continue;
+    const double x = D[i].t, y = std::log(D[i].V);
+    sx += x; sy += y; sxx += x * x; sxy += x * y;
+    ++n;
+    *t1_out = x;
+    if (n == 1) *t0_out = x;
+  }
+  if (n < 3) return std::numeric_limits<double>::quiet_NaN();
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  return -slope;
+}
+
+/// The residuals of rows [start, end) named: the largest and every other within a factor 10
+/// of it, largest first (ties by name).
+std::vector<Residual> dominant_of(const std::vector<Diagnostics>& D, size_t start, size_t end) {
+  double mx[kResidualCount] = {0, 0, 0, 0, 0}, best = 0;
+  for (int r = 0; r < kResidualCount; ++r) {
+    for (size_t k = start; k < end; ++k) mx[r] = std::max(mx[r], std::abs(residual(D[k], r)));
+    best = std::max(best, mx[r]);
+  }
+  std::vector<std::pair<double, std::string>> named;
+  for (int r = 0; r < kResidualCount; ++r)
+    if (best > 0 && mx[r] >= 0.1 * best) named.emplace_back(-mx[r], name(static_cast<Residual>(r)));
+  std::sort(named.begin(), named.end());
+  std::vector<Residual> out;
+  for (const auto& [neg, nm] : named)
+    for (int r = 0; r < kResidualCount; ++r)
+      if (nm == name(static_cast<Residual>(r))) out.push_back(static_cast<Residual>(r));
+  return out;
+}
+
+/// The identity's intervals at one tolerance. A row is assessed only where νᵀKν ≥ floor:
+/// below it V̇ and νᵀKν are round-off.
+std::vector<IdentityInterval> identity_at(const std::vector<Diagnostics>& D, double tol, double floor,
+                                          double& holds_fraction, double& worst) {
+  std::vector<IdentityInterval> intervals;
+  double t_hold = 0, t_assessed = 0;
+  worst = 0;
+  auto status = [&](const Diagnostics& d) { return d.nuKnu < floor ? 2 : identity_ratio(d, floor) <= tol ? 1 : 0; };
+  size_t start = 0;
+  for (size_t i = 1; i <= D.size(); ++i) {
+    const int st = status(D[start]);
+    const bool cut = i == D.size() || status(D[i]) != st || (D[i].mode == Mode::contact) != (D[start].mode == Mode::contact);
+    if (!cut) continue;
+    IdentityInterval iv;
+    for (size_t k = start; k < i; ++k) iv.max_ratio = std::max(iv.max_ratio, identity_ratio(D[k], floor));
+    iv.t0 = D[start].t;
+    iv.t1 = i < D.size() ? D[i].t : D[i - 1].t;
+    iv.mode = phase_of(D[start].mode);
+    iv.holds = st == 1;
+    iv.assessed = st != 2;
+    if (st == 0) iv.dominant = dominant_of(D, start, i);
+    if (st != 2) {
+      t_assessed += iv.t1 - iv.t0;
+      if (st == 1) t_hold += iv.t1 - iv.t0;
+      worst = std::max(worst, iv.max_ratio);
+    }
+    intervals.push_back(std::move(iv));
+    start = i;
+  }
+  holds_fraction = t_assessed > 0 ? t_hold / t_assessed : 1.0;
+  return intervals;
+}
+
+/// The contact phase on its own (MODEL.md §11: ≈ 1e-3 from r_feas).
+void contact_levels(const std::vector<Diagnostics>& D, double floor, IdentityCheck& c) {
+  double dom_mag[kResidualCount] = {0, 0, 0, 0, 0};
+  for (const auto& d : D) {
+    if (d.mode != Mode::contact || !(d.nuKnu > floor)) continue;
+    c.contact_max_ratio = std::max(c.contact_max_ratio, identity_ratio(d, floor));
+    c.contact_max_r_feas_over_nuKnu = std::max(c.contact_max_r_feas_over_nuKnu, std::abs(d.r_feas) / d.nuKnu);
+    for (int r = 0; r < kResidualCount; ++r) dom_mag[r] = std::max(dom_mag[r], std::abs(residual(d, r)) / d.nuKnu);
+  }
+  int dom = 0;
+  for (int r = 1; r < kResidualCount; ++r)
+    if (dom_mag[r] > dom_mag[dom]) dom = r;
+  if (dom_mag[dom] > 0) c.contact_dominant = static_cast<Residual>(dom);
+}
+
+/// Residuals dominant where the identity fails, in one phase, sorted by name.
+std::vector<Residual> dominant_failing(const std::vector<IdentityInterval>& intervals, Phase phase) {
+  std::set<std::string> names;
+  for (const auto& iv : intervals)
+    if (iv.assessed && !iv.holds && iv.mode == phase)
+      for (Residual r : iv.dominant) names.insert(name(r));
+  std::vector<Residual> out;
+  for (const std::string& nm : names)
+    for (int r = 0; r < kResidualCount; ++r)
+      if (nm == name(static_cast<Residual>(r))) out.push_back(static_cast<Residual>(r));
+  return out;
+}
+
+}  // namespace
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+ClosureCheck budget_closure(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor) {
+  ClosureCheck c;
+  double closure = 0;
+  for (const auto& d : D) {
+    const double e = closure_ratio(d, floor);
+    if (e > closure) {
+      closure = e;
+      c.worst_time_s = d.t;
+    }
+  }
+  const bool ok = closure <= co.closure_tol;
+  judge(c, CheckId::budget_closure, ok, closure, co.closure_tol,
+        ok ? "" : "V̇ differs from −νᵀKν + Σr: the controller does not implement (18)/(33) as the budget assumes, or the model is inconsistent");
+  c.floor = floor;
+  return c;
+}
+
+IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor) {
+  IdentityCheck c;
+  double worst = 0, worst_loose = 0;
+  c.intervals = identity_at(D, co.identity_tol, floor, c.holds_fraction, worst);
+  c.loose_intervals = identity_at(D, co.identity_tol_loose, floor, c.loose_holds_fraction, worst_loose);
+  c.loose_tolerance = co.identity_tol_loose;
+  c.loose_verdict = worst_loose <= co.identity_tol_loose ? Verdict::pass : Verdict::fail;
+  c.floor = floor;
+  contact_levels(D, floor, c);
+  c.dominant_failing_free = dominant_failing(c.intervals, Phase::free);
+  c.dominant_failing_contact = dominant_failing(c.intervals, Phase::contact);
+  const bool ok = worst <= co.identity_tol;
+  judge(c, CheckId::identity, ok, worst, co.identity_tol,
+        ok ? "" : "fails on " + fmt(100 * (1 - c.holds_fraction)) + " % of the assessed horizon (rows with νᵀKν ≥ floor)");
+  return c;
+}
+
+BalanceCheck integral_balance(const SimulationResult& R, const CertificateOptions& co) {
+  BalanceCheck c;
+  const Balance ib = balance_of(R);
+  const bool ok = ib.rel() <= co.integral_tol;
+  judge(c, CheckId::integral_balance, ok, ib.rel(), co.integral_tol,
+        ok ? "" : "the integration is not accurate enough for the budget");
+  c.max_abs_error = ib.max_abs;
+  c.scale = ib.scale;
+  return c;
+}
+
+Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co) {
+  Lemma2Check c;
+  const Balance sb = balance_of(X);
+  c.supply_integral = X.diag.empty() ? 0 : X.run.traj.quad(X.diag.size() - 1)[7];
+  c.V0 = X.diag.empty() ? 0 : X.diag.front().V;
+  c.VT = X.diag.empty() ? 0 : X.diag.back().V;
+  const bool ineq = c.supply_integral >= -c.V0;
+  const bool ok = !X.failed() && sb.rel() <= co.integral_tol && ineq;
+  std::string reason;
+  if (X.failed()) reason = "the excited run ended in " + X.outcome();
+  else if (!ineq) reason = "∫uᵀν < −V(0)";
+  else if (sb.rel() > co.integral_tol) reason = "storage balance error above tolerance";
+  judge(c, CheckId::lemma2, ok, sb.rel(), co.integral_tol, reason);
+  c.storage_balance_max_abs = sb.max_abs;
+  c.supply_plus_V0 = c.supply_integral + c.V0;
+  c.residual_integral = X.diag.empty() ? 0.0 : c.VT - c.V0 - c.supply_integral;
+  c.seed = seed;
+  c.outcome = X.outcome();
+  return c;
+}
+
+Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOptions& co) {
+  Lemma1Check c;
+  VisualSubsystem vs(ex, m.plant.robot.dof());
+  const Pose<double> g_ec0 = m.ctrl.g_d.inverse() * hand_pose<double>(m.plant.robot, m.init.q).inverse() * m.plant.target.g_wo;
+  const std::vector<double> x0 = VisualSubsystem::state_of(g_ec0, m.init.g_ee);
+  IntegratorOptions o = integrator_options(m);
+  Integrator local;
+  const RunResult r1 = local.run(vs, x0, 0, o);
+  double worst = 0;
+  const double V0 = VisualSubsystem::storage(x0.data());
+  for (size_t i = 0; i < r1.traj.rows(); ++i)
+    worst = std::max(worst, std::abs(VisualSubsystem::storage(r1.traj.state(i)) - V0 - r1.traj.quad(i)[0]));
+  const double S = r1.traj.rows() ? r1.traj.quad(r1.traj.rows() - 1)[0] : 0.0;
+  const double scale = V0 + std::abs(S);
+  const bool ok = r1.outcome == RunOutcome::finished && worst <= co.integral_tol * scale && S >= -V0;
+  judge(c, CheckId::lemma1, ok, scale > 0 ? worst / scale : worst, co.integral_tol,
+        ok ? "" : "storage balance or inequality violated");
+  c.V_ce0 = V0;
+  c.supply_integral = S;
+  c.supply_plus_V0 = S + V0;
+  c.steps = r1.stats.steps;
+  return c;
+}
+
+ConvergenceCheck convergence(const Model& m, const SimulationResult& R) {
+  ConvergenceCheck c;
+  const CertificateOptions& co = m.cert;
+  const auto& D = R.diag;
+  const Diagnostics& f = R.final;
+  const double lam_err = std::abs(f.lambda - m.ctrl.lambda_d);
+  c.in_contact_at_T = f.mode == Mode::contact;
+  c.rate_V_per_s = fitted_rate(D, &c.rate_t0, &c.rate_t1);
+  const bool ok = !R.failed() && f.e_c.norm() <= co.convergence_tol && f.e_e.norm() <= co.convergence_tol &&
+                  c.in_contact_at_T && lam_err <= co.convergence_tol;
+  std::string reason;
+  if (R.failed()) reason = "the run ended in " + R.outcome() + " at t = " + fmt(R.run.t_final) + " s";
+  else if (!c.in_contact_at_T) reason = "not in contact at T";
+  else if (!ok) reason = "errors at T above tolerance";
+  const double value = std::max({f.e_c.norm(), f.e_e.norm(), c.in_contact_at_T ? lam_err : INFINITY});
+  judge(c, CheckId::convergence, ok, value, co.convergence_tol, reason);
+  c.norm_x_T = std::sqrt(f.s.squaredNorm() + f.F_e * f.F_e + f.e_c.squaredNorm() + f.e_e.squaredNorm());
+  c.V_T_over_V_0 = D.empty() || D.front().V == 0 ? 0.0 : f.V / D.front().V;
+  c.norm_e_c_T = f.e_c.norm();
+  c.norm_e_e_T = f.e_e.norm();
+  c.norm_e_kin_T = f.e_kin.norm();
+  c.lambda_error_T = f.lambda - m.ctrl.lambda_d;
+  c.f_n_T_N = f.f_n;
+  return c;
+}
+
+NonnegativeCheck V_nonnegative(const Model& m, const SimulationResult& R,
+                               const std::vector<std::optional<double>>& jumps) {
+  NonnegativeCheck c;
+  c.min_lambda_min_M = min_mass_eigenvalue(m, R.diag);
+  c.min_V = 1e300;
+  for (const auto& d : R.diag) c.min_V = std::min(c.min_V, d.V);
+  const Gains& G = m.ctrl.gains;
+  c.alpha = G.alpha;
+  c.gains_positive = G.alpha > 0 && G.k_F > 0 && (G.K_s.array() > 0).all() && (G.K_c.array() > 0).all() &&
+                     (G.K_e.array() > 0).all();
+  const bool ok = c.min_lambda_min_M > 0 && c.min_V >= 0 && c.gains_positive;
+  judge(c, CheckId::V_nonnegative, ok, c.min_lambda_min_M, 0.0, ok ? "" : "V is not positive definite along this run");
+  for (size_t k = 0; k < R.run.events.size() && k < jumps.size(); ++k)
+    if (jumps[k]) c.V_jumps.push_back({R.run.events[k].t, R.run.events[k].kind, *jumps[k]});
+  return c;
+}
+
+std::vector<std::optional<double>> event_V_jumps(const SimulationResult& R) {
+  std::vector<std::optional<double>> out;
+  const auto& D = R.diag;
+  for (const auto& e : R.run.events) {
+    std::optional<double> jump;
+    for (size_t i = 1; i < D.size(); ++i)
+      if (D[i].t == e.t && D[i - 1].t == e.t) {
+        jump = D[i].V - D[i - 1].V;
+        break;
+      }
+    out.push_back(jump);
+  }
+  return out;
+}
+
+std::vector<PhaseInterval> phases_of(const std::vector<Diagnostics>& D) {
+  std::vector<PhaseInterval> ph;
+  size_t start = 0;
+  for (size_t i = 1; i <= D.size(); ++i) {
+    const bool cut = i == D.size() || (D[i].mode == Mode::contact) != (D[start].mode == Mode::contact);
+    if (!cut) continue;
+    ph.push_back({D[start].t, D[i - 1].t, phase_of(D[start].mode)});
+    start = i;
+  }
+  return ph;
+}
+
+}  // namespace vff::certificate_checks

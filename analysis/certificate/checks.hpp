@@ -1,0 +1,38 @@
+// The checks of the certificate, one function each (internal to analysis/certificate).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "certificate/certificate.hpp"
+
+namespace vff::certificate_checks {
+
+/// printf("%.3g"): the number format of the certificate's texts.
+std::string fmt(double v);
+
+/// Check 1 on the rows D with the absolute floor of ratio_floor().
+ClosureCheck budget_closure(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor);
+/// Check 2 on the rows D with the absolute floor of ratio_floor().
+IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor);
+/// Check 3 on the certified run (needs its quadratures).
+BalanceCheck integral_balance(const SimulationResult& R, const CertificateOptions& co);
+/// Check 4 on the excited run X (with quadratures), excited with the seed given.
+Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co);
+/// Check 4' on (13) alone, driven by the built excitation ex.
+Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOptions& co);
+/// Check 5 on the certified run.
+ConvergenceCheck convergence(const Model& m, const SimulationResult& R);
+/// Check 6 on the certified run; jumps: event_V_jumps() of the run.
+NonnegativeCheck V_nonnegative(const Model& m, const SimulationResult& R,
+                               const std::vector<std::optional<double>>& jumps);
+
+/// V⁺ − V⁻ per event of R.run.events (none where the rows do not show both sides).
+std::vector<std::optional<double>> event_V_jumps(const SimulationResult& R);
+/// Contiguous runs of free flight and contact.
+std::vector<PhaseInterval> phases_of(const std::vector<Diagnostics>& D);
+
+/// The claims table of a certificate whose checks are filled in.
+std::vector<Claim> claims_of(const CertificateResult& c, const CertificateOptions& co);
+
+}  // namespace vff::certificate_checks

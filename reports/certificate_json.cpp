@@ -1,0 +1,227 @@
+#include "certificate_json.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include "certificate_report.hpp"
+#include "output.hpp"
+
+namespace vff::reports {
+
+namespace {
+
+using json = nlohmann::json;
+
+json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string joined(const std::vector<Residual>& rs) {
+  std::string s;
+  for (Residual r : rs) s += (s.empty() ? "" : ", ") + std::string(name(r));
+  return s;
+}
+
+json intervals_json(const std::vector<IdentityInterval>& intervals) {
+  json a = json::array();
+  for (const IdentityInterval& iv : intervals)
+    a.push_back({{"t0", iv.t0}, {"t1", iv.t1}, {"mode", name(iv.mode)}, {"holds", iv.holds},
+                 {"assessed", iv.assessed}, {"max_ratio", iv.max_ratio}, {"dominant", joined(iv.dominant)}});
+  return a;
+}
+
+json identity_details(const IdentityCheck& c) {
+  json dom = json::object();
+  for (const auto& [phase, names] : {std::pair{Phase::free, &c.dominant_failing_free},
+                                     std::pair{Phase::contact, &c.dominant_failing_contact}}) {
+    if (names->empty()) continue;
+    json list = json::array();
+    for (Residual r : *names) list.push_back(name(r));
+    dom[label(phase)] = list;
+  }
+  return {{"holds_fraction", c.holds_fraction},
+          {"tolerance", c.tolerance},
+          {"floor", c.floor},
+          {"ratio", "max |V̇ + νᵀKν| / (νᵀKν + floor) over the interval"},
+          {"intervals", intervals_json(c.intervals)},
+          {"dominant_residuals_where_failing", dom},
+          {"contact_max_ratio", c.contact_max_ratio},
+          {"contact_max_r_feas_over_nuKnu", c.contact_max_r_feas_over_nuKnu},
+          {"contact_dominant_residual", c.contact_dominant ? name(*c.contact_dominant) : "none"},
+          {"loose_tolerance", c.loose_tolerance},
+          {"loose_verdict", name(c.loose_verdict)},
+          {"loose_holds_fraction", c.loose_holds_fraction},
+          {"loose_intervals", intervals_json(c.loose_intervals)}};
+}
+
+json details_of(const CertificateResult& r, CheckId id) {
+  switch (id) {
+    case CheckId::budget_closure:
+      return {{"worst_time_s", r.closure.worst_time_s}, {"floor", r.closure.floor}};
+    case CheckId::identity:
+      return identity_details(r.identity);
+    case CheckId::integral_balance:
+      return {{"max_abs_error", r.integral_balance.max_abs_error}, {"scale", r.integral_balance.scale}};
+    case CheckId::lemma2: {
+      const Lemma2Check& c = r.lemma2;
+      return {{"storage_balance_max_abs", c.storage_balance_max_abs}, {"supply_integral", c.supply_integral},
+              {"V0", c.V0}, {"VT", c.VT}, {"supply_plus_V0", c.supply_plus_V0},
+              {"residual_integral", c.residual_integral}, {"seed", c.seed}, {"outcome", c.outcome}};
+    }
+    case CheckId::lemma1: {
+      const Lemma1Check& c = r.lemma1;
+      return {{"V_ce0", c.V_ce0}, {"supply_integral", c.supply_integral}, {"supply_plus_V0", c.supply_plus_V0},
+              {"steps", c.steps}};
+    }
+    case CheckId::convergence: {
+      const ConvergenceCheck& c = r.convergence;
+      return {{"norm_x_T", c.norm_x_T},
+              {"V_T_over_V_0", c.V_T_over_V_0},
+              {"norm_e_c_T", c.norm_e_c_T},
+              {"norm_e_e_T", c.norm_e_e_T},
+              {"norm_e_kin_T", c.norm_e_kin_T},
+              {"lambda_error_T", c.lambda_error_T},
+              {"f_n_T_N", c.f_n_T_N},
+              {"in_contact_at_T", c.in_contact_at_T},
+              {"rate_V_per_s", finite_or_null(c.rate_V_per_s)},
+              {"rate_fit_interval", {c.rate_t0, c.rate_t1}}};
+    }
+    case CheckId::V_nonnegative: {
+      const NonnegativeCheck& c = r.V_nonnegative;
+      json jumps = json::array();
+      for (const VJump& j : c.V_jumps) jumps.push_back({{"t", j.t}, {"kind", j.kind}, {"V_jump", j.V_jump}});
+      return {{"min_lambda_min_M", c.min_lambda_min_M}, {"min_V", c.min_V}, {"alpha", c.alpha},
+              {"gains_positive", c.gains_positive}, {"V_jumps", jumps}};
+    }
+  }
+  return json::object();
+}
+
+json checks_json(const CertificateResult& r) {
+  json checks = json::array();
+  for (CheckId id : kCheckIds) {
+    const CheckResult& c = r.check(id);
+    checks.push_back({{"id", name(id)},
+                      {"title", title(id)},
+                      {"verdict", name(c.verdict)},
+                      {"reason", c.reason},
+                      {"value", finite_or_null(c.value)},
+                      {"tolerance", finite_or_null(c.tolerance)},
+                      {"details", details_of(r, id)}});
+  }
+  return checks;
+}
+
+json claims_json(const CertificateResult& r) {
+  json claims = json::array();
+  for (const Claim& c : r.claims) {
+    json ids = json::array();
+    for (CheckId id : c.checks) ids.push_back(name(id));
+    claims.push_back({{"claim", c.claim}, {"holds", name(c.holds)}, {"text", c.text}, {"checks", ids}});
+  }
+  return claims;
+}
+
+json events_json(const CertificateResult& r) {
+  json ev = json::array();
+  const auto& events = r.run.run.events;
+  for (size_t k = 0; k < events.size(); ++k) {
+    const Event& e = events[k];
+    const bool jumped = k < r.event_V_jumps.size() && r.event_V_jumps[k];
+    ev.push_back({{"t", e.t}, {"kind", e.kind}, {"terminal", e.terminal}, {"mode_before", e.mode_before},
+                  {"mode_after", e.mode_after}, {"data", e.data},
+                  {"V_jump", jumped ? json(*r.event_V_jumps[k]) : json(nullptr)}});
+  }
+  return ev;
+}
+
+json integrator_json(const CertificateResult& r) {
+  json j = r.run.run.stats.to_json();
+  j["method"] = r.method == Method::bdf ? "bdf" : "adams";
+  j["rtol"] = r.rtol;
+  j["atol"] = r.atol;
+  j["output_rows"] = r.run.run.traj.rows();
+  return j;
+}
+
+std::vector<double> column(const std::vector<Diagnostics>& D, double Diagnostics::*f) {
+  std::vector<double> v;
+  v.reserve(D.size());
+  for (const auto& d : D) v.push_back(d.*f);
+  return v;
+}
+
+json points_json(const std::vector<std::array<double, 2>>& pts) {
+  json a = json::array();
+  for (const auto& p : pts) a.push_back({p[0], p[1]});
+  return a;
+}
+
+}  // namespace
+
+json certificate_json(const CertificateResult& r) {
+  json C;
+  C["schema"] = "vff.certificate/1";
+  C["vff_version"] = VFF_VERSION;
+  C["name"] = r.name;
+  C["scenario"] = r.scenario;
+  C["loop"] = r.loop == LoopKind::A ? "A" : "B";
+  C["seed"] = r.seed;
+  C["outcome"] = r.run.outcome();
+  C["verdict"] = name(r.verdict());
+  C["set_point"] = {{"lambda_d", r.lambda_d}, {"f_n_d_N", r.f_n_d_N}};
+  C["claims"] = claims_json(r);
+  C["checks"] = checks_json(r);
+  json phases = json::array();
+  for (const PhaseInterval& p : r.phases) phases.push_back({{"t0", p.t0}, {"t1", p.t1}, {"mode", name(p.mode)}});
+  C["phases"] = phases;
+  C["identity_intervals"] = intervals_json(r.identity.intervals);
+  C["events"] = events_json(r);
+  C["integrator"] = integrator_json(r);
+  C["wall_time_s"] = r.wall_time_s;
+  return C;
+}
+
+json certificate_series_json(const CertificateResult& r) {
+  const auto& D = r.run.diag;
+  json S;
+  S["t"] = column(D, &Diagnostics::t);
+  std::vector<int> modes;
+  json ec = json::array(), ee = json::array();
+  for (const auto& d : D) {
+    modes.push_back(d.mode);
+    ec.push_back(std::vector<double>(d.e_c.data(), d.e_c.data() + 6));
+    ee.push_back(std::vector<double>(d.e_e.data(), d.e_e.data() + 6));
+  }
+  S["mode"] = modes;
+  S["e_c"] = ec;
+  S["e_e"] = ee;
+  S["lambda"] = column(D, &Diagnostics::lambda);
+  S["f_n"] = column(D, &Diagnostics::f_n);
+  S["V"] = column(D, &Diagnostics::V);
+  S["Vdot"] = column(D, &Diagnostics::Vdot);
+  S["nuKnu"] = column(D, &Diagnostics::nuKnu);
+  S["r_est"] = column(D, &Diagnostics::r_est);
+  S["r_feas"] = column(D, &Diagnostics::r_feas);
+  S["r_free"] = column(D, &Diagnostics::r_free);
+  S["r_w"] = column(D, &Diagnostics::r_w);
+  S["r_model"] = column(D, &Diagnostics::r_model);
+  std::vector<double> impacts;
+  for (const auto& e : r.run.run.events)
+    if (e.kind == "impact" || e.kind == "contact") impacts.push_back(e.t);
+  S["impacts"] = impacts;
+  S["features_true"] = points_json(r.features.truth);
+  json fe = json::array();
+  for (const auto& row : r.features.estimate) fe.push_back(points_json(row));
+  S["features_est"] = fe;
+  S["features_est_t"] = r.features.estimate_t;
+  return S;
+}
+
+void write_certificate(const std::string& out_dir, const Model& m, const CertificateResult& c) {
+  ensure_directory(out_dir);
+  write_trajectory_csv(out_dir + "/trajectory.csv", m, c.run);
+  const json doc = certificate_json(c);
+  write_json(out_dir + "/certificate.json", doc);
+  write_certificate_report(out_dir, doc, certificate_series_json(c));
+}
+
+}  // namespace vff::reports
