@@ -16,6 +16,7 @@
 #include "roa/runner.hpp"
 #include "roa/sweep.hpp"
 #include "scenario/scenario.hpp"
+#include "support/process.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -26,18 +27,11 @@ struct Run {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 Run run_vff(const std::string& args, const fs::path& dir) {
   const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
   const std::string cmd = std::string(VFF_CLI) + " " + args + " > " + out.string() + " 2> " + err.string();
   const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(out), slurp(err)};
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, vff::test::read_file(out), vff::test::read_file(err)};
 }
 
 fs::path fresh(const std::string& name) {
@@ -58,12 +52,12 @@ TEST_CASE("vff roa sweep: files, exit 0, and every sample equals a single vff si
   REQUIRE(r.status == 0);
   CHECK(r.err.empty());
   for (const char* f : {"samples.csv", "samples_timing.csv", "roa.json", "roa.html"}) CHECK(fs::exists(d / "out" / f));
-  const json doc = json::parse(slurp(d / "out" / "roa.json"));
+  const json doc = json::parse(vff::test::read_file(d / "out" / "roa.json"));
   CHECK(doc["schema"] == "vff.roa/1");
   CHECK(doc["samples"] == 4);
   CHECK(doc["c_source"] == "estimate_c_star");
   CHECK(doc["soundness"]["sound"] == true);
-  CHECK(slurp(d / "out" / "roa.html").find("<svg") != std::string::npos);
+  CHECK(vff::test::read_file(d / "out" / "roa.html").find("<svg") != std::string::npos);
 
   // Each row against `vff simulate` on the scenario with that row's initial estimate.
   const vff::Model base = vff::load_scenario(kPaper);
@@ -81,7 +75,7 @@ TEST_CASE("vff roa sweep: files, exit 0, and every sample equals a single vff si
     std::ofstream(y) << e.dump();  // JSON is YAML
     const fs::path o = d / ("sim" + std::to_string(s.index));
     const Run sim = run_vff("simulate " + y.string() + " --out " + o.string(), d);
-    const json sum = json::parse(slurp(o / "summary.json"));
+    const json sum = json::parse(vff::test::read_file(o / "summary.json"));
     INFO("sample " << s.index << ": " << s.result.label);
     CHECK(sum["t_final"].get<double>() == s.result.extra.at("t_final_s"));
     const std::string outcome = sum["outcome"];
@@ -103,8 +97,8 @@ TEST_CASE("vff roa sweep: 1 and 2 threads, and shards merged, give the same samp
   const std::string common = "roa sweep " + kPaper + kAxes + " --progress off --c-star 0.05 --out ";
   REQUIRE(run_vff(common + (d / "one").string() + " --threads 1", d).status == 0);
   REQUIRE(run_vff(common + (d / "two").string() + " --threads 2", d).status == 0);
-  const std::string one = slurp(d / "one" / "samples.csv");
-  CHECK(one == slurp(d / "two" / "samples.csv"));
+  const std::string one = vff::test::read_file(d / "one" / "samples.csv");
+  CHECK(one == vff::test::read_file(d / "two" / "samples.csv"));
   REQUIRE(run_vff(common + (d / "s0").string() + " --shard 0/2", d).status == 0);
   REQUIRE(run_vff(common + (d / "s1").string() + " --shard 1/2", d).status == 0);
   CHECK_FALSE(fs::exists(d / "s0" / "roa.json"));  // a shard alone has no region
@@ -112,8 +106,8 @@ TEST_CASE("vff roa sweep: 1 and 2 threads, and shards merged, give the same samp
                         (d / "s0" / "samples.csv").string() + " " + (d / "s1" / "samples.csv").string(),
                     d);
   REQUIRE(m.status == 0);
-  CHECK(slurp(d / "merged" / "samples.csv") == one);
-  json a = json::parse(slurp(d / "one" / "roa.json")), b = json::parse(slurp(d / "merged" / "roa.json"));
+  CHECK(vff::test::read_file(d / "merged" / "samples.csv") == one);
+  json a = json::parse(vff::test::read_file(d / "one" / "roa.json")), b = json::parse(vff::test::read_file(d / "merged" / "roa.json"));
   a.erase("throughput");
   b.erase("throughput");
   CHECK(a == b);
@@ -138,7 +132,7 @@ TEST_CASE("vff roa: bad axes and variants are one-line errors (exit 2), a violat
               (d / "bad").string(),
           d);
   CHECK(r.status == 1);
-  CHECK(json::parse(slurp(d / "bad" / "roa.json"))["soundness"]["sound"] == false);
+  CHECK(json::parse(vff::test::read_file(d / "bad" / "roa.json"))["soundness"]["sound"] == false);
   CHECK(r.out.find("VIOLATED") != std::string::npos);
   fs::remove_all(d);
 }
@@ -147,7 +141,7 @@ TEST_CASE("vff roa estimator writes estimator.json with c*, its binding conditio
   const fs::path d = fresh("estimator");
   const Run r = run_vff("roa estimator " + kPaper + " --samples 256 --out " + d.string(), d);
   REQUIRE(r.status == 0);
-  const json e = json::parse(slurp(d / "estimator.json"));
+  const json e = json::parse(vff::test::read_file(d / "estimator.json"));
   CHECK(e["c_star"].get<double>() > 0);
   CHECK(e["c_star"].get<double>() < 1);
   CHECK(e["binding"] == "D<=0");

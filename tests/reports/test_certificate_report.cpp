@@ -1,0 +1,109 @@
+// report.html of `vff certify` (reports/certificate_report.hpp) from synthetic documents:
+// every figure inline, every claim listed, nothing to fetch, robust to broken input.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "certificate_report.hpp"
+#include "html.hpp"
+#include "reports/synthetic.hpp"
+#include "support/page.hpp"
+#include "support/process.hpp"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using namespace vff::reports;
+using namespace vff::test;
+
+TEST_CASE("certificate report: every figure inline, every claim listed, nothing to fetch", "[report]") {
+  const fs::path dir = fresh_dir("report_certificate");
+  const json cert = synthetic_certificate();
+  write_certificate_report(dir.string(), cert, synthetic_series());
+  REQUIRE(fs::exists(dir / "report.html"));
+  const std::string page = read_file(dir / "report.html");
+
+  const auto svgs = svg_elements(page);
+  REQUIRE(svgs.size() == static_cast<std::size_t>(kCertificateFigureCount));
+  for (std::size_t i = 0; i < svgs.size(); ++i) {
+    INFO("figure " << i);
+    CHECK(longest_data_path(svgs[i]) > kMinCurveChars);
+  }
+  CHECK(page.find("<?xml") == std::string::npos);
+  CHECK(page.find("<!DOCTYPE svg") == std::string::npos);
+
+  // The verdict table comes first and names every claim with its verdict word.
+  const auto claims_at = page.find("id=\"claims\"");
+  const auto checks_at = page.find("id=\"checks\"");
+  REQUIRE(claims_at != std::string::npos);
+  REQUIRE(checks_at != std::string::npos);
+  CHECK(claims_at < checks_at);
+  CHECK(checks_at < page.find("<svg"));
+  const std::string claims = page.substr(claims_at, checks_at - claims_at);
+  for (const json& c : cert["claims"]) {
+    INFO(c["claim"].get<std::string>());
+    CHECK(claims.find(html::escape(c["claim"].get<std::string>())) != std::string::npos);
+    const std::string holds_cell = std::string(">").append(c["holds"].get<std::string>()).append("</td>");
+    CHECK(claims.find(holds_cell) != std::string::npos);
+    CHECK(claims.find(html::escape(c["text"].get<std::string>())) != std::string::npos);
+  }
+  for (const json& c : cert["checks"]) {
+    const std::string id = c["id"].get<std::string>();
+    CHECK(page.find("id=\"check-" + id + "\"") != std::string::npos);  // the claims link here
+  }
+  CHECK(page.find("not applicable (loop B)") != std::string::npos);
+  CHECK(page.find("Overall verdict: <span class=\"badge fail\">FAIL</span>") != std::string::npos);
+  CHECK(page.find("paper_fig4") != std::string::npos);
+  CHECK(page.find("<details>") != std::string::npos);          // the completed scenario
+  CHECK(page.find("&quot;lambda_d&quot;") != std::string::npos);
+  CHECK(page.find("r_free") != std::string::npos);             // an identity interval's dominant term
+  CHECK(page.find("root-function evaluations") != std::string::npos);
+  CHECK(page.find("impulse_Ns") != std::string::npos);         // the event's data
+
+  // Self-contained: no scripts, no src=, no links out of the page, no URL but namespaces.
+  CHECK(page.find("<script") == std::string::npos);
+  CHECK(attribute_values(page, "src").empty());
+  for (const std::string& href : attribute_values(page, "href")) {
+    INFO("href=" << href);
+    CHECK(href.rfind('#', 0) == 0);
+  }
+  for (const std::string& h : attribute_values(page, "xlink:href")) {
+    INFO("xlink:href=" << h);
+    CHECK(h.rfind('#', 0) == 0);
+  }
+  const auto refs = network_references(page);
+  INFO("first network reference: " << (refs.empty() ? std::string() : refs.front()));
+  CHECK(refs.empty());
+
+  // Deterministic: the same documents give the same page, byte for byte.
+  const fs::path again = fresh_dir("report_certificate_again");
+  write_certificate_report(again.string(), cert, synthetic_series());
+  CHECK(read_file(again / "report.html") == page);
+
+  // Only the page is left: the figures' temporary directories are gone.
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) entries += e.path().filename() != "report.html";
+  CHECK(entries == 0);
+}
+
+TEST_CASE("certificate report: absent keys, wrong types, nulls and short columns do not crash", "[report]") {
+  const fs::path dir = fresh_dir("report_certificate_sparse");
+  json cert = {{"schema", "vff.certificate/1"}, {"claims", 5}, {"checks", json::array({{{"id", nullptr}}})}};
+  json series = {{"t", {0.0, 0.5, 1.0}},
+                 {"e_c", {{0.1, 0.2}, nullptr, "x"}},
+                 {"V", {1.0, nullptr}},
+                 {"features_est", {{{0.1}}, 3}},
+                 {"impacts", "none"}};
+  REQUIRE_NOTHROW(write_certificate_report(dir.string(), cert, series));
+  const std::string page = read_file(dir / "report.html");
+  CHECK(svg_elements(page).size() == static_cast<std::size_t>(kCertificateFigureCount));
+  CHECK(page.find("(the certificate lists no claims)") != std::string::npos);
+  CHECK(page.find("no finite data to plot") != std::string::npos);
+
+  const fs::path dir2 = fresh_dir("report_certificate_empty");
+  REQUIRE_NOTHROW(write_certificate_report(dir2.string(), json(), json()));
+  CHECK(svg_elements(read_file(dir2 / "report.html")).size() == static_cast<std::size_t>(kCertificateFigureCount));
+}
