@@ -205,21 +205,26 @@ std::string gnuplot_literal(std::string_view text) {
   return out;
 }
 
-std::string render_svg(const Figure& fig, const std::string& work_dir, const std::string& gnuplot) {
-  const TempDir tmp(work_dir);
-  const fs::path svg_path = tmp.path() / "figure.svg";
+namespace {
 
-  // Data files: one per drawable series; the others are named in a note.
-  struct Drawn {
-    std::size_t index;
-    fs::path file;
-    std::string color;
-  };
+struct Drawn {
+  std::size_t index;
+  fs::path file;
+  std::string color;
+};
+
+/// The data files of a figure: one per drawable series, the others named in left_out;
+/// x_lo, x_hi the drawn x range (empty: x_lo > x_hi).
+struct DataFiles {
   std::vector<Drawn> drawn;
   std::vector<std::string> left_out;
-  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
-  std::size_t palette_next = 0;
+  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -std::numeric_limits<double>::infinity();
   bool any_y2 = false;
+};
+
+DataFiles write_data(const Figure& fig, const fs::path& dir) {
+  DataFiles out;
+  std::size_t palette_next = 0;
   for (std::size_t i = 0; i < fig.series.size(); ++i) {
     const Series& s = fig.series[i];
     const bool y_log = s.second_axis ? fig.y2.log : fig.y.log;
@@ -231,8 +236,8 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
       const bool ok_x = drawable(s.x[k], fig.x.log), ok_y = drawable(s.y[k], y_log);
       if (ok_x && ok_y) {
         any = true;
-        x_lo = std::min(x_lo, s.x[k]);
-        x_hi = std::max(x_hi, s.x[k]);
+        out.x_lo = std::min(out.x_lo, s.x[k]);
+        out.x_hi = std::max(out.x_hi, s.x[k]);
       }
       data += num(ok_x ? s.x[k] : NAN);
       data += ' ';
@@ -241,19 +246,21 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
     }
     const std::string color = s.color.empty() ? kPalette[palette_next++ % kPaletteSize] : s.color;
     if (!any) {
-      if (!s.name.empty()) left_out.push_back(s.name);
+      if (!s.name.empty()) out.left_out.push_back(s.name);
       continue;
     }
-    const fs::path file = tmp.path() / ("series" + std::to_string(i) + ".dat");
+    const fs::path file = dir / ("series" + std::to_string(i) + ".dat");
     write_text(file, data);
-    drawn.push_back({i, file, color});
-    any_y2 = any_y2 || s.second_axis;
+    out.drawn.push_back({i, file, color});
+    out.any_y2 = out.any_y2 || s.second_axis;
   }
-  if (fig.x.min) x_lo = *fig.x.min;
-  if (fig.x.max) x_hi = *fig.x.max;
-  const bool have_x_range = x_lo <= x_hi;
+  if (fig.x.min) out.x_lo = *fig.x.min;
+  if (fig.x.max) out.x_hi = *fig.x.max;
+  return out;
+}
 
-  std::ostringstream gp;
+/// Terminal, output, title, grid, axes and legend.
+void put_settings(std::ostringstream& gp, const Figure& fig, const fs::path& svg_path, bool any_y2) {
   gp << "set terminal svg size " << fig.width << "," << fig.height << " dynamic enhanced font 'sans,11'\n";
   gp << "set encoding utf8\n";
   gp << "set output " << quote(svg_path.string()) << "\n";
@@ -277,8 +284,12 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
     gp << "unset key\n";
   else
     gp << "set key " << legend_position(fig.legend) << " box lc rgb '#bbbbbb' opaque samplen 2.5 spacing 1.15\n";
+}
 
-  // Bands and markers, clipped to the drawn x range; one legend entry per label.
+/// Bands and markers, clipped to the drawn x range; returns one legend entry per label.
+std::vector<std::string> put_bands_and_markers(std::ostringstream& gp, const Figure& fig, const DataFiles& d) {
+  const double x_lo = d.x_lo, x_hi = d.x_hi;
+  const bool have_x_range = x_lo <= x_hi;
   std::vector<std::string> legend_entries;
   std::map<std::string, bool> seen_label;
   int object_id = 1;
@@ -305,6 +316,15 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
                                quote(m.label));
     }
   }
+  return legend_entries;
+}
+
+/// The note naming the series left out, and the plot command.
+void put_plot(std::ostringstream& gp, const Figure& fig, const DataFiles& d, const std::vector<std::string>& legend_entries) {
+  const bool have_x_range = d.x_lo <= d.x_hi;
+  const bool any_y2 = d.any_y2;
+  const auto& left_out = d.left_out;
+  const auto& drawn = d.drawn;
   if (!left_out.empty()) {
     std::string names;
     for (const std::string& n : left_out) names += (names.empty() ? "" : ", ") + n;
@@ -335,6 +355,18 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
     for (const std::string& e : legend_entries) gp << ", \\\n     " << e;
     gp << "\n";
   }
+}
+
+}  // namespace
+
+std::string render_svg(const Figure& fig, const std::string& work_dir, const std::string& gnuplot) {
+  const TempDir tmp(work_dir);
+  const fs::path svg_path = tmp.path() / "figure.svg";
+  const DataFiles data = write_data(fig, tmp.path());
+  std::ostringstream gp;
+  put_settings(gp, fig, svg_path, data.any_y2);
+  const std::vector<std::string> legend_entries = put_bands_and_markers(gp, fig, data);
+  put_plot(gp, fig, data, legend_entries);
   gp << "unset output\n";
 
   const fs::path script = tmp.path() / "figure.gp";
