@@ -1,4 +1,5 @@
-// `tune`: before/after evaluations, the gradient check, Ipopt, and the result documents.
+// `tune`: before/after evaluations, the gradient check, Ipopt; the tuned scenario's echo and
+// its verification (both certificates, the overlays' series).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,6 +8,7 @@
 
 #include "closed_loop/simulate.hpp"
 #include "scenario/format.hpp"
+#include "certificate/certificate.hpp"
 #include "tune/tune.hpp"
 
 namespace vff {
@@ -34,19 +36,6 @@ double gradient_error(const TuneEval& a, const TuneEval& b, int nf) {
   return e;
 }
 
-nlohmann::json eval_json(const TuneEval& e) {
-  return {{"ok", e.ok},
-          {"failure", e.failure},
-          {"objective", e.objective},
-          {"constraints", e.constraints},
-          {"gradient", e.grad},
-          {"peak_tau_Nm", e.peak_tau},
-          {"peak_f_n_overshoot", e.peak_overshoot},
-          {"level", e.level},
-          {"level_binding", e.level_binding},
-          {"level_branches", e.level_branches},
-          {"wall_time_s", e.wall_time}};
-}
 }  // namespace
 
 nlohmann::json tuned_echo(const Model& original, const Model& tuned) {
@@ -64,36 +53,40 @@ nlohmann::json tuned_echo(const Model& original, const Model& tuned) {
   return e;
 }
 
-nlohmann::json tune_series(const SimulationResult& r) {
-  std::vector<double> t, ec, ee, fn, tau;
+TuneSeries tune_series(const SimulationResult& r) {
+  TuneSeries out;
   for (const auto& d : r.diag) {
-    t.push_back(d.t);
-    ec.push_back(d.e_c.norm());
-    ee.push_back(d.e_e.norm());
-    fn.push_back(d.f_n);
-    tau.push_back(d.tau.size() ? d.tau.cwiseAbs().maxCoeff() : 0.0);
+    out.t.push_back(d.t);
+    out.e_c.push_back(d.e_c.norm());
+    out.e_e.push_back(d.e_e.norm());
+    out.f_n.push_back(d.f_n);
+    out.tau.push_back(d.tau.size() ? d.tau.cwiseAbs().maxCoeff() : 0.0);
   }
-  return {{"t", t}, {"e_c", ec}, {"e_e", ee}, {"f_n", fn}, {"tau", tau}};
+  return out;
 }
 
-nlohmann::json certificate_verdicts(const nlohmann::json& before, const nlohmann::json& after) {
-  nlohmann::json checks = nlohmann::json::array();
-  bool kept = true;
-  const auto& cb = before.value("checks", nlohmann::json::array());
-  const auto& ca = after.value("checks", nlohmann::json::array());
-  for (const auto& c : cb) {
-    std::string va = "missing";
-    for (const auto& d : ca)
-      if (d.value("id", std::string()) == c.value("id", std::string())) va = d.value("verdict", std::string());
-    const std::string vb = c.value("verdict", std::string());
-    if (vb == "pass" && va != "pass") kept = false;
-    checks.push_back({{"id", c.value("id", std::string())}, {"title", c.value("title", std::string())}, {"before", vb},
-                      {"after", va}});
+CertificateComparison compare_certificates(const CertificateResult& before, const CertificateResult& after) {
+  CertificateComparison c;
+  c.before_pass = before.pass;
+  c.after_pass = after.pass;
+  for (CheckId id : kCheckIds) {
+    const Verdict vb = before.check(id).verdict, va = after.check(id).verdict;
+    if (vb == Verdict::pass && va != Verdict::pass) c.kept = false;
+    c.rows.push_back({id, vb, va});
   }
-  return {{"before_pass", before.value("verdict", std::string()) == "pass"},
-          {"after_pass", after.value("verdict", std::string()) == "pass"},
-          {"passes_what_the_original_passes", kept},
-          {"checks", checks}};
+  return c;
+}
+
+TunedVerification verify_tuned(const Model& original, const Model& tuned, bool certify_both) {
+  TunedVerification v;
+  Integrator integ;
+  if (certify_both) v.certificates = compare_certificates(certify(original, integ), certify(tuned, integ));
+  // Trajectories of both over the tuning horizon, for the report's overlays.
+  Model m_before = original, m_after = tuned;
+  m_before.sim.t_end = m_after.sim.t_end = original.tuning.t_end;
+  v.before = tune_series(simulate(m_before, integ, true, false));
+  v.after = tune_series(simulate(m_after, integ, true, false));
+  return v;
 }
 
 TuneResult tune(const Model& m, const TuneOptions& opt) {
@@ -193,60 +186,6 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   }
   R.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return R;
-}
-
-nlohmann::json TuneResult::to_json() const {
-  auto estimate = [](const std::shared_ptr<const roa::EstimatorRoa>& r) -> nlohmann::json {
-    if (!r) return nullptr;
-    auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
-    return {{"c_star", num(r->c_star)}, {"c_effective", r->c_effective}, {"binding", r->binding},
-            {"theta_min_rad", r->theta_min}, {"message", r->message}};
-  };
-  nlohmann::json level = nullptr;
-  if (c_req > 0)
-    level = {{"c_req", c_req},
-             {"method",
-              "one constraint 1 - min(c_b, c_fixed)/c_req <= 0 per branch b of D<=0 (a distinct minimum at the "
-              "start, followed to K_e by one Ipopt solve; gradient by the envelope theorem); global estimates "
-              "(estimate_c_star) at the start and at the tuned gains"},
-             {"global_before", estimate(level_before)},
-             {"global_after", estimate(level_after)},
-             {"tracked_before", before.level},
-             {"tracked_after", after.level},
-             {"branches_before", before.level_branches},
-             {"branches_after", after.level_branches},
-             {"c_star_before", c_star_before},
-             {"c_star_after", c_star_after},
-             {"c_star_after_source", c_star_after_source},
-             {"met", level_met}};
-  nlohmann::json hist = nlohmann::json::array();
-  for (const auto& it : history)
-    hist.push_back({{"iter", it.iter}, {"restoration", it.restoration}, {"objective", it.objective},
-                    {"constraint_violation", it.inf_pr}, {"gains", it.gains}});
-  return {{"schema", "vff.tune/1"},
-          {"ipopt", {{"status", status}, {"name", status_name}, {"meaning", status_meaning}, {"success", success()}}},
-          {"free_gains", free_names},
-          {"gains_before", k0},
-          {"gains_after", k},
-          {"before", eval_json(before)},
-          {"after", eval_json(after)},
-          {"iterations", iterations},
-          {"history", hist},
-          {"evaluations", evaluations},
-          {"gradient_evaluations", gradient_evaluations},
-          {"failed_evaluations", failed_evaluations},
-          {"best_evaluation", best_evaluation},
-          {"level", level},
-          {"gradient_check",
-           {{"method", "central differences, relative step per gain, both at the check tolerances"},
-            {"max_relative_error", grad_check_error},
-            {"at_tuning_tolerances",
-             {{"sensitivity_gradient_time_s", sens_gradient_time},
-              {"central_difference_time_s", fd_gradient_time},
-              {"cost_ratio_fd_over_sens", sens_gradient_time > 0 ? fd_gradient_time / sens_gradient_time : 0.0},
-              {"sensitivity_gradient_error", sens_gradient_error},
-              {"central_difference_error", fd_gradient_error}}}}},
-          {"wall_time_s", wall_time}};
 }
 
 std::string TuneResult::brief() const {

@@ -10,8 +10,11 @@
 
 #include <limits>
 #include <memory>
+#include <optional>
 
+#include "certificate/certificate.hpp"
 #include "closed_loop/loop_b.hpp"
+#include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
 #include "stack/ipopt_status.hpp"
 
@@ -228,7 +231,6 @@ struct TuneResult {
   std::string c_star_after_source;       ///< "global search" or "followed branch"
   bool level_met = true;                 ///< c_star_after ≥ c_req
   Model tuned;                           ///< the model with the tuned gains
-  nlohmann::json to_json() const;
   std::string brief() const;
 };
 
@@ -256,13 +258,34 @@ OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt);
 TuneResult tune(const Model& m, const TuneOptions& opt);
 
 
-struct SimulationResult;
-/// Series {t, e_c, e_e, f_n, tau} (norms per output row) of a simulation with diagnostics,
-/// for the tune report's overlays.
-nlohmann::json tune_series(const SimulationResult& r);
-/// {before_pass, after_pass, checks: [{id, title, before, after}]} from two certificate
-/// documents, and whether every check the original passes passes for the tuned one too.
-nlohmann::json certificate_verdicts(const nlohmann::json& before, const nlohmann::json& after);
+/// Norms per output row of a run with diagnostics, for the tune report's overlays:
+/// t [s], |e_c|, |e_e|, f_n [N] and max_i |τ_i| [N m].
+struct TuneSeries {
+  std::vector<double> t, e_c, e_e, f_n, tau;
+};
+/// The series of r (r.diag must hold the diagnostics).
+TuneSeries tune_series(const SimulationResult& r);
+
+/// The certificate's verdicts before and after tuning, check by check (MODEL.md §8).
+struct CertificateComparison {
+  bool before_pass = false, after_pass = false;
+  bool kept = true;  ///< every check the original passes passes for the tuned gains too
+  struct Row {
+    CheckId id;
+    Verdict before, after;
+  };
+  std::vector<Row> rows;  ///< in certificate order
+};
+CertificateComparison compare_certificates(const CertificateResult& before, const CertificateResult& after);
+
+/// What `vff tune` checks of its result: both scenarios certified (if asked) and simulated
+/// over the tuning horizon.
+struct TunedVerification {
+  std::optional<CertificateComparison> certificates;  ///< empty unless certify_both
+  TuneSeries before, after;
+};
+/// Certify (if certify_both) and simulate the original and the tuned scenario.
+TunedVerification verify_tuned(const Model& original, const Model& tuned, bool certify_both);
 
 /// The echo of `tuned` (its gains in the controller section): a valid scenario.
 nlohmann::json tuned_echo(const Model& original, const Model& tuned);

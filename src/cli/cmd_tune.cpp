@@ -7,13 +7,11 @@
 #include <fstream>
 #include <memory>
 
-#include "certificate/certificate.hpp"
-#include "certificate_json.hpp"
-#include "closed_loop/simulate.hpp"
 #include "commands.hpp"
 #include "output.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
+#include "tune_json.hpp"
 #include "tune_report.hpp"
 
 namespace vff::cli {
@@ -51,28 +49,16 @@ int run_tune(const TuneArgs& a) {
   // The tuned file must load: check it now rather than hand the user a broken scenario.
   const Model reloaded = load_scenario(a.out + "/tuned.yaml");
 
-  nlohmann::json doc = r.to_json();
+  const TunedVerification v = verify_tuned(m, reloaded, !a.no_certify);
+  nlohmann::json doc = reports::tune_json(r);
   doc["scenario"] = m.echo;
-  nlohmann::json certs = nlohmann::json::object();
-  if (!a.no_certify) {
-    Integrator integ;
-    const CertificateResult before = certify(m, integ);
-    const CertificateResult after = certify(reloaded, integ);
-    certs = certificate_verdicts(reports::certificate_json(before), reports::certificate_json(after));
-  }
-  doc["certificates"] = certs;
-  // Trajectories of both, for the report's overlays.
-  Integrator integ;
-  Model m_before = m, m_after = reloaded;
-  m_before.sim.t_end = m_after.sim.t_end = m.tuning.t_end;
-  const SimulationResult sb = simulate(m_before, integ, true, false);
-  const SimulationResult sa = simulate(m_after, integ, true, false);
+  doc["certificates"] = v.certificates ? reports::certificate_comparison_json(*v.certificates) : nlohmann::json::object();
   reports::write_json(a.out + "/tune.json", doc);
-  reports::write_tune_report(a.out, doc, tune_series(sb), tune_series(sa));
+  reports::write_tune_report(a.out, doc, reports::tune_series_json(v.before), reports::tune_series_json(v.after));
   std::fputs(r.brief().c_str(), stdout);
   if (!a.no_certify)
-    std::printf("certificate: before %s, after %s\n", certs.value("before_pass", false) ? "pass" : "fail",
-                certs.value("after_pass", false) ? "pass" : "fail");
+    std::printf("certificate: before %s, after %s\n", v.certificates->before_pass ? "pass" : "fail",
+                v.certificates->after_pass ? "pass" : "fail");
   std::printf("\nwrote %s/tuned.yaml, %s/tune.json, %s/tune.html\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
   return r.success() ? kExitOk : kExitCheckFailed;
 }

@@ -7,6 +7,7 @@
 
 #include "certificate/certificate.hpp"
 #include "certificate_json.hpp"
+#include "tune_json.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
 #include "support/matchers.hpp"
@@ -227,9 +228,9 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   Integrator integ;
   const CertificateResult before = certify(m, integ);
   const CertificateResult after = certify(back, integ);
-  const nlohmann::json v = certificate_verdicts(reports::certificate_json(before), reports::certificate_json(after));
-  INFO(v.dump(1));
-  CHECK(v["passes_what_the_original_passes"].get<bool>());
+  const CertificateComparison v = compare_certificates(before, after);
+  INFO(reports::certificate_comparison_json(v).dump(1));
+  CHECK(v.kept);
 }
 
 TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differences, impossible bounds", "[tune][level]") {
@@ -321,7 +322,7 @@ TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it
   // The tuned K_e are anisotropic: a uniform scaling cannot move c*.
   const Vec6d& K = r.tuned.ctrl.gains.K_e;
   CHECK(K.maxCoeff() > 1.1 * K.minCoeff());
-  const nlohmann::json j = r.to_json();
+  const nlohmann::json j = reports::tune_json(r);
   CHECK(j["level"]["met"].get<bool>());
   CHECK(j["level"]["global_after"]["binding"] == r.level_after->binding);
 }

@@ -1,0 +1,92 @@
+#include "tune_json.hpp"
+
+#include <cmath>
+
+namespace vff::reports {
+
+namespace {
+nlohmann::json eval_json(const TuneEval& e) {
+  return {{"ok", e.ok},
+          {"failure", e.failure},
+          {"objective", e.objective},
+          {"constraints", e.constraints},
+          {"gradient", e.grad},
+          {"peak_tau_Nm", e.peak_tau},
+          {"peak_f_n_overshoot", e.peak_overshoot},
+          {"level", e.level},
+          {"level_binding", e.level_binding},
+          {"level_branches", e.level_branches},
+          {"wall_time_s", e.wall_time}};
+}
+}  // namespace
+
+nlohmann::json tune_json(const TuneResult& r) {
+  auto estimate = [](const std::shared_ptr<const roa::EstimatorRoa>& e) -> nlohmann::json {
+    if (!e) return nullptr;
+    auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+    return {{"c_star", num(e->c_star)}, {"c_effective", e->c_effective}, {"binding", e->binding},
+            {"theta_min_rad", e->theta_min}, {"message", e->message}};
+  };
+  nlohmann::json level = nullptr;
+  if (r.c_req > 0)
+    level = {{"c_req", r.c_req},
+             {"method",
+              "one constraint 1 - min(c_b, c_fixed)/c_req <= 0 per branch b of D<=0 (a distinct minimum at the "
+              "start, followed to K_e by one Ipopt solve; gradient by the envelope theorem); global estimates "
+              "(estimate_c_star) at the start and at the tuned gains"},
+             {"global_before", estimate(r.level_before)},
+             {"global_after", estimate(r.level_after)},
+             {"tracked_before", r.before.level},
+             {"tracked_after", r.after.level},
+             {"branches_before", r.before.level_branches},
+             {"branches_after", r.after.level_branches},
+             {"c_star_before", r.c_star_before},
+             {"c_star_after", r.c_star_after},
+             {"c_star_after_source", r.c_star_after_source},
+             {"met", r.level_met}};
+  nlohmann::json hist = nlohmann::json::array();
+  for (const auto& it : r.history)
+    hist.push_back({{"iter", it.iter}, {"restoration", it.restoration}, {"objective", it.objective},
+                    {"constraint_violation", it.inf_pr}, {"gains", it.gains}});
+  return {{"schema", "vff.tune/1"},
+          {"ipopt", {{"status", r.status}, {"name", r.status_name}, {"meaning", r.status_meaning}, {"success", r.success()}}},
+          {"free_gains", r.free_names},
+          {"gains_before", r.k0},
+          {"gains_after", r.k},
+          {"before", eval_json(r.before)},
+          {"after", eval_json(r.after)},
+          {"iterations", r.iterations},
+          {"history", hist},
+          {"evaluations", r.evaluations},
+          {"gradient_evaluations", r.gradient_evaluations},
+          {"failed_evaluations", r.failed_evaluations},
+          {"best_evaluation", r.best_evaluation},
+          {"level", level},
+          {"gradient_check",
+           {{"method", "central differences, relative step per gain, both at the check tolerances"},
+            {"max_relative_error", r.grad_check_error},
+            {"at_tuning_tolerances",
+             {{"sensitivity_gradient_time_s", r.sens_gradient_time},
+              {"central_difference_time_s", r.fd_gradient_time},
+              {"cost_ratio_fd_over_sens", r.sens_gradient_time > 0 ? r.fd_gradient_time / r.sens_gradient_time : 0.0},
+              {"sensitivity_gradient_error", r.sens_gradient_error},
+              {"central_difference_error", r.fd_gradient_error}}}}},
+          {"wall_time_s", r.wall_time}};
+}
+
+nlohmann::json certificate_comparison_json(const CertificateComparison& c) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const auto& row : c.rows)
+    checks.push_back({{"id", name(row.id)}, {"title", title(row.id)}, {"before", name(row.before)},
+                      {"after", name(row.after)}});
+  return {{"before_pass", c.before_pass},
+          {"after_pass", c.after_pass},
+          {"passes_what_the_original_passes", c.kept},
+          {"checks", checks}};
+}
+
+nlohmann::json tune_series_json(const TuneSeries& s) {
+  return {{"t", s.t}, {"e_c", s.e_c}, {"e_e", s.e_e}, {"f_n", s.f_n}, {"tau", s.tau}};
+}
+
+}  // namespace vff::reports
