@@ -12,6 +12,7 @@
 
 #include "certificate/lemma1.hpp"
 #include "closed_loop/loop_b.hpp"
+#include "scenario/scenario.hpp"
 
 namespace vff {
 
@@ -159,42 +160,26 @@ std::vector<double> column(const std::vector<Diagnostics>& D, double Diagnostics
 }  // namespace
 
 void apply_excitation_spec(Model& m, const std::string& spec) {
-  Excitation& ex = m.ctrl.excitation;
+  // each key=value is one override of the scenario's excitation section, checked by the loader
+  json e = m.echo;
   std::stringstream ss(spec);
   std::string item;
   while (std::getline(ss, item, ',')) {
     const auto eq = item.find('=');
     if (eq == std::string::npos) throw std::invalid_argument("--excite: expected key=value, got '" + item + "'");
-    const std::string key = item.substr(0, eq), val = item.substr(eq + 1);
-    double v = 0;
     try {
-      size_t used = 0;
-      v = std::stod(val, &used);
-      if (used != val.size()) throw std::invalid_argument("trailing");
-    } catch (const std::exception&) {
-      throw std::invalid_argument("--excite: " + key + ": must be a number, got '" + val + "'");
+      apply_override(e["excitation"], item.substr(0, eq), item.substr(eq + 1));
+    } catch (const ScenarioError& x) {
+      throw std::invalid_argument(std::string("--excite: ") + x.what());
     }
-    auto nonneg = [&](double& slot) {
-      if (!(v >= 0)) throw std::invalid_argument("--excite: " + key + ": must be >= 0, got " + val);
-      slot = v;
-    };
-    if (key == "seed") {
-      if (!(v >= 0) || v != std::floor(v)) throw std::invalid_argument("--excite: seed: must be an integer >= 0, got " + val);
-      ex.seed = static_cast<unsigned long long>(v);
-    } else if (key == "sines") {
-      if (!(v >= 1) || v != std::floor(v)) throw std::invalid_argument("--excite: sines: must be an integer >= 1, got " + val);
-      ex.sines = static_cast<int>(v);
-    } else if (key == "f_min") nonneg(ex.f_min);
-    else if (key == "f_max") nonneg(ex.f_max);
-    else if (key == "amplitude_s") nonneg(ex.amp_s);
-    else if (key == "amplitude_F") nonneg(ex.amp_F);
-    else if (key == "amplitude_c") nonneg(ex.amp_c);
-    else if (key == "amplitude_e") nonneg(ex.amp_e);
-    else throw std::invalid_argument("--excite: " + key + ": unknown key (seed, sines, f_min, f_max, amplitude_s, amplitude_F, amplitude_c, amplitude_e)");
-    m.echo["excitation"][key] = key == "seed" || key == "sines" ? json(static_cast<long>(v)) : json(v);
   }
-  if (!(ex.f_max >= ex.f_min) || !(ex.f_min > 0))
-    throw std::invalid_argument("--excite: f_max: must be >= f_min > 0, got f_min " + fmt(ex.f_min) + ", f_max " + fmt(ex.f_max));
+  const std::string source = m.source;
+  try {
+    m = load_scenario_string(e.dump(), source + " with --excite " + spec);
+  } catch (const ScenarioError& x) {
+    throw std::invalid_argument(x.what());
+  }
+  m.source = source;
 }
 
 CertificateResult certify(const Model& m_in, Integrator& integ) {

@@ -1,4 +1,5 @@
 #include "roa/sweep.hpp"
+#include "scenario/number.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -55,21 +56,8 @@ std::optional<double> parse_decimal(const std::string& s) {
   return v;
 }
 
-/// Decimals or [-][a*]pi[/b], as scenario files write numbers; finite values only.
-std::optional<double> parse_real(const std::string& s) {
-  static const std::string kNum = "([0-9]+(?:\\.[0-9]*)?|\\.[0-9]+)(?:[eE][-+]?[0-9]+)?";
-  static const std::regex kPi("^(-)?\\s*(?:(" + kNum + ")\\s*\\*\\s*)?pi(?:\\s*/\\s*(" + kNum + "))?$");
-  std::optional<double> v = parse_decimal(s);
-  std::smatch m;
-  if (!v && std::regex_match(s, m, kPi)) {
-    double x = std::numbers::pi;
-    if (m[2].matched) x *= *parse_decimal(m[2].str());
-    if (m[4].matched) x /= *parse_decimal(m[4].str());
-    v = m[1].matched ? -x : x;
-  }
-  if (v && !std::isfinite(*v)) return std::nullopt;
-  return v;
-}
+/// Decimals or [-][a*]pi[/b], as scenario files write numbers (scenario/number.hpp).
+std::optional<double> parse_real(const std::string& s) { return parse_number(s); }
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;

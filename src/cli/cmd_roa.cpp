@@ -70,25 +70,12 @@ Model variant_model(const Model& m, const std::string& spec) {
   const auto eq = spec.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ScenarioError("--compare \"" + spec + "\": expected KEY=VALUE, e.g. controller.project_in_free_flight=false");
-  const std::string key = spec.substr(0, eq), value = spec.substr(eq + 1);
   nlohmann::json e = m.echo;
-  nlohmann::json* node = &e;
-  size_t start = 0;
-  while (true) {
-    const auto dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (!node->is_object() || !node->contains(part))
-      throw ScenarioError("--compare \"" + spec + "\": the scenario has no key " + key.substr(0, dot));
-    node = &(*node)[part];
-    if (dot == std::string::npos) break;
-    start = dot + 1;
+  try {
+    apply_override(e, spec.substr(0, eq), spec.substr(eq + 1));
+  } catch (const ScenarioError& x) {
+    throw ScenarioError("--compare \"" + spec + "\": " + x.what());
   }
-  const YAML::Node v = YAML::Load(value);
-  bool b;
-  double d;
-  if (YAML::convert<bool>::decode(v, b) && (value == "true" || value == "false")) *node = b;
-  else if (YAML::convert<double>::decode(v, d)) *node = d;
-  else *node = value;
   return load_scenario_string(e.dump(), m.source + " with " + spec);
 }
 

@@ -24,11 +24,15 @@ struct Command {
 using Registry = std::vector<Command>;
 
 /// Options every scenario-driven subcommand shares (overrides of the simulation section).
+/// The scenario and its overrides as written on the command line ("": not given); the loader
+/// checks each override like the key in the file (apply_override).
 struct ScenarioArgs {
   std::string scenario;
-  std::string model;   ///< "", "A" or "B"
-  double t_end = 0, rtol = 0, atol = 0;
-  std::string method;  ///< "", "bdf" or "adams"
+  std::string model;   ///< simulation.model
+  std::string t_end;   ///< simulation.t_end
+  std::string rtol;    ///< simulation.rtol
+  std::string atol;    ///< simulation.atol
+  std::string method;  ///< simulation.method
 };
 
 /// Adds SCENARIO, --model, --t-end, --rtol, --atol, --method to `sub`.

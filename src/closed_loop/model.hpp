@@ -5,6 +5,7 @@
 #include <string>
 
 #include "control/controller.hpp"
+#include "sim/hybrid.hpp"
 
 namespace vff {
 
@@ -20,15 +21,15 @@ struct Plant {
 enum class LoopKind { A, B };  ///< MODEL.md §7: (A) the paper's (27)+(33), (B) physical
 enum class Method { bdf, adams };
 
-/// Integration options (§7).
+/// Integration options (§7); the in-class values are the scenario file's defaults.
 struct SimOptions {
   LoopKind loop = LoopKind::B;
   double t_end = 3.0;        ///< [s]
-  double rtol = 1e-8;
-  double atol = 1e-10;
-  double output_dt = 1e-3;   ///< output grid spacing [s]; every event time is added
+  double rtol = kDefaultRtol;           ///< in (0, kMaxRtol]
+  double atol = kDefaultAtol;
+  double output_dt = kDefaultOutputDt;  ///< output grid spacing [s]; every event time is added
   Method method = Method::bdf;
-  long max_steps = 2000000;  ///< integrator steps per run
+  long max_steps = kDefaultMaxSteps;    ///< integrator steps per run
   double quat_tol = 1e-9;    ///< || quat | − 1 | bound that is reported
 };
 
@@ -75,7 +76,7 @@ struct TuningSpec {
   std::vector<Pose<double>> extra_g_ee;///< further initial estimation errors (robust tuning)
   int max_iterations = 30;
   double tol = 1e-6;                   ///< Ipopt's tol
-  double rtol = 1e-8, atol = 1e-10;    ///< integration tolerances while tuning
+  double rtol = kDefaultRtol, atol = kDefaultAtol;  ///< integration tolerances while tuning
   int threads = 0;                     ///< 0: one per initial condition, at most hardware
 };
 

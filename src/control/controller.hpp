@@ -14,12 +14,16 @@ namespace vff {
 
 /// Gains of (33) and α of (19): all strictly positive. Templated on the scalar so that
 /// the gain tuning (MODEL.md §10) can carry d/dk through the loop as AD parameters.
+/// The in-class values are the paper scenario's (MODEL.md §11) and the defaults of the
+/// scenario file (models/README.md); K_s has one entry per joint, so its default is an
+/// entry, kK_s_entry, that the loader broadcasts to the arm's n joints.
 template <class S> struct GainsT {
-  VecN<S> K_s;                    ///< n
+  static constexpr double kK_s_entry = 10;  ///< default K_s entry of every joint [N m s/rad]
+  VecN<S> K_s;                    ///< n; default kK_s_entry per joint (sized by the loader)
   S k_F = S(25);
   S alpha = S(1);
-  Vec6<S> K_c = Vec6<S>::Constant(S(40));
-  Vec6<S> K_e = Vec6<S>::Constant(S(50));
+  Vec6<S> K_c = (Vec6<S>() << S(40), S(40), S(20), S(20), S(20), S(40)).finished();  ///< [v; ω] [1/s]
+  Vec6<S> K_e = Vec6<S>::Constant(S(50));  ///< [1/s]
   template <class T> GainsT<T> cast() const {
     GainsT<T> g;
     g.K_s = K_s.template cast<T>();
@@ -41,7 +45,7 @@ struct Excitation {
   unsigned long long seed = 1;
   int sines = 3;
   double f_min = 0.5, f_max = 5.0;                          ///< [Hz]
-  double amp_s = 0, amp_F = 0, amp_c = 0, amp_e = 0;         ///< per-channel amplitude (SI of the channel)
+  double amp_s = 1.0, amp_F = 1.0, amp_c = 0.05, amp_e = 0.05;  ///< per-channel amplitude (SI of the channel)
   struct Term { int channel; double a, w, phase; };
   std::vector<Term> terms;                                   ///< built by build(n)
   int n = 0;                                                 ///< joints (channel layout)

@@ -35,6 +35,25 @@ Model load_scenario(const std::string& path);
 /// Model::source and as the default name (its stem). Throws ScenarioError.
 Model load_scenario_string(const std::string& yaml, const std::string& source_name);
 
+/// Sets `key`, a dotted key path of the scenario (`simulation.rtol`, `controller.K_c`), in a
+/// scenario echo (Model::echo, or one of its sections with a key path relative to it) to
+/// `value`, written as in a scenario file (`1e-9`, `pi/4`, `false`, `[40, 40, 20, 20, 20, 40]`;
+/// an empty value is null: the key's default). The value is checked when the echo is loaded
+/// again (load_scenario_string), with the loader's messages; pass a source name that names
+/// the override (e.g. "models/x.yaml with --rtol 0.5"). This is the one override of every
+/// command-line flag that changes a scenario (--model, --t-end, --rtol, --atol, --method,
+/// `vff roa sweep --compare`, `vff certify --excite`).
+///
+/// Only keys that the echo holds can be set (every key of the completed scenario; the keys
+/// echoed only when given, controller.model.*, controller.f_n_d and tuning.*, only if the
+/// scenario gives them); `derived` is output and cannot be set. Switching simulation.model
+/// drops the other loop's initial velocity key (initial.qd for A, initial.s for B): the new
+/// loop starts from its own default, zeros.
+///
+/// Throws ScenarioError, one line naming the key and the value:
+///     "<key>: unknown key (not in the completed scenario), got <value>".
+void apply_override(nlohmann::json& echo, const std::string& key, const std::string& value);
+
 /// A scenario echo (Model::echo, possibly edited, e.g. with tuned gains) as YAML text that
 /// load_scenario_string reads back to the same echo (numbers in shortest round-trip form).
 std::string scenario_yaml(const nlohmann::json& echo);

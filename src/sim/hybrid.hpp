@@ -63,15 +63,24 @@ class HybridSystem {
   virtual std::string failure_detail() const { return ""; }
 };
 
+/// Default integration tolerances of every run (a scenario's `simulation` and `tuning`
+/// sections, the integrator's own options) and the bound on rtol that the scenario loader
+/// and the command line check: rtol ∈ (0, kMaxRtol].
+inline constexpr double kDefaultRtol = 1e-8;
+inline constexpr double kDefaultAtol = 1e-10;
+inline constexpr double kMaxRtol = 1e-2;
+inline constexpr double kDefaultOutputDt = 1e-3;   ///< [s]
+inline constexpr long kDefaultMaxSteps = 2000000;
+
 struct IntegratorOptions {
   double t0 = 0, t_end = 1;
-  double output_dt = 1e-3;   ///< output grid spacing; every event time is added
-  double rtol = 1e-8, atol = 1e-10;
+  double output_dt = kDefaultOutputDt;  ///< output grid spacing; every event time is added
+  double rtol = kDefaultRtol, atol = kDefaultAtol;
   bool adams = false;        ///< CV_ADAMS instead of CV_BDF (Newton + dense direct solver both)
   /// More steps than this in one run is a "too_many_steps" failure. Independently, a run
   /// whose time advances less than 500 · 1e-10 · max(1, t_end − t0) over 500 steps fails as
   /// "integration_stalled" (steps shrinking at a singularity of the vector field).
-  long max_steps = 2000000;
+  long max_steps = kDefaultMaxSteps;
   int max_events = 100;      ///< more events than this is a "zeno" failure
   bool record = true;        ///< store the output grid (false: only the final state)
   /// Carry the system's forward sensitivities (CVODES staggered corrector, error control on

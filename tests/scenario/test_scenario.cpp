@@ -528,9 +528,13 @@ TEST_CASE("scenario: models/README.md documents every key", "[scenario]") {
 TEST_CASE("scenario: no absolute path of this machine in sources, files or messages", "[scenario]") {
   const std::string root = VFF_SOURCE_DIR;
   REQUIRE(!root.empty());
-  for (const std::string rel : {"tests/scenario/test_scenario.cpp", "src/scenario/scenario.cpp",
-                                "src/scenario/scenario.hpp", "models/README.md", "models/paper_fig4.yaml",
-                                "models/paper_text_estimate.yaml", "models/paper_model_a.yaml"}) {
+  for (const std::string rel :
+       {"tests/scenario/test_scenario.cpp", "src/scenario/scenario.cpp", "src/scenario/scenario.hpp",
+        "src/scenario/reader.hpp", "src/scenario/reader.cpp", "src/scenario/sections.hpp",
+        "src/scenario/read_plant.cpp", "src/scenario/read_controller.cpp", "src/scenario/read_run.cpp",
+        "src/scenario/read_tuning.cpp", "src/scenario/echo.cpp", "src/scenario/override.cpp",
+        "src/scenario/number.hpp", "src/scenario/number.cpp", "models/README.md", "models/paper_fig4.yaml",
+        "models/paper_text_estimate.yaml", "models/paper_model_a.yaml"}) {
     INFO(rel);
     CHECK(read_text(rel).find(root) == std::string::npos);
   }

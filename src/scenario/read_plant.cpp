@@ -1,0 +1,134 @@
+// Readers of the plant's sections: robot, camera, target, contact (sections.hpp).
+#include "scenario/sections.hpp"
+
+namespace vff::scenario {
+
+RobotRead read_robot(const Reader& r, const Section& top) {
+  const std::vector<std::string> robot_keys{"kind", "lengths", "masses", "joints", "tip", "base", "gravity",
+                                            "singularity_tol"};
+  const Section rs0 = r.child(top, "robot", robot_keys);
+  RobotRead out;
+  out.kind = r.choice(rs0, "kind", "planar", {"planar", "chain"});
+  out.planar = out.kind == "planar";
+  const Section rs =
+      out.planar ? r.child(top, "robot", {"kind", "lengths", "masses", "base", "gravity", "singularity_tol"},
+                           {"joints", "tip"}, "unknown key for robot.kind planar (chain only)")
+                 : r.child(top, "robot", {"kind", "joints", "tip", "base", "gravity", "singularity_tol"},
+                           {"lengths", "masses"}, "unknown key for robot.kind chain (planar only)");
+  ArmSpec& arm = out.arm;
+  Chain& robot = out.chain;
+  const Chain def;
+  if (out.planar) {
+    arm.lengths = paper::kLengths;
+    r.planar_links(rs, arm, 0, paper::kMasses);
+    robot = planar_arm(arm.lengths, arm.masses);
+  } else {
+    const auto nj = rs.get("joints");
+    if (!nj) r.fail(rs.at("joints"), "must be given for robot.kind chain, got nothing");
+    arm.joints = r.joints(*nj, rs.at("joints"), 0);
+    arm.tip = r.vec3(rs, "tip", def.tip);
+    robot.joints = arm.joints;
+    robot.tip = arm.tip;
+  }
+  const Section bs = r.child(rs, "base", {"p", "xi_theta", "quat"});
+  const Vec3d base_p = r.vec3(bs, "p", Vec3d::Zero());
+  const Rotation base_rot = r.rotation(bs, "xi_theta", "quat", Vec3d::Zero());
+  robot.base = Reader::pose_from(base_p, base_rot);
+  robot.gravity = r.vec3(rs, "gravity", def.gravity);
+  robot.singularity_tol = r.scalar(rs, "singularity_tol", def.singularity_tol, Rule::positive);
+
+  json& jr = out.echo;
+  jr["kind"] = out.kind;
+  if (out.planar) {
+    jr["lengths"] = jvec(arm.lengths);
+    jr["masses"] = jvec(arm.masses);
+  } else {
+    jr["joints"] = jjoints(arm.joints);
+    jr["tip"] = jvec(arm.tip);
+  }
+  json jb;
+  jb["p"] = jvec(base_p);
+  base_rot.echo(jb, "xi_theta", "quat");
+  jr["base"] = jb;
+  jr["gravity"] = jvec(robot.gravity);
+  jr["singularity_tol"] = robot.singularity_tol;
+  return out;
+}
+
+Read<Camera> read_camera(const Reader& r, const Section& top) {
+  const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "z_min"});
+  const Camera def;
+  const Vec3d p_wc = r.vec3(cs, "p_wc", paper::kP_wc);
+  const Rotation rot_wc = r.rotation(cs, "xi_theta_wc", "quat_wc", paper::kXi_wc);
+  Read<Camera> out;
+  Camera& camera = out.value;
+  camera.g_wc = Reader::pose_from(p_wc, rot_wc);
+  camera.focal = r.scalar(cs, "focal", def.focal, Rule::positive);
+  camera.z_min = r.scalar(cs, "z_min", def.z_min, Rule::positive);
+  json& jc = out.echo;
+  jc["p_wc"] = jvec(p_wc);
+  rot_wc.echo(jc, "xi_theta_wc", "quat_wc");
+  jc["focal"] = camera.focal;
+  jc["z_min"] = camera.z_min;
+  return out;
+}
+
+Read<Target> read_target(const Reader& r, const Section& top) {
+  const Section ts = r.child(top, "target", {"p_wo", "xi_theta_wo", "quat_wo", "features"});
+  const Vec3d p_wo = r.vec3(ts, "p_wo", paper::kP_wo);
+  const Rotation rot_wo = r.rotation(ts, "xi_theta_wo", "quat_wo", Vec3d::Zero());
+  Read<Target> out;
+  Target& target = out.value;
+  target.g_wo = Reader::pose_from(p_wo, rot_wo);
+  if (const auto nf = ts.get("features"))
+    target.features = r.features(*nf, ts.at("features"), 0);
+  else
+    target.features = paper::kFeatures;
+  json& jt = out.echo;
+  jt["p_wo"] = jvec(p_wo);
+  rot_wo.echo(jt, "xi_theta_wo", "quat_wo");
+  json jf = json::array();
+  for (const auto& p : target.features) jf.push_back(jvec(p));
+  jt["features"] = jf;
+  return out;
+}
+
+ContactRead read_contact(const Reader& r, const Section& top) {
+  const Section ks = r.child(top, "contact", {"model", "normal", "offset", "baumgarte_zeta", "baumgarte_omega",
+                                              "restitution", "impact_map", "integrate_impulse", "max_events",
+                                              "stiffness", "damping"});
+  ContactRead out;
+  ContactParams& contact = out.contact;
+  Surface& surface = out.surface;
+  const ContactParams def;
+  const Surface def_surface;  // MODEL.md §11: the plane x_w = 0.44, n = (−1, 0, 0), d = −0.44
+  const std::string contact_model = r.choice(ks, "model", def.kind == ContactParams::Kind::rigid ? "rigid" : "compliant",
+                                             {"rigid", "compliant"});
+  contact.kind = contact_model == "rigid" ? ContactParams::Kind::rigid : ContactParams::Kind::compliant;
+  surface.n = r.unit_vector(ks, "normal", def_surface.n);
+  surface.d = r.scalar(ks, "offset", def_surface.d, Rule::any);
+  contact.zeta = r.scalar(ks, "baumgarte_zeta", def.zeta, Rule::positive);
+  contact.omega_b = r.scalar(ks, "baumgarte_omega", def.omega_b, Rule::positive);
+  contact.restitution = r.scalar(ks, "restitution", def.restitution, Rule::unit_interval);
+  const std::string impact_map = r.choice(
+      ks, "impact_map", def.impact_map == ContactParams::ImpactMap::plant ? "plant" : "closed_loop", {"plant", "closed_loop"});
+  contact.impact_map = impact_map == "plant" ? ContactParams::ImpactMap::plant : ContactParams::ImpactMap::closed_loop;
+  contact.integrate_impulse = r.boolean(ks, "integrate_impulse", def.integrate_impulse);
+  contact.max_events = static_cast<int>(r.integer(ks, "max_events", def.max_events, 1));
+  contact.stiffness = r.scalar(ks, "stiffness", def.stiffness, Rule::positive);
+  contact.damping = r.scalar(ks, "damping", def.damping, Rule::nonneg);
+  out.echo = {{"model", contact_model},
+              {"normal", jvec(surface.n)},
+              {"offset", surface.d},
+              {"baumgarte_zeta", contact.zeta},
+              {"baumgarte_omega", contact.omega_b},
+              {"restitution", contact.restitution},
+              {"impact_map", impact_map},
+              {"integrate_impulse", contact.integrate_impulse},
+              {"max_events", contact.max_events},
+              {"stiffness", contact.stiffness},
+              {"damping", contact.damping}};
+  return out;
+}
+
+}  // namespace vff::scenario
