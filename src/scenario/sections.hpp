@@ -1,6 +1,6 @@
 // The scenario loader's section readers: one per top-level section of a scenario file
 // (models/README.md "Schema"), each returning the struct it fills and its part of the echo.
-// Internal to src/scenario; Loader (scenario.cpp) calls them in the order of the schema, so
+// Internal to src/scenario; build() (scenario.cpp) calls them in one fixed order, so
 // that the first error of a file is always the same one.
 //
 // Defaults: a key that is absent takes the in-class value of the struct it fills (GainsT,
