@@ -1,6 +1,7 @@
 // The samples.csv codec and its durable files (MODEL.md §9 sweeps): numbers with 17
 // digits, RFC 4180 fields, complete-line reads, atomic rewrites, and the row checks that
 // keep a file of another sweep from being resumed or merged.
+#include "scenario/number.hpp"
 #include "roa/samples_io.hpp"
 
 #include <unistd.h>
@@ -11,7 +12,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -32,9 +32,7 @@ bool is_reserved(const std::string& s) {
   return s == "index" || std::find(kResultColumns.begin(), kResultColumns.end(), s) != kResultColumns.end();
 }
 
-
-// The number parser of --axis, moved here unchanged from sweep.cpp (it is to be replaced by
-// the scenario's shared parser).
+/// A whole-string decimal (CSV fields), or nothing.
 std::optional<double> parse_decimal(const std::string& s) {
   if (s.empty()) return std::nullopt;
   const char* b = s.data();
@@ -46,21 +44,8 @@ std::optional<double> parse_decimal(const std::string& s) {
   return v;
 }
 
-/// Decimals or [-][a*]pi[/b], as scenario files write numbers; finite values only.
-std::optional<double> parse_real(const std::string& s) {
-  static const std::string kNum = "([0-9]+(?:\\.[0-9]*)?|\\.[0-9]+)(?:[eE][-+]?[0-9]+)?";
-  static const std::regex kPi("^(-)?\\s*(?:(" + kNum + ")\\s*\\*\\s*)?pi(?:\\s*/\\s*(" + kNum + "))?$");
-  std::optional<double> v = parse_decimal(s);
-  std::smatch m;
-  if (!v && std::regex_match(s, m, kPi)) {
-    double x = std::numbers::pi;
-    if (m[2].matched) x *= *parse_decimal(m[2].str());
-    if (m[4].matched) x /= *parse_decimal(m[4].str());
-    v = m[1].matched ? -x : x;
-  }
-  if (v && !std::isfinite(*v)) return std::nullopt;
-  return v;
-}
+/// Decimals or [-][a*]pi[/b], as scenario files write numbers (the one parser, scenario/number.hpp).
+std::optional<double> parse_real(const std::string& s) { return parse_number(s); }
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
