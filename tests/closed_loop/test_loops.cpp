@@ -219,18 +219,23 @@ TEST_CASE("the text's initial estimate ends in a labelled singularity, and witho
   CHECK(impact);
 }
 
+/// max |V̇ + νᵀKν| / max νᵀKν over a run's output rows (Theorem 1's identity on loop (A)).
+static double identity_residual(const SimulationResult& r) {
+  double max_id = 0, max_nuKnu = 0;
+  for (const auto& d : r.diag) {
+    max_id = std::max(max_id, std::abs(d.Vdot + d.nuKnu));
+    max_nuKnu = std::max(max_nuKnu, d.nuKnu);
+  }
+  return max_id / max_nuKnu;
+}
+
 TEST_CASE("loop (A): Theorem 1's identity to integrator accuracy, and the arm ends off the goal", "[closed_loop][A]") {
   const Model m = paper("paper_model_a.yaml");
   REQUIRE(m.sim.loop == LoopKind::A);
   Integrator integ;
   const SimulationResult r = simulate(m, integ);
   REQUIRE(r.outcome() == "finished");
-  double max_id = 0, max_nuKnu = 0;
-  for (const auto& d : r.diag) {
-    max_id = std::max(max_id, std::abs(d.Vdot + d.nuKnu));
-    max_nuKnu = std::max(max_nuKnu, d.nuKnu);
-  }
-  CHECK(max_id / max_nuKnu <= kIdentityA);
+  CHECK(identity_residual(r) <= kIdentityA);
   CHECK(r.final.e_c.norm() < kConverged);
   // (27)'s g_ec converges but the arm's own error g_d⁻¹ g_ho(q) does not (MODEL.md §7).
   CHECK(r.final.e_kin.norm() > 1e-3);
@@ -244,15 +249,10 @@ TEST_CASE("loop (A): every deliberately broken controller breaks Theorem 1's ide
   Model m = paper("paper_model_a.yaml");
   m.sim.t_end = 0.5;
   Integrator integ;
-  auto identity_residual = [&](const Model& mm) {
+  auto residual_of = [&](const Model& mm) {
     const SimulationResult r = simulate(mm, integ);
     REQUIRE(r.outcome() == "finished");
-    double max_id = 0, max_nuKnu = 0;
-    for (const auto& d : r.diag) {
-      max_id = std::max(max_id, std::abs(d.Vdot + d.nuKnu));
-      max_nuKnu = std::max(max_nuKnu, d.nuKnu);
-    }
-    return max_id / max_nuKnu;
+    return identity_residual(r);
   };
   // From the scenario's s(0) = 0, dropping J_bᵀAd_{g_d⁻¹}ᵀe_c from the s equation leaves s ≡ 0,
   // and with it the identity exact: the fault only shows once s moves. Start with a tangent
@@ -261,11 +261,11 @@ TEST_CASE("loop (A): every deliberately broken controller breaks Theorem 1's ide
       constraint_geometry(m.plant.surface, forward_kinematics<double>(m.plant.robot, m.init.q));
   const VecNd v = VecNd::Constant(m.plant.robot.dof(), 0.2);
   m.init.s = v - cg.J_phi * (cg.J_phi.dot(v) / cg.J_phi.squaredNorm());
-  CHECK(identity_residual(m) <= kIdentityA);
+  CHECK(residual_of(m) <= kIdentityA);
   for (const Fault f : {Fault::drop_wrench_term, Fault::flip_u_e, Fault::non_christoffel_coriolis}) {
     m.ctrl.fault = f;
     INFO("fault " << static_cast<int>(f));
-    CHECK(identity_residual(m) > 1e3 * kIdentityA);
+    CHECK(residual_of(m) > 1e3 * kIdentityA);
   }
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "support/process.hpp"
 #include "scenario/number.hpp"
 #include "scenario/scenario.hpp"
 
@@ -29,13 +30,7 @@ tuning:
   initial_conditions: [{}]
 )";
 
-std::string read_text(const std::string& rel) {
-  std::ifstream in(std::string(VFF_SOURCE_DIR) + "/" + rel, std::ios::binary);
-  REQUIRE(in.good());
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_text(const std::string& rel) { return vff::test::source_text(rel); }
 
 /// The echo's value at a README key path ("a.b[i].c" takes entry 0), or null if absent.
 json at_path(const json& root, const std::string& path) {

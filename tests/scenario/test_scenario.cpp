@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "support/process.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -36,13 +37,7 @@ constexpr double kPaperForce = 36.8;
 constexpr double kOtherBranchForce = 54.8;
 constexpr double kPi = std::numbers::pi;
 
-std::string read_text(const std::string& rel) {
-  std::ifstream in(std::string(VFF_SOURCE_DIR) + "/" + rel, std::ios::binary);
-  REQUIRE(in.good());
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_text(const std::string& rel) { return vff::test::source_text(rel); }
 
 /// Loads a repository file under its relative name (messages and echo stay machine-free).
 Model load_file(const std::string& rel) { return vff::load_scenario_string(read_text(rel), rel); }

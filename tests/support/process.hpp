@@ -34,6 +34,16 @@ inline std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
+#ifdef VFF_SOURCE_DIR
+/// A file of the source tree (path relative to its root) as bytes; the test fails if it
+/// cannot be read.
+inline std::string source_text(const std::string& rel) {
+  const fs::path p = fs::path(VFF_SOURCE_DIR) / rel;
+  REQUIRE(fs::is_regular_file(p));
+  return read_file(p);
+}
+#endif
+
 inline void write_file(const fs::path& p, const std::string& s) {
   std::ofstream f(p, std::ios::binary);
   f << s;
