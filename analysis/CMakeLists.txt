@@ -1,8 +1,28 @@
-# vff::analysis — certificate, region of attraction, gain tuning (later issues).
-# Ipopt and CGAL are linked here from the start so that the whole stack is proven;
-# each sits behind a plain interface in one translation unit (compile cost, DEPENDENCIES.md §4).
-file(GLOB VFF_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
-add_library(vff_analysis STATIC ${VFF_ANALYSIS_SOURCES})
+# vff::analysis — certificate, region of attraction, gain tuning.
+# Ipopt and CGAL each sit behind a plain interface (compile cost, DEPENDENCIES.md §4).
+#
+# vff::geometry — the one translation unit that includes CGAL (roa/geometry.hpp's
+# implementation). An object library of its own so that CGAL's usage requirements
+# (-frounding-math, its defines) reach that file only, not the tuning and estimator hot
+# paths; its objects and CGAL's link libraries go into vff_analysis, which it calls back
+# (the sweep's grid axes), hence objects rather than a second static library.
+add_library(vff_geometry OBJECT roa/geometry_cgal.cpp)
+add_library(vff::geometry ALIAS vff_geometry)
+target_include_directories(vff_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vff_geometry PUBLIC vff::core PRIVATE vff_warnings CGAL::CGAL)
+
+add_library(vff_analysis STATIC
+  common/ipopt_status.cpp
+  certificate/certificate.cpp
+  certificate/lemma1.cpp
+  roa/estimator.cpp
+  roa/initial.cpp
+  roa/runner.cpp
+  roa/summary.cpp
+  roa/sweep.cpp
+  tune/nlp.cpp
+  tune/objective.cpp
+  tune/tune.cpp)
 add_library(vff::analysis ALIAS vff_analysis)
 target_include_directories(vff_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vff_analysis PUBLIC vff::core PRIVATE vff_warnings PkgConfig::IPOPT CGAL::CGAL)
+target_link_libraries(vff_analysis PUBLIC vff::core PRIVATE vff_warnings PkgConfig::IPOPT vff::geometry)

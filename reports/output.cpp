@@ -36,14 +36,14 @@ nlohmann::json errors_json(const Diagnostics& d) {
 std::vector<std::string> trajectory_columns(const Model& m) {
   const int n = m.plant.robot.dof();
   std::vector<std::string> c{"t [s]"};
-  for (int i = 1; i <= n; ++i) c.push_back("q" + std::to_string(i) + " [rad]");
+  for (int i = 1; i <= n; ++i) c.push_back(std::string("q").append(std::to_string(i)).append(" [rad]"));
   for (int i = 1; i <= n; ++i) c.push_back("qd" + std::to_string(i) + " [rad/s]");
   c.push_back("mode [0 free; 1 contact; 2 free after contact]");
   c.push_back("phi [m]");
   c.push_back("lambda [generalised]");
   c.push_back("f_n [N]");
   c.push_back("F_e [generalised s]");
-  for (int i = 1; i <= n; ++i) c.push_back("s" + std::to_string(i) + " [rad/s]");
+  for (int i = 1; i <= n; ++i) c.push_back(std::string("s").append(std::to_string(i)).append(" [rad/s]"));
   for (const char* name : {"e_c", "e_e", "ehat_c", "ehat_e"})
     for (int k = 0; k < 6; ++k) c.push_back(std::string(name) + "_" + kAxes[k] + (k < 3 ? " [m]" : " [1]"));
   for (const char* name : {"V [1]", "nuKnu [1/s]", "r_est [1/s]", "r_feas [1/s]", "r_free [1/s]", "r_w [1/s]",

@@ -1,14 +1,17 @@
 # vff::core — Lie groups, robot, vision, contact, control, closed loops, simulation, scenarios.
-file(GLOB VFF_CORE_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/lie/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/robot/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/vision/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/control/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cpp)
-add_library(vff_core STATIC ${VFF_CORE_SOURCES})
+# Sources are listed, not globbed: a new file is a deliberate change to the build.
+add_library(vff_core STATIC
+  robot/chain.cpp
+  control/excitation.cpp
+  closed_loop/loop_a.cpp
+  closed_loop/loop_b.cpp
+  closed_loop/loop_b_double.cpp
+  closed_loop/loop_b_ad.cpp
+  closed_loop/loop_b_diag.cpp
+  closed_loop/loop_b_sens.cpp
+  closed_loop/simulate.cpp
+  sim/hybrid.cpp
+  scenario/scenario.cpp)
 add_library(vff::core ALIAS vff_core)
 target_include_directories(vff_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vff_core
@@ -16,3 +19,12 @@ target_link_libraries(vff_core
   PRIVATE vff_warnings yaml-cpp
           SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 target_compile_definitions(vff_core PUBLIC VFF_VERSION="${PROJECT_VERSION}")
+
+# GCC 12 at -O2/-O3 reports Eigen's SelfAdjointEigenSolver (EigenvaluesOnly) as reading its
+# eigenvector storage uninitialised, once the solver is inlined into sigma_min_sq: a false
+# positive inside Eigen (compute() writes the lower triangle and zeroes the rest before any
+# read). Silenced for that one file, GCC only, outside Debug (Debug keeps every warning).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(robot/chain.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-Wno-maybe-uninitialized>")
+endif()

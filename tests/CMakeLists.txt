@@ -32,6 +32,17 @@ foreach(area IN LISTS VFF_TEST_AREAS)
                        PROPERTIES TIMEOUT ${VFF_TEST_TIMEOUT} SKIP_REGULAR_EXPRESSION "VFF_SKIPPED: ")
 endforeach()
 
+# tests/stack: a smoke test of the installed Ipopt and CGAL themselves (not through vff).
+if(TARGET test_stack)
+  target_link_libraries(test_stack PRIVATE PkgConfig::IPOPT CGAL::CGAL)
+  # GCC 12 at -O2/-O3 reports CGAL's is_simple_polygon (Polygon_2_algorithms_impl.h) as
+  # reading the polygon uninitialised once Polygon_2::is_simple() is inlined: a false
+  # positive inside CGAL. Silenced for this target, GCC only, outside Debug.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(test_stack PRIVATE $<$<NOT:$<CONFIG:Debug>>:-Wno-maybe-uninitialized>)
+  endif()
+endif()
+
 if(VFF_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

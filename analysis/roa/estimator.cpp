@@ -18,7 +18,7 @@
 #include "closed_loop/closed_loop.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/format.hpp"
-#include "stack/ipopt_status.hpp"
+#include "common/ipopt_status.hpp"
 
 namespace vff::roa {
 

@@ -44,7 +44,7 @@
 
 #include "closed_loop/loop_b.hpp"
 #include "roa/estimator.hpp"
-#include "stack/ipopt_status.hpp"
+#include "common/ipopt_status.hpp"
 
 namespace vff {
 

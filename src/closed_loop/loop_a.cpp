@@ -2,7 +2,6 @@
 #include "closed_loop/loop_b.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 
 namespace vff {
 
@@ -42,8 +41,8 @@ std::vector<double> LoopA::initial_state(int& mode) const {
 
 std::vector<std::string> LoopA::state_names() const {
   std::vector<std::string> v;
-  for (int i = 0; i < n_; ++i) v.push_back("q" + std::to_string(i + 1));
-  for (int i = 0; i < n_; ++i) v.push_back("s" + std::to_string(i + 1));
+  for (int i = 0; i < n_; ++i) v.push_back(std::string("q").append(std::to_string(i + 1)));
+  for (int i = 0; i < n_; ++i) v.push_back(std::string("s").append(std::to_string(i + 1)));
   v.push_back("F_e");
   for (const char* s : {"p_ec_x", "p_ec_y", "p_ec_z", "q_ec_w", "q_ec_x", "q_ec_y", "q_ec_z", "p_ee_x", "p_ee_y", "p_ee_z",
                         "q_ee_w", "q_ee_x", "q_ee_y", "q_ee_z"})
@@ -144,9 +143,8 @@ bool LoopA::rhs(double t, const double* x, int, double* xdot) {
 void LoopA::roots(double, const double* x, int, double* g) {
   const Eigen::Map<const VecNd> q(x, n_);
   const auto kin = forward_kinematics<double>(model_.plant.robot, q);
-  Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(kin.J_b.transpose() * kin.J_b), Eigen::EigenvaluesOnly);
   const double tol = model_.plant.robot.singularity_tol;
-  g[0] = es.eigenvalues()(0) - tol * tol;
+  g[0] = sigma_min_sq(kin.J_b) - tol * tol;
 }
 
 bool LoopA::on_roots(double t, double*, int& mode, const int* found, std::vector<Event>& events) {
@@ -201,12 +199,9 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
   d.u_ext_nu = w.u_ext_s.dot(s) - alpha * F * w.u_ext_F - w.u_ext_c.dot(w.e_c) - w.u_ext_e.dot(w.e_e);
   d.supply = w.u_s.dot(s) - alpha * F * w.u_F - w.u_c.dot(w.e_c) - w.u_e.dot(w.e_e);
   d.tau = VecNd::Zero(n);
-  {
-    Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(w.kin.J_b.transpose() * w.kin.J_b), Eigen::EigenvaluesOnly);
-    d.sigma_min = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
-    d.quat_norm_err = std::max(std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 4).norm() - 1.0),
-                               std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 11).norm() - 1.0));
-  }
+  d.sigma_min = sigma_min(w.kin.J_b);
+  d.quat_norm_err = std::max(std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 4).norm() - 1.0),
+                             std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 11).norm() - 1.0));
   // V̇ = d/dε V(x + ε ẋ).
   VecN<AD1> q_ad(n), s_ad(n);
   for (int i = 0; i < n; ++i) {
@@ -225,7 +220,10 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
     q2(i) = dual(x[2 * n + 11 + i], xdot[2 * n + 11 + i]);
   }
   const MatN<AD1> M_ad = mass_matrix<AD1>(M.plant.robot, q_ad);
-  const AD1 V_ad = AD1(0.5) * s_ad.dot(M_ad * s_ad) + AD1(0.5 * alpha) * F_ad * F_ad + energy(pose_of(p1, q1)) +
+  // M s as a vector of its own: the same products and sums as s.dot(M * s), without the
+  // product evaluator inside the dot that GCC 12 -O3 flags -Wmaybe-uninitialized (a false positive).
+  const VecN<AD1> Ms_ad = M_ad * s_ad;
+  const AD1 V_ad = AD1(0.5) * s_ad.dot(Ms_ad) + AD1(0.5 * alpha) * F_ad * F_ad + energy(pose_of(p1, q1)) +
                    energy(pose_of(p2, q2));
   d.Vdot = V_ad.derivatives()(0);
   return d;

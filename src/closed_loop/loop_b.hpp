@@ -112,6 +112,16 @@ class LoopB final : public ClosedLoop {
   std::vector<int> sens_params_;
 };
 
+// LoopB's member templates are defined in loop_b.hxx and instantiated once per scalar, each
+// in a translation unit of its own (loop_b_double.cpp, loop_b_ad.cpp): no other file
+// instantiates them.
+extern template bool LoopB::evaluate_t<double>(double, const double*, int, EvalT<double>&, const GainsT<double>&);
+extern template bool LoopB::evaluate_t<ADp>(double, const ADp*, int, EvalT<ADp>&, const GainsT<ADp>&);
+extern template void LoopB::state_rate<double>(const double*, const EvalT<double>&, double*) const;
+extern template void LoopB::state_rate<ADp>(const ADp*, const EvalT<ADp>&, ADp*) const;
+extern template void LoopB::impact_reset<double>(const EvalT<double>&, const double&, double*, double&, double&) const;
+extern template void LoopB::impact_reset<ADp>(const EvalT<ADp>&, const ADp&, ADp*, ADp&, ADp&) const;
+
 /// Gain vector in the sensitivity layout [K_s (n), k_F, α, K_c (6), K_e (6)] and back.
 template <class S> std::vector<S> gains_to_vector(const GainsT<S>& G);
 template <class S> GainsT<S> gains_from_vector(const std::vector<S>& v, int n);

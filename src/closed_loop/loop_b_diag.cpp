@@ -1,5 +1,6 @@
 // MODEL.md §8 along loop (B): V, νᵀKν, the residual budget, and V̇ by forward-mode AD.
-#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
 
 #include "closed_loop/loop_b.hpp"
 
@@ -29,7 +30,10 @@ S lyapunov_B(const Model& M, const VecImg<double>& f_meas, const Pose<double>& g
   const Pose<S> g_wh = hand_pose<S>(M.plant.robot, q);
   const Pose<S> g_ec = M.ctrl.g_d.inverse().cast<S>() * g_wh.inverse() * M.plant.target.g_wo.cast<S>();
   const Pose<S> g_ee = gbar.inverse() * g_co.cast<S>();
-  return S(0.5) * s.dot(Mq * s) + S(0.5 * M.ctrl.gains.alpha) * F * F + energy(g_ec) + energy(g_ee);
+  // M s as a vector of its own: the same products and sums as s.dot(Mq * s), without the
+  // product evaluator inside the dot that GCC 12 -O3 flags -Wmaybe-uninitialized (a false positive).
+  const VecN<S> Mq_s = Mq * s;
+  return S(0.5) * s.dot(Mq_s) + S(0.5 * M.ctrl.gains.alpha) * F * F + energy(g_ec) + energy(g_ee);
 }
 
 }  // namespace
@@ -88,8 +92,7 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   // Supplies: ν = (s, −α F_e, −e_c, −e_e).
   d.u_ext_nu = w.u_ext_s.dot(w.s) - alpha * F * w.u_ext_F - w.u_ext_c.dot(d.e_c) - w.u_ext_e.dot(d.e_e);
   d.supply = w.u_s.dot(w.s) - alpha * F * w.u_F - Ad_apply(gd_inv, w.u_h).dot(d.e_c) - w.u_e.dot(d.e_e);
-  Eigen::SelfAdjointEigenSolver<MatNd> es(MatNd(w.kin.J_b.transpose() * w.kin.J_b), Eigen::EigenvaluesOnly);
-  d.sigma_min = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+  d.sigma_min = sigma_min(w.kin.J_b);
 }
 
 Diagnostics LoopB::budget(double t, const double* x, int mode) {

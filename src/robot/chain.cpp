@@ -1,5 +1,8 @@
 #include "robot/chain.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 #include <unsupported/Eigen/AutoDiff>
 
 namespace vff {
@@ -8,6 +11,16 @@ namespace {
 using DerN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
 using ADN = Eigen::AutoDiffScalar<DerN>;
 }  // namespace
+
+double sigma_min_sq(const Mat6N<double>& J_b) {
+  // Eigenvalues of the n×n Gram matrix rather than an SVD of J_b: the loops have always
+  // measured the singularity this way, and the root function's bits depend on it.
+  const MatNd JtJ = J_b.transpose() * J_b;
+  const Eigen::SelfAdjointEigenSolver<MatNd> es(JtJ, Eigen::EigenvaluesOnly);
+  return es.eigenvalues()(0);
+}
+
+double sigma_min(const Mat6N<double>& J_b) { return std::sqrt(std::max(0.0, sigma_min_sq(J_b))); }
 
 void dynamics(const Chain& chain, const VecNd& q, Dynamics& out) {
   // Fixed-size 3-vectors per joint: this runs in every right-hand side.

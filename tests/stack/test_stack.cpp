@@ -1,13 +1,29 @@
+// The optimisation and geometry stack is wired in: Ipopt solves, CGAL measures. A smoke test
+// of the installed dependencies (a broken install is found by the suite, not by a user); the
+// library's own Ipopt and CGAL code is tested in tests/tune and tests/roa.
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_2.h>
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
+#include <catch2/catch.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
-#include "stack/stack.hpp"
-
-namespace vff::stack {
 namespace {
+constexpr double kIpoptTol = 1e-7;
+constexpr double kExact = 1e-14;
+
 using Ipopt::Index;
 using Ipopt::Number;
 
+struct TinyNlpResult {
+  double x = 0, y = 0;
+  int status = -999;  ///< Ipopt ApplicationReturnStatus
+  std::string message;
+};
+
+/// min (x − a)² + (y − b)² subject to x + y ≤ c.
 class Tiny : public Ipopt::TNLP {
  public:
   Tiny(double a, double b, double c, TinyNlpResult& r) : a_(a), b_(b), c_(c), r_(r) {}
@@ -56,7 +72,6 @@ class Tiny : public Ipopt::TNLP {
   double a_, b_, c_;
   TinyNlpResult& r_;
 };
-}  // namespace
 
 TinyNlpResult solve_tiny_nlp(double a, double b, double c) {
   TinyNlpResult r;
@@ -74,4 +89,34 @@ TinyNlpResult solve_tiny_nlp(double a, double b, double c) {
   return r;
 }
 
-}  // namespace vff::stack
+/// CGAL: area of a polygon (counter-clockwise vertices) and whether it is simple.
+std::pair<double, bool> polygon_area(const std::vector<std::pair<double, double>>& vertices) {
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  CGAL::Polygon_2<K> poly;
+  for (const auto& [x, y] : vertices) poly.push_back(K::Point_2(x, y));
+  return {CGAL::to_double(poly.area()), poly.is_simple()};
+}
+}  // namespace
+
+TEST_CASE("Ipopt solves a bound-constrained projection", "[stack][ipopt]") {
+  // min (x−2)² + (y−1)² s.t. x + y ≤ 1: the projection of (2,1) on the half-plane is (1, 0).
+  const auto r = solve_tiny_nlp(2.0, 1.0, 1.0);
+  INFO(r.message);
+  REQUIRE(r.status == 0);
+  CHECK(r.x == Approx(1.0).margin(kIpoptTol));
+  CHECK(r.y == Approx(0.0).margin(kIpoptTol));
+  // inactive constraint: the unconstrained minimiser comes back
+  const auto u = solve_tiny_nlp(0.25, 0.5, 1.0);
+  CHECK(u.x == Approx(0.25).margin(kIpoptTol));
+  CHECK(u.y == Approx(0.5).margin(kIpoptTol));
+}
+
+TEST_CASE("CGAL polygon area and simplicity", "[stack][cgal]") {
+  // L-shape of area 3
+  const auto [area, simple] = polygon_area({{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}});
+  CHECK(simple);
+  CHECK(area == Approx(3.0).margin(kExact));
+  const auto [a2, s2] = polygon_area({{0, 0}, {1, 1}, {1, 0}, {0, 1}});  // bow tie
+  CHECK_FALSE(s2);
+  (void)a2;
+}

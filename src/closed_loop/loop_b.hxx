@@ -1,0 +1,239 @@
+// Loop (B)'s equations on any scalar S: the definitions of LoopB's member templates
+// (evaluate_t, state_rate, impact_reset), declared in loop_b.hpp. Included only by the
+// translation units that instantiate them, one per scalar (loop_b_double.cpp: the
+// right-hand side; loop_b_ad.cpp: the gain sensitivities), so that the two compile in
+// parallel; every other file sees the declarations and the extern templates of loop_b.hpp.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <optional>
+#include <type_traits>
+
+#include "closed_loop/loop_b.hpp"
+
+namespace vff {
+
+template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<S>& w, const GainsT<S>& G) {
+  // One implementation of the loop equations on any scalar: S = double is the right-hand
+  // side (and must stay exactly what it was); S = ADp carries gain sensitivities.
+  constexpr bool kDouble = std::is_same_v<S, double>;
+  using I = Dual<S>;
+  const Model& M = model_;
+  const ControllerParams& P = M.ctrl;
+  const Plant& pl = M.plant;
+  const int n = n_;
+  const Eigen::Map<const VecN<S>> q(x, n), qd(x + n, n);
+  const S F = x[2 * n + 7];
+  const Pose<S> gbar = pose_from_state_t<S>(x + 2 * n);
+
+  // Estimator first (u_e is the direction in which ḡ_co moves).
+  Vec6<S> e_hat_e;
+  LsqQR image_qr;
+  estimate_error<S>(P, gbar, f_meas_, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
+  if (!w.image_info.full_rank()) {
+    fail_kind_ = "image_jacobian_rank_drop";
+    fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
+    return false;
+  }
+  // Excitation u_ext(t) (certificate check 4) and its rate, [u_s; u_F; u_c; u_e].
+  double u_ext[2 * kMaxDof + 13], u_ext_dot[2 * kMaxDof + 13];
+  const bool excited = P.excitation.enabled;
+  if (excited) {
+    P.excitation.eval(t, u_ext, u_ext_dot);
+    w.u_ext_s = Eigen::Map<const VecNd>(u_ext, n).cast<S>();
+    w.u_ext_F = S(u_ext[n]);
+    w.u_ext_c = Eigen::Map<const Vec6d>(u_ext + n + 1).cast<S>();
+    w.u_ext_e = Eigen::Map<const Vec6d>(u_ext + n + 7).cast<S>();
+  } else {
+    w.u_ext_s = VecN<S>::Zero(n);
+    w.u_ext_F = S(0);
+    w.u_ext_c.setZero();
+    w.u_ext_e.setZero();
+  }
+  const double e_sign = P.fault == Fault::flip_u_e ? -1.0 : 1.0;
+  w.u_e = S(e_sign) * G.K_e.cwiseProduct(e_hat_e) + w.u_ext_e;
+
+  // Controller with one tangent: d/dt along (q̇, ḡ_co û_e), F_e held (its rate enters via α J_φ e_λ).
+  VecN<I> q_ad(n);
+  for (int i = 0; i < n; ++i) q_ad(i) = dual_t<S>(q(i), qd(i));
+  const Vec6<S> Ve = w.u_e;
+  const Pose<I> gbar_ad = dual_pose<S>(gbar, Ve);
+  Vec6<I> u_c_ad;
+  for (int i = 0; i < 6; ++i) u_c_ad(i) = dual_t<S>(w.u_ext_c(i), S(excited ? u_ext_dot[n + 1 + i] : 0.0));
+  std::optional<GainsT<I>> G_inner;  // the double path keeps the law's own gains (P.gains)
+  if constexpr (!kDouble) G_inner = G.template cast<I>();
+  const ControlSignals<I> sig =
+      control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f_meas_, project_now(mode), kDouble ? &image_qr : nullptr,
+                     excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
+  if (!sig.jb_info.full_rank()) {
+    fail_kind_ = "kinematic_singularity";
+    fail_detail_ = "J_b lost rank";
+    return false;
+  }
+  w.qd_r = values(sig.qd_r);
+  w.J_phi_c = values(sig.cg.J_phi);
+  w.e_hat_c = values(sig.e_hat_c);
+  w.e_hat_e = values(sig.e_hat_e);
+  w.u_h = values(sig.u_h);
+  w.eR_norm2 = sig.eR_norm2;
+  w.clamped = sig.clamped;
+  w.image_info = sig.image_info;
+  w.jb_info = sig.jb_info;
+  const S alpha = G.alpha;
+  w.a0 = tangents(sig.qd_r) - alpha * w.J_phi_c * S(P.lambda_d);
+
+  // Plant kinematics and J̇_φᵀ q̇ (shared with the controller's when both have the same arm).
+  if (M.same_robot) {
+    w.kin.g_wh = Pose<S>();
+    w.kin.g_wh.p = values(sig.kin.g_wh.p);
+    w.kin.g_wh.R = values(sig.kin.g_wh.R);
+    w.kin.J_pos = values(sig.kin.J_pos);
+    w.kin.J_b = values(sig.kin.J_b);
+    w.cg.phi = sig.cg.phi.value();
+    w.cg.grad = values(sig.cg.grad);
+    w.cg.grad_norm = sig.cg.grad_norm.value();
+    w.cg.J_phi = w.J_phi_c;
+    w.Jphi_dot_qd = tangents(sig.cg.J_phi).dot(qd);
+  } else {
+    const Kinematics<I> kin_ad = forward_kinematics<I>(pl.robot, q_ad);
+    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(pl.surface, kin_ad);
+    w.kin.g_wh.p = values(kin_ad.g_wh.p);
+    w.kin.g_wh.R = values(kin_ad.g_wh.R);
+    w.kin.J_pos = values(kin_ad.J_pos);
+    w.kin.J_b = values(kin_ad.J_b);
+    w.cg.phi = cg_ad.phi.value();
+    w.cg.grad = values(cg_ad.grad);
+    w.cg.grad_norm = cg_ad.grad_norm.value();
+    w.cg.J_phi = values(cg_ad.J_phi);
+    w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
+  }
+
+  // Plant and controller dynamics (closed-form ∂M/∂q in double, nested AD otherwise).
+  auto dynamics_of = [&](const Chain& chain, DynamicsT<S>& out) {
+    if constexpr (kDouble)
+      dynamics(chain, q, out);
+    else
+      dynamics_generic<S>(chain, VecN<S>(q), out);
+  };
+  dynamics_of(pl.robot, w.dyn);
+  w.C = christoffel<S>(w.dyn.dM, n, qd);
+  const MatN<S>* Mc = &w.dyn.M;
+  const MatN<S>* Cc = &w.C;
+  const VecN<S>* gc = &w.dyn.g;
+  DynamicsT<S> dyn_c;
+  MatN<S> C_c;
+  Mat6N<S> Jb_c = w.kin.J_b;
+  if (!M.same_robot) {
+    dynamics_of(P.robot, dyn_c);
+    C_c = christoffel<S>(dyn_c.dM, n, qd);
+    Mc = &dyn_c.M;
+    Cc = &C_c;
+    gc = &dyn_c.g;
+    Jb_c = values(sig.kin.J_b);
+  }
+  if (P.fault == Fault::non_christoffel_coriolis) {  // C' = Ṁ: a Coriolis matrix with Ṁ − 2C' not skew
+    const DynamicsT<S>& dc = M.same_robot ? w.dyn : dyn_c;
+    C_c = MatN<S>::Zero(n, n);
+    for (int k = 0; k < n; ++k) C_c += dc.dM[k] * qd(k);
+    Cc = &C_c;
+  }
+
+  // Controller torque (18), affine in the measured λ: τ = τ0 + α M̂ Ĵ_φ λ.
+  w.s = qd - w.qd_r;
+  w.u_s = -G.K_s.cwiseProduct(w.s) + w.u_ext_s;
+  w.u_F = alpha * G.k_F * F + w.u_ext_F;
+  const Vec6<S> wrench = P.fault == Fault::drop_wrench_term
+                             ? Vec6<S>(Vec6<S>::Zero())
+                             : Ad_transpose_apply<S>(P.g_d.inverse().template cast<S>(), w.e_hat_c);
+  const VecN<S> tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * S(P.lambda_d) +
+                       w.u_s + w.J_phi_c * w.u_F;
+  const VecN<S> tau_lambda = alpha * ((*Mc) * w.J_phi_c);
+
+  // Plant (16): M q̈ = τ0 − C q̇ − g + (J_φ + τ_λ) λ.
+  const VecN<S> h = tau0 - w.C * qd - w.dyn.g;
+  const VecN<S> B = w.cg.J_phi + tau_lambda;
+  const SpdSolve<S> ldlt(w.dyn.M);
+  const VecN<S> Minv_h = ldlt.solve(h);
+  const bool rigid = pl.contact.kind == ContactParams::Kind::rigid;
+  w.f_raw = S(0);
+  if (mode == Mode::contact && rigid) {
+    const VecN<S> Minv_B = ldlt.solve(B);
+    const S den = w.cg.J_phi.dot(Minv_B);
+    if (!(value_of(den) > 1e-12)) {
+      fail_kind_ = "contact_solve_singular";
+      fail_detail_ = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(value_of(den));
+      return false;
+    }
+    const S vn = w.cg.J_phi.dot(qd);
+    const double zeta = pl.contact.zeta, wb = pl.contact.omega_b;
+    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+    w.lambda = (target - w.cg.J_phi.dot(Minv_h)) / den;
+    w.qdd = Minv_h + Minv_B * w.lambda;
+  } else if (mode == Mode::contact) {
+    const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
+    w.f_raw = pl.contact.stiffness * delta + pl.contact.damping * delta_dot;
+    if constexpr (kDouble)
+      w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
+    else
+      w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
+    w.qdd = Minv_h + ldlt.solve(B) * w.lambda;
+  } else {
+    w.lambda = S(0);
+    w.qdd = Minv_h;
+  }
+  w.e_lambda = w.lambda - P.lambda_d;
+  w.tau = tau0 + tau_lambda * w.lambda;
+
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(value_of(w.qdd(i)))) {
+      // d/dt of (11)'s arcsine, ė/√(1 − |ê_R|²), is unbounded at the domain's edge |ê_R| = 1.
+      bool a0_finite = true;
+      for (int j = 0; j < n; ++j) a0_finite = a0_finite && std::isfinite(value_of(w.a0(j)));
+      if (!a0_finite && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
+        fail_kind_ = "small_angle_rebuild_singular";
+        fail_detail_ = "q̈_r is unbounded at |ê_R| = 1 (the derivative of (11)), |ê_R|² = " + std::to_string(w.eR_norm2);
+      } else {
+        fail_kind_ = "non_finite_state";
+        fail_detail_ = "q̈ is not finite";
+      }
+      return false;
+    }
+  return true;
+}
+
+template <class S> void LoopB::state_rate(const S* x, const EvalT<S>& w, S* xdot) const {
+  const int n = n_;
+  for (int i = 0; i < n; ++i) {
+    xdot[i] = x[n + i];
+    xdot[n + i] = w.qdd(i);
+  }
+  const Pose<S> gbar = pose_from_state_t<S>(x + 2 * n);
+  const Vec3<S> pdot = gbar.R * w.u_e.template head<3>();
+  for (int i = 0; i < 3; ++i) xdot[2 * n + i] = pdot(i);
+  quaternion_rate_t<S>(x + 2 * n + 3, Vec3<S>(w.u_e.template tail<3>()), xdot + 2 * n + 3);
+  xdot[2 * n + 7] = w.e_lambda;
+}
+
+template <class S> void LoopB::impact_reset(const EvalT<S>& w, const S& alpha, S* x, S& P, S& Lambda) const {
+  const ContactParams& c = model_.plant.contact;
+  const int n = n_;
+  Eigen::Map<VecN<S>> qd(x + n, n);
+  S& F = x[2 * n + 7];
+  const SpdSolve<S> ldlt(w.dyn.M);
+  const double er = c.restitution;
+  if (c.impact_map == ContactParams::ImpactMap::plant) {
+    const VecN<S> Minv_grad = ldlt.solve(w.cg.grad);
+    P = -(1 + er) * w.cg.grad.dot(qd) / w.cg.grad.dot(Minv_grad);
+    qd += Minv_grad * P;
+    Lambda = w.cg.grad_norm * P;
+  } else {
+    const VecN<S> Minv_J = ldlt.solve(w.cg.J_phi);
+    Lambda = -(1 + er) * w.cg.J_phi.dot(qd) / (alpha + w.cg.J_phi.dot(Minv_J));
+    qd += (Minv_J + alpha * w.cg.J_phi) * Lambda;
+    P = Lambda / w.cg.grad_norm;
+  }
+  if (c.integrate_impulse) F += Lambda;
+}
+
+}  // namespace vff
