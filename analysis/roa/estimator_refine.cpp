@@ -23,7 +23,7 @@
 #include <stdexcept>
 
 #include "roa/estimator_eval.hpp"
-#include "stack/ipopt_status.hpp"
+#include "common/ipopt_status.hpp"
 
 namespace vff::roa::est {
 
