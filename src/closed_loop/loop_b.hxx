@@ -14,14 +14,193 @@
 
 namespace vff {
 
+namespace loop_b_detail {
+
+/// The excitation u_ext(t) of certificate check 4 into w (zero if it is off), and its rate
+/// [u_s; u_F; u_c; u_e] into u_ext_dot. Returns whether it is on.
+template <class S> bool excitation_inputs(const ControllerParams& P, double t, int n, EvalT<S>& w, double* u_ext_dot) {
+  double u_ext[2 * kMaxDof + 13];
+  const bool excited = P.excitation.enabled;
+  if (excited) {
+    P.excitation.eval(t, u_ext, u_ext_dot);
+    w.u_ext_s = Eigen::Map<const VecNd>(u_ext, n).cast<S>();
+    w.u_ext_F = S(u_ext[n]);
+    w.u_ext_c = Eigen::Map<const Vec6d>(u_ext + n + 1).cast<S>();
+    w.u_ext_e = Eigen::Map<const Vec6d>(u_ext + n + 7).cast<S>();
+  } else {
+    w.u_ext_s = VecN<S>::Zero(n);
+    w.u_ext_F = S(0);
+    w.u_ext_c.setZero();
+    w.u_ext_e.setZero();
+  }
+  return excited;
+}
+
+/// The law's values at (q, ḡ_co) into w, and a0 = d/dt q̇_r − α Ĵ_φ λ_d (the part of q̈_r
+/// that does not depend on the measured λ).
+template <class S, class I> void take_law_values(const ControlSignals<I>& sig, const S& alpha, double lambda_d, EvalT<S>& w) {
+  w.qd_r = values(sig.qd_r);
+  w.J_phi_c = values(sig.cg.J_phi);
+  w.e_hat_c = values(sig.e_hat_c);
+  w.e_hat_e = values(sig.e_hat_e);
+  w.u_h = values(sig.u_h);
+  w.eR_norm2 = sig.eR_norm2;
+  w.clamped = sig.clamped;
+  w.image_info = sig.image_info;
+  w.jb_info = sig.jb_info;
+  w.a0 = tangents(sig.qd_r) - alpha * w.J_phi_c * S(lambda_d);
+}
+
+/// Plant kinematics and J̇_φᵀ q̇ into w: the controller's when both have the same arm, else
+/// the plant's own along the same tangent.
+template <class S, class I, class Qd>
+void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I>& q_ad, const Qd& qd, EvalT<S>& w) {
+  if (M.same_robot) {
+    w.kin.g_wh = Pose<S>();
+    w.kin.g_wh.p = values(sig.kin.g_wh.p);
+    w.kin.g_wh.R = values(sig.kin.g_wh.R);
+    w.kin.J_pos = values(sig.kin.J_pos);
+    w.kin.J_b = values(sig.kin.J_b);
+    w.cg.phi = sig.cg.phi.value();
+    w.cg.grad = values(sig.cg.grad);
+    w.cg.grad_norm = sig.cg.grad_norm.value();
+    w.cg.J_phi = w.J_phi_c;
+    w.Jphi_dot_qd = tangents(sig.cg.J_phi).dot(qd);
+  } else {
+    const Kinematics<I> kin_ad = forward_kinematics<I>(M.plant.robot, q_ad);
+    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(M.plant.surface, kin_ad);
+    w.kin.g_wh.p = values(kin_ad.g_wh.p);
+    w.kin.g_wh.R = values(kin_ad.g_wh.R);
+    w.kin.J_pos = values(kin_ad.J_pos);
+    w.kin.J_b = values(kin_ad.J_b);
+    w.cg.phi = cg_ad.phi.value();
+    w.cg.grad = values(cg_ad.grad);
+    w.cg.grad_norm = cg_ad.grad_norm.value();
+    w.cg.J_phi = values(cg_ad.J_phi);
+    w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
+  }
+}
+
+/// M(q), ∂M/∂q and g(q) of a chain: closed-form ∂M/∂q in double, nested AD otherwise.
+template <class S, class Q> void dynamics_of(const Chain& chain, const Q& q, DynamicsT<S>& out) {
+  if constexpr (std::is_same_v<S, double>)
+    dynamics(chain, q, out);
+  else
+    dynamics_generic<S>(chain, VecN<S>(q), out);
+}
+
+/// The controller torque (18), affine in the measured λ: τ = τ0 + τ_λ λ with τ_λ = α M̂ Ĵ_φ.
+/// Also fills the plant's dynamics, C, s, u_s and u_F of w. Jb_c: the controller's J_b.
+template <class S, class Q, class Qd>
+void controller_torque(const Model& M, const GainsT<S>& G, const Q& q, const Qd& qd, const S& F,
+                       const Mat6N<S>& Jb_law, EvalT<S>& w, VecN<S>& tau0, VecN<S>& tau_lambda) {
+  const ControllerParams& P = M.ctrl;
+  const int n = static_cast<int>(q.size());
+  const S alpha = G.alpha;
+  dynamics_of<S>(M.plant.robot, q, w.dyn);
+  w.C = christoffel<S>(w.dyn.dM, n, qd);
+  const MatN<S>* Mc = &w.dyn.M;
+  const MatN<S>* Cc = &w.C;
+  const VecN<S>* gc = &w.dyn.g;
+  DynamicsT<S> dyn_c;
+  MatN<S> C_c;
+  Mat6N<S> Jb_c = w.kin.J_b;
+  if (!M.same_robot) {
+    dynamics_of<S>(P.robot, q, dyn_c);
+    C_c = christoffel<S>(dyn_c.dM, n, qd);
+    Mc = &dyn_c.M;
+    Cc = &C_c;
+    gc = &dyn_c.g;
+    Jb_c = Jb_law;
+  }
+  if (P.fault == Fault::non_christoffel_coriolis) {  // C' = Ṁ: a Coriolis matrix with Ṁ − 2C' not skew
+    const DynamicsT<S>& dc = M.same_robot ? w.dyn : dyn_c;
+    C_c = MatN<S>::Zero(n, n);
+    for (int k = 0; k < n; ++k) C_c += dc.dM[k] * qd(k);
+    Cc = &C_c;
+  }
+  w.s = qd - w.qd_r;
+  w.u_s = -G.K_s.cwiseProduct(w.s) + w.u_ext_s;
+  w.u_F = alpha * G.k_F * F + w.u_ext_F;
+  const Vec6<S> wrench = P.fault == Fault::drop_wrench_term
+                             ? Vec6<S>(Vec6<S>::Zero())
+                             : Ad_transpose_apply<S>(P.g_d.inverse().template cast<S>(), w.e_hat_c);
+  tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * S(P.lambda_d) + w.u_s +
+         w.J_phi_c * w.u_F;
+  tau_lambda = alpha * ((*Mc) * w.J_phi_c);
+}
+
+/// The plant (16), M q̈ = τ0 − C q̇ − g + (J_φ + τ_λ) λ, with λ from the contact model of
+/// `mode`, into w (λ, q̈, e_λ, τ). False (label in fail_kind/fail_detail) if the rigid
+/// contact's solve is singular.
+template <class S, class Qd>
+bool plant_response(const ContactParams& contact, int mode, double lambda_d, const Qd& qd, const VecN<S>& tau0,
+                    const VecN<S>& tau_lambda, EvalT<S>& w, std::string& fail_kind, std::string& fail_detail) {
+  const VecN<S> h = tau0 - w.C * qd - w.dyn.g;
+  const VecN<S> B = w.cg.J_phi + tau_lambda;
+  const SpdSolve<S> ldlt(w.dyn.M);
+  const VecN<S> Minv_h = ldlt.solve(h);
+  const bool rigid = contact.kind == ContactParams::Kind::rigid;
+  w.f_raw = S(0);
+  if (mode == Mode::contact && rigid) {
+    const VecN<S> Minv_B = ldlt.solve(B);
+    const S den = w.cg.J_phi.dot(Minv_B);
+    if (!(value_of(den) > 1e-12)) {
+      fail_kind = "contact_solve_singular";
+      fail_detail = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(value_of(den));
+      return false;
+    }
+    const S vn = w.cg.J_phi.dot(qd);
+    const double zeta = contact.zeta, wb = contact.omega_b;
+    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+    w.lambda = (target - w.cg.J_phi.dot(Minv_h)) / den;
+    w.qdd = Minv_h + Minv_B * w.lambda;
+  } else if (mode == Mode::contact) {
+    const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
+    w.f_raw = contact.stiffness * delta + contact.damping * delta_dot;
+    if constexpr (std::is_same_v<S, double>)
+      w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
+    else
+      w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
+    w.qdd = Minv_h + ldlt.solve(B) * w.lambda;
+  } else {
+    w.lambda = S(0);
+    w.qdd = Minv_h;
+  }
+  w.e_lambda = w.lambda - lambda_d;
+  w.tau = tau0 + tau_lambda * w.lambda;
+  return true;
+}
+
+/// False (label in fail_kind/fail_detail) if q̈ is not finite.
+template <class S> bool finite_acceleration(int n, const EvalT<S>& w, std::string& fail_kind, std::string& fail_detail) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(value_of(w.qdd(i)))) {
+      // d/dt of (11)'s arcsine, ė/√(1 − |ê_R|²), is unbounded at the domain's edge |ê_R| = 1.
+      bool a0_finite = true;
+      for (int j = 0; j < n; ++j) a0_finite = a0_finite && std::isfinite(value_of(w.a0(j)));
+      if (!a0_finite && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
+        fail_kind = "small_angle_rebuild_singular";
+        fail_detail = "q̈_r is unbounded at |ê_R| = 1 (the derivative of (11)), |ê_R|² = " + std::to_string(w.eR_norm2);
+      } else {
+        fail_kind = "non_finite_state";
+        fail_detail = "q̈ is not finite";
+      }
+      return false;
+    }
+  return true;
+}
+
+}  // namespace loop_b_detail
+
 template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<S>& w, const GainsT<S>& G) {
   // One implementation of the loop equations on any scalar: S = double is the right-hand
   // side (and must stay exactly what it was); S = ADp carries gain sensitivities.
+  using namespace loop_b_detail;
   constexpr bool kDouble = std::is_same_v<S, double>;
   using I = Dual<S>;
   const Model& M = model_;
   const ControllerParams& P = M.ctrl;
-  const Plant& pl = M.plant;
   const int n = n_;
   const Eigen::Map<const VecN<S>> q(x, n), qd(x + n, n);
   const S F = x[2 * n + 7];
@@ -36,21 +215,8 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
     return false;
   }
-  // Excitation u_ext(t) (certificate check 4) and its rate, [u_s; u_F; u_c; u_e].
-  double u_ext[2 * kMaxDof + 13], u_ext_dot[2 * kMaxDof + 13];
-  const bool excited = P.excitation.enabled;
-  if (excited) {
-    P.excitation.eval(t, u_ext, u_ext_dot);
-    w.u_ext_s = Eigen::Map<const VecNd>(u_ext, n).cast<S>();
-    w.u_ext_F = S(u_ext[n]);
-    w.u_ext_c = Eigen::Map<const Vec6d>(u_ext + n + 1).cast<S>();
-    w.u_ext_e = Eigen::Map<const Vec6d>(u_ext + n + 7).cast<S>();
-  } else {
-    w.u_ext_s = VecN<S>::Zero(n);
-    w.u_ext_F = S(0);
-    w.u_ext_c.setZero();
-    w.u_ext_e.setZero();
-  }
+  double u_ext_dot[2 * kMaxDof + 13];
+  const bool excited = excitation_inputs<S>(P, t, n, w, u_ext_dot);
   w.u_e = estimator_input<S>(P, G.K_e, e_hat_e) + w.u_ext_e;
 
   // Controller with one tangent: d/dt along (q̇, ḡ_co û_e), F_e held (its rate enters via α J_φ e_λ).
@@ -70,135 +236,14 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
     fail_detail_ = "J_b lost rank";
     return false;
   }
-  w.qd_r = values(sig.qd_r);
-  w.J_phi_c = values(sig.cg.J_phi);
-  w.e_hat_c = values(sig.e_hat_c);
-  w.e_hat_e = values(sig.e_hat_e);
-  w.u_h = values(sig.u_h);
-  w.eR_norm2 = sig.eR_norm2;
-  w.clamped = sig.clamped;
-  w.image_info = sig.image_info;
-  w.jb_info = sig.jb_info;
-  const S alpha = G.alpha;
-  w.a0 = tangents(sig.qd_r) - alpha * w.J_phi_c * S(P.lambda_d);
+  take_law_values<S, I>(sig, G.alpha, P.lambda_d, w);
+  plant_kinematics<S, I>(M, sig, q_ad, qd, w);
 
-  // Plant kinematics and J̇_φᵀ q̇ (shared with the controller's when both have the same arm).
-  if (M.same_robot) {
-    w.kin.g_wh = Pose<S>();
-    w.kin.g_wh.p = values(sig.kin.g_wh.p);
-    w.kin.g_wh.R = values(sig.kin.g_wh.R);
-    w.kin.J_pos = values(sig.kin.J_pos);
-    w.kin.J_b = values(sig.kin.J_b);
-    w.cg.phi = sig.cg.phi.value();
-    w.cg.grad = values(sig.cg.grad);
-    w.cg.grad_norm = sig.cg.grad_norm.value();
-    w.cg.J_phi = w.J_phi_c;
-    w.Jphi_dot_qd = tangents(sig.cg.J_phi).dot(qd);
-  } else {
-    const Kinematics<I> kin_ad = forward_kinematics<I>(pl.robot, q_ad);
-    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(pl.surface, kin_ad);
-    w.kin.g_wh.p = values(kin_ad.g_wh.p);
-    w.kin.g_wh.R = values(kin_ad.g_wh.R);
-    w.kin.J_pos = values(kin_ad.J_pos);
-    w.kin.J_b = values(kin_ad.J_b);
-    w.cg.phi = cg_ad.phi.value();
-    w.cg.grad = values(cg_ad.grad);
-    w.cg.grad_norm = cg_ad.grad_norm.value();
-    w.cg.J_phi = values(cg_ad.J_phi);
-    w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
-  }
-
-  // Plant and controller dynamics (closed-form ∂M/∂q in double, nested AD otherwise).
-  auto dynamics_of = [&](const Chain& chain, DynamicsT<S>& out) {
-    if constexpr (kDouble)
-      dynamics(chain, q, out);
-    else
-      dynamics_generic<S>(chain, VecN<S>(q), out);
-  };
-  dynamics_of(pl.robot, w.dyn);
-  w.C = christoffel<S>(w.dyn.dM, n, qd);
-  const MatN<S>* Mc = &w.dyn.M;
-  const MatN<S>* Cc = &w.C;
-  const VecN<S>* gc = &w.dyn.g;
-  DynamicsT<S> dyn_c;
-  MatN<S> C_c;
-  Mat6N<S> Jb_c = w.kin.J_b;
-  if (!M.same_robot) {
-    dynamics_of(P.robot, dyn_c);
-    C_c = christoffel<S>(dyn_c.dM, n, qd);
-    Mc = &dyn_c.M;
-    Cc = &C_c;
-    gc = &dyn_c.g;
-    Jb_c = values(sig.kin.J_b);
-  }
-  if (P.fault == Fault::non_christoffel_coriolis) {  // C' = Ṁ: a Coriolis matrix with Ṁ − 2C' not skew
-    const DynamicsT<S>& dc = M.same_robot ? w.dyn : dyn_c;
-    C_c = MatN<S>::Zero(n, n);
-    for (int k = 0; k < n; ++k) C_c += dc.dM[k] * qd(k);
-    Cc = &C_c;
-  }
-
-  // Controller torque (18), affine in the measured λ: τ = τ0 + α M̂ Ĵ_φ λ.
-  w.s = qd - w.qd_r;
-  w.u_s = -G.K_s.cwiseProduct(w.s) + w.u_ext_s;
-  w.u_F = alpha * G.k_F * F + w.u_ext_F;
-  const Vec6<S> wrench = P.fault == Fault::drop_wrench_term
-                             ? Vec6<S>(Vec6<S>::Zero())
-                             : Ad_transpose_apply<S>(P.g_d.inverse().template cast<S>(), w.e_hat_c);
-  const VecN<S> tau0 = (*Mc) * w.a0 + (*Cc) * w.qd_r + *gc + Jb_c.transpose() * wrench - w.J_phi_c * S(P.lambda_d) +
-                       w.u_s + w.J_phi_c * w.u_F;
-  const VecN<S> tau_lambda = alpha * ((*Mc) * w.J_phi_c);
-
-  // Plant (16): M q̈ = τ0 − C q̇ − g + (J_φ + τ_λ) λ.
-  const VecN<S> h = tau0 - w.C * qd - w.dyn.g;
-  const VecN<S> B = w.cg.J_phi + tau_lambda;
-  const SpdSolve<S> ldlt(w.dyn.M);
-  const VecN<S> Minv_h = ldlt.solve(h);
-  const bool rigid = pl.contact.kind == ContactParams::Kind::rigid;
-  w.f_raw = S(0);
-  if (mode == Mode::contact && rigid) {
-    const VecN<S> Minv_B = ldlt.solve(B);
-    const S den = w.cg.J_phi.dot(Minv_B);
-    if (!(value_of(den) > 1e-12)) {
-      fail_kind_ = "contact_solve_singular";
-      fail_detail_ = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(value_of(den));
-      return false;
-    }
-    const S vn = w.cg.J_phi.dot(qd);
-    const double zeta = pl.contact.zeta, wb = pl.contact.omega_b;
-    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
-    w.lambda = (target - w.cg.J_phi.dot(Minv_h)) / den;
-    w.qdd = Minv_h + Minv_B * w.lambda;
-  } else if (mode == Mode::contact) {
-    const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
-    w.f_raw = pl.contact.stiffness * delta + pl.contact.damping * delta_dot;
-    if constexpr (kDouble)
-      w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
-    else
-      w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
-    w.qdd = Minv_h + ldlt.solve(B) * w.lambda;
-  } else {
-    w.lambda = S(0);
-    w.qdd = Minv_h;
-  }
-  w.e_lambda = w.lambda - P.lambda_d;
-  w.tau = tau0 + tau_lambda * w.lambda;
-
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(value_of(w.qdd(i)))) {
-      // d/dt of (11)'s arcsine, ė/√(1 − |ê_R|²), is unbounded at the domain's edge |ê_R| = 1.
-      bool a0_finite = true;
-      for (int j = 0; j < n; ++j) a0_finite = a0_finite && std::isfinite(value_of(w.a0(j)));
-      if (!a0_finite && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
-        fail_kind_ = "small_angle_rebuild_singular";
-        fail_detail_ = "q̈_r is unbounded at |ê_R| = 1 (the derivative of (11)), |ê_R|² = " + std::to_string(w.eR_norm2);
-      } else {
-        fail_kind_ = "non_finite_state";
-        fail_detail_ = "q̈ is not finite";
-      }
-      return false;
-    }
-  return true;
+  VecN<S> tau0, tau_lambda;
+  controller_torque<S>(M, G, q, qd, F, M.same_robot ? w.kin.J_b : Mat6N<S>(values(sig.kin.J_b)), w, tau0, tau_lambda);
+  if (!plant_response<S>(M.plant.contact, mode, P.lambda_d, qd, tau0, tau_lambda, w, fail_kind_, fail_detail_))
+    return false;
+  return finite_acceleration<S>(n, w, fail_kind_, fail_detail_);
 }
 
 template <class S> void LoopB::state_rate(const S* x, const EvalT<S>& w, S* xdot) const {

@@ -16,10 +16,18 @@
 #include <string>
 #include <vector>
 
-#include "support/process.hpp"
+#include "scenario/scenario_helpers.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
+
+using vff::test::error_of;
+using vff::test::key_paths;
+using vff::test::kModelFiles;
+using vff::test::kRichScenario;
+using vff::test::load;
+using vff::test::load_file;
+using vff::test::read_text;
 
 using vff::Model;
 using vff::ScenarioError;
@@ -37,25 +45,6 @@ constexpr double kPaperForce = 36.8;
 constexpr double kOtherBranchForce = 54.8;
 constexpr double kPi = std::numbers::pi;
 
-std::string read_text(const std::string& rel) { return vff::test::source_text(rel); }
-
-/// Loads a repository file under its relative name (messages and echo stay machine-free).
-Model load_file(const std::string& rel) { return vff::load_scenario_string(read_text(rel), rel); }
-
-Model load(const std::string& yaml) { return vff::load_scenario_string(yaml, "bad.yaml"); }
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-std::string error_of(const std::string& yaml) {
-  return error_of([&] { load(yaml); });
-}
 
 /// The echo without the keys that name a scenario rather than describe it.
 json physics_of(json e) {
@@ -65,71 +54,6 @@ json physics_of(json e) {
   return e;
 }
 
-/// Every key path of a JSON tree; arrays of objects appear as "key[i]".
-void key_paths(const json& j, const std::string& path, std::set<std::string>& out) {
-  if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      const std::string p = path.empty() ? it.key() : path + "." + it.key();
-      out.insert(p);
-      key_paths(it.value(), p, out);
-    }
-  } else if (j.is_array() && !j.empty() && j.front().is_object()) {
-    for (const auto& e : j) key_paths(e, path + "[i]", out);
-  }
-}
-
-const std::vector<std::string> kModelFiles{"models/paper_fig4.yaml", "models/paper_text_estimate.yaml",
-                                           "models/paper_model_a.yaml"};
-
-// A spatial-chain scenario exercising the alternative spellings: quaternions, 3×3 inertia,
-// scalar gains, f_n_d, compliant contact and a controller model that differs from the plant.
-const char* const kRichScenario = R"(
-name: rich
-description: "chain arm, quaternions, controller model"
-robot:
-  kind: chain
-  joints:
-    - {axis: [0, 0, 1], offset: [0, 0, 0], mass: 1.0, com: [0.1, 0, 0], inertia: [0, 0.0033, 0.0033]}
-    - axis: [0, 0, 1]
-      offset: [0.2, 0, 0]
-      mass: 1.0
-      com: [0.1, 0, 0]
-      inertia: [[0.001, 0.0001, 0], [0.0001, 0.0033, 0], [0, 0, 0.0033]]
-    - {axis: [0, 0, 1], offset: [0.2, 0, 0], mass: 0.5, com: [0.05, 0, 0], inertia: [0, 4.2e-4, 4.2e-4]}
-  tip: [0.1, 0, 0]
-  base: {p: [0, 0, 0], quat: [1, 0, 0, 0]}
-  gravity: [0, 0, -9.81]
-camera:
-  quat_wc: [0, 1, 0, 0]
-  focal: 1.2
-target:
-  quat_wo: [1, 0, 0, 0]
-contact:
-  model: compliant
-  stiffness: 2.0e+4
-  damping: 50
-controller:
-  K_s: 12
-  K_e: 40
-  f_n_d: 30
-  quat_d: [1, 0, 0, 0]
-  model:
-    joints:
-      - {axis: [0, 0, 1], mass: 1.1, com: [0.1, 0, 0], inertia: [0, 0.0033, 0.0033]}
-      - {axis: [0, 0, 1], offset: [0.2, 0, 0], mass: 1.1, com: [0.1, 0, 0], inertia: [0, 0.0033, 0.0033]}
-      - {axis: [0, 0, 1], offset: [0.2, 0, 0], mass: 0.6, com: [0.05, 0, 0], inertia: [0, 4.2e-4, 4.2e-4]}
-    tip: [0.1, 0, 0]
-    p_wc: [0.48, 0.05, 1.0]
-    quat_wc: [0, 1, 0, 0]
-    focal: 1.25
-    features: [[0.031, 0.03, 0], [-0.03, 0.03, 0], [-0.03, -0.03, 0], [0.03, -0.03, 0]]
-initial:
-  qd: [0.1, 0, 0]
-  quat_ee: [0.92387953251128674, 0, 0, 0.38268343236508978]
-simulation:
-  method: adams
-  max_steps: 5e5
-)";
 
 }  // namespace
 
@@ -430,109 +354,4 @@ TEST_CASE("scenario: missing keys take the paper's values", "[scenario]") {
       CHECK(text.find(line) != std::string::npos);
     }
   }
-}
-
-TEST_CASE("scenario: the controller's own model overrides the plant's key by key", "[scenario]") {
-  const Model m = load("controller:\n  model:\n    lengths: [0.21, 0.2, 0.1]\n    focal: 1.1\n");
-  CHECK_FALSE(m.same_robot);
-  CHECK(m.plant.robot.joints[1].offset.x() == 0.2);
-  CHECK(m.ctrl.robot.joints[1].offset.x() == 0.21);
-  CHECK(m.ctrl.robot.joints[1].mass == m.plant.robot.joints[1].mass);
-  CHECK(m.ctrl.camera.focal == 1.1);
-  CHECK(m.plant.camera.focal == 1.0);
-  CHECK(m.ctrl.camera.g_wc.p == m.plant.camera.g_wc.p);
-  const json& cm = m.echo["controller"]["model"];
-  CHECK(cm.size() == 2);
-  CHECK(cm["lengths"][0].get<double>() == 0.21);
-  // |∇φ| at the goal uses the controller's chain
-  CHECK(m.ctrl.goal_grad_norm != load_file("models/paper_fig4.yaml").ctrl.goal_grad_norm);
-  CHECK_FALSE(load_file("models/paper_fig4.yaml").echo["controller"].contains("model"));
-}
-
-TEST_CASE("scenario: a chain written joint by joint is the planar arm", "[scenario]") {
-  const Model chain = load(R"(
-robot:
-  kind: chain
-  joints:
-    - {axis: [0, 0, 1], offset: [0, 0, 0], mass: 1.0, com: [0.1, 0, 0], inertia: [0, 0.003333333333333334, 0.003333333333333334]}
-    - {axis: [0, 0, 1], offset: [0.2, 0, 0], mass: 1.0, com: [0.1, 0, 0], inertia: [0, 0.003333333333333334, 0.003333333333333334]}
-    - {axis: [0, 0, 1], offset: [0.2, 0, 0], mass: 0.5, com: [0.05, 0, 0], inertia: [0, 0.00041666666666666675, 0.00041666666666666675]}
-  tip: [0.1, 0, 0]
-)");
-  const Model planar = load_file("models/paper_fig4.yaml");
-  const vff::MatNd M_chain = vff::mass_matrix<double>(chain.plant.robot, chain.init.q);
-  const vff::MatNd M_planar = vff::mass_matrix<double>(planar.plant.robot, planar.init.q);
-  CHECK((M_chain - M_planar).cwiseAbs().maxCoeff() <= kTight);
-  CHECK(std::abs(chain.ctrl.goal_grad_norm - planar.ctrl.goal_grad_norm) <= kTight);
-  CHECK(chain.echo["robot"]["kind"] == "chain");
-  CHECK(chain.echo["robot"]["joints"].size() == 3);
-}
-
-TEST_CASE("scenario: the echo loads back to the same echo", "[scenario]") {
-  std::vector<Model> models;
-  for (const auto& rel : kModelFiles) models.push_back(load_file(rel));
-  models.push_back(load(kRichScenario));
-  models.push_back(load("controller:\n  f_n_d: 20\n  model:\n    masses: [1.2, 1, 0.5]\n"));
-  for (const Model& m : models) {
-    INFO(m.name);
-    for (const int indent : {-1, 2}) {  // one-line JSON and indented JSON are both YAML
-      const std::string text = m.echo.dump(indent);
-      CHECK(text.find(VFF_SOURCE_DIR) == std::string::npos);
-      const Model again = vff::load_scenario_string(text, "echo.json");
-      CHECK(again.echo == m.echo);
-      CHECK(again.ctrl.lambda_d == m.ctrl.lambda_d);
-      CHECK(again.same_robot == m.same_robot);
-    }
-  }
-  // the rich scenario kept its spellings and the differing controller model
-  const Model& rich = models[3];
-  CHECK(rich.echo["camera"].contains("quat_wc"));
-  CHECK_FALSE(rich.echo["camera"].contains("xi_theta_wc"));
-  CHECK(rich.echo["robot"]["joints"][1]["inertia"].size() == 3);
-  CHECK(rich.echo["robot"]["joints"][1]["inertia"][0].is_array());
-  CHECK(rich.echo["controller"]["K_s"] == json::array({12.0, 12.0, 12.0}));
-  CHECK(rich.echo["simulation"]["max_steps"] == 500000);
-  CHECK_FALSE(rich.same_robot);
-  CHECK(rich.plant.contact.kind == vff::ContactParams::Kind::compliant);
-  CHECK(std::abs(rich.ctrl.lambda_d - 30 * rich.ctrl.goal_grad_norm) <= kTight);
-  CHECK(rich.ctrl.features[0].x() == 0.031);
-  CHECK(rich.plant.target.features[0].x() == 0.03);
-}
-
-TEST_CASE("scenario: models/README.md documents every key", "[scenario]") {
-  const std::string readme = read_text("models/README.md");
-  std::set<std::string> paths;
-  for (const auto& rel : kModelFiles) key_paths(load_file(rel).echo, "", paths);
-  key_paths(load(kRichScenario).echo, "", paths);
-  key_paths(load("controller:\n  model:\n    lengths: [0.2, 0.2, 0.1]\n    masses: [1, 1, 0.5]\n    p_wc: [0.47, "
-                 "0.05, 1]\n    xi_theta_wc: [pi, 0, 0]\n    focal: 1\n    features: [[0.03, 0.03, 0], [-0.03, 0.03, "
-                 "0], [-0.03, -0.03, 0], [0.03, -0.03, 0]]\n")
-                .echo,
-            "", paths);
-  key_paths(load("robot:\n  base: {quat: [1, 0, 0, 0]}\ntarget:\n  quat_wo: [1, 0, 0, 0]\ncontroller:\n  quat_d: "
-                 "[1, 0, 0, 0]\ninitial:\n  quat_ee: [1, 0, 0, 0]\n")
-                .echo,
-            "", paths);
-  CHECK(paths.size() > 80);
-  for (const auto& p : paths) {
-    INFO(p);
-    CHECK(readme.find("`" + p + "`") != std::string::npos);
-  }
-}
-
-TEST_CASE("scenario: no absolute path of this machine in sources, files or messages", "[scenario]") {
-  const std::string root = VFF_SOURCE_DIR;
-  REQUIRE(!root.empty());
-  for (const std::string rel :
-       {"tests/scenario/test_scenario.cpp", "src/scenario/scenario.cpp", "src/scenario/scenario.hpp",
-        "src/scenario/reader.hpp", "src/scenario/reader.cpp", "src/scenario/sections.hpp",
-        "src/scenario/read_plant.cpp", "src/scenario/read_controller.cpp", "src/scenario/read_run.cpp",
-        "src/scenario/read_tuning.cpp", "src/scenario/echo.cpp", "src/scenario/override.cpp",
-        "src/scenario/number.hpp", "src/scenario/number.cpp", "models/README.md", "models/paper_fig4.yaml",
-        "models/paper_text_estimate.yaml", "models/paper_model_a.yaml"}) {
-    INFO(rel);
-    CHECK(read_text(rel).find(root) == std::string::npos);
-  }
-  for (const auto& rel : kModelFiles) CHECK(load_file(rel).echo.dump().find(root) == std::string::npos);
-  CHECK(error_of("controller:\n  gain_x: 3\n").find(root) == std::string::npos);
 }
