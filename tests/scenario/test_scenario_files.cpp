@@ -11,17 +11,8 @@
 
 namespace {
 
+using namespace vff::test;  // load, load_file, read_text, error_of, key_paths, the model files
 using vff::Model;
-using vff::ScenarioError;
-using vff::Vec3d;
-using vff::VecNd;
-using vff::test::error_of;
-using vff::test::key_paths;
-using vff::test::kModelFiles;
-using vff::test::kRichScenario;
-using vff::test::load;
-using vff::test::load_file;
-using vff::test::read_text;
 using json = nlohmann::json;
 
 constexpr double kTight = 1e-12;  // values written in the file, after simple arithmetic
