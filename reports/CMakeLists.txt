@@ -8,6 +8,7 @@ add_library(vff_reports STATIC
   output.cpp
   roa_json.cpp
   roa_report.cpp
+  run_json.cpp
   tune_json.cpp
   tune_report.cpp)
 add_library(vff::reports ALIAS vff_reports)

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "certificate_report.hpp"
+#include "run_json.hpp"
 #include "output.hpp"
 
 namespace vff::reports {
@@ -87,7 +88,7 @@ json details_of(const CertificateResult& r, CheckId id) {
     case CheckId::V_nonnegative: {
       const NonnegativeCheck& c = r.V_nonnegative;
       json jumps = json::array();
-      for (const VJump& j : c.V_jumps) jumps.push_back({{"t", j.t}, {"kind", j.kind}, {"V_jump", j.V_jump}});
+      for (const VJump& j : c.V_jumps) jumps.push_back({{"t", j.t}, {"kind", event_name(j.kind)}, {"V_jump", j.V_jump}});
       return {{"min_lambda_min_M", c.min_lambda_min_M}, {"min_V", c.min_V}, {"alpha", c.alpha},
               {"gains_positive", c.gains_positive}, {"V_jumps", jumps}};
     }
@@ -126,15 +127,15 @@ json events_json(const CertificateResult& r) {
   for (size_t k = 0; k < events.size(); ++k) {
     const Event& e = events[k];
     const bool jumped = k < r.event_V_jumps.size() && r.event_V_jumps[k];
-    ev.push_back({{"t", e.t}, {"kind", e.kind}, {"terminal", e.terminal}, {"mode_before", e.mode_before},
-                  {"mode_after", e.mode_after}, {"data", e.data},
-                  {"V_jump", jumped ? json(*r.event_V_jumps[k]) : json(nullptr)}});
+    json je = event_json(e);
+    je["V_jump"] = jumped ? json(*r.event_V_jumps[k]) : json(nullptr);
+    ev.push_back(std::move(je));
   }
   return ev;
 }
 
 json integrator_json(const CertificateResult& r) {
-  json j = r.run.run.stats.to_json();
+  json j = stats_json(r.run.run.stats);
   j["method"] = r.method == Method::bdf ? "bdf" : "adams";
   j["rtol"] = r.rtol;
   j["atol"] = r.atol;
@@ -206,7 +207,7 @@ json certificate_series_json(const CertificateResult& r) {
   S["r_model"] = column(D, &Diagnostics::r_model);
   std::vector<double> impacts;
   for (const auto& e : r.run.run.events)
-    if (e.kind == "impact" || e.kind == "contact") impacts.push_back(e.t);
+    if (e.kind == EventKind::impact || e.kind == EventKind::contact) impacts.push_back(e.t);
   S["impacts"] = impacts;
   S["features_true"] = points_json(r.features.truth);
   json fe = json::array();

@@ -7,6 +7,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "run_json.hpp"
+
 namespace vff::reports {
 
 namespace {
@@ -125,11 +127,10 @@ nlohmann::json summary_json(const Model& m, const SimulationResult& r, const Run
   j["t_final"] = r.run.t_final;
   nlohmann::json ev = nlohmann::json::array();
   for (const auto& e : r.run.events)
-    ev.push_back({{"t", e.t}, {"kind", e.kind}, {"terminal", e.terminal}, {"mode_before", e.mode_before},
-                  {"mode_after", e.mode_after}, {"data", e.data}});
+    ev.push_back(event_json(e));
   j["events"] = ev;
   j["metrics"] = metrics_json(metrics);
-  j["integrator"] = r.run.stats.to_json();
+  j["integrator"] = stats_json(r.run.stats);
   j["integrator"]["method"] = m.sim.method == Method::bdf ? "bdf" : "adams";
   j["integrator"]["rtol"] = m.sim.rtol;
   j["integrator"]["atol"] = m.sim.atol;

@@ -48,9 +48,9 @@ std::string label_color(const std::string& l) {
   if (roa::has_label(l, SampleLabel::converged)) return "#1b9e77";
   if (roa::has_label(l, SampleLabel::converged_outside_domain)) return "#7570b3";
   if (roa::has_label(l, SampleLabel::not_converged)) return "#d95f02";
-  if (l == roa::failed_label("kinematic_singularity")) return "#e7298a";
-  if (l == roa::failed_label("feature_behind_camera")) return "#e6ab02";
-  if (l == roa::failed_label("ik_unreachable")) return "#a6761d";
+  if (l == roa::failed_label(EventKind::kinematic_singularity)) return "#e7298a";
+  if (l == roa::failed_label(EventKind::feature_behind_camera)) return "#e6ab02";
+  if (l == roa::failed_label(roa::SampleFailure::ik_unreachable)) return "#a6761d";
   return "#666666";
 }
 

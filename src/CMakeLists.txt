@@ -12,6 +12,7 @@ add_library(vff_core STATIC
   closed_loop/loop_b_sens.cpp
   closed_loop/metrics.cpp
   closed_loop/simulate.cpp
+  sim/event.cpp
   sim/hybrid.cpp
   scenario/reader.cpp
   scenario/number.cpp

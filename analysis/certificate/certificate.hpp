@@ -131,7 +131,7 @@ struct ConvergenceCheck : CheckResult {
 /// A jump of V at an event (rows before and after it at the same t).
 struct VJump {
   double t = 0;
-  std::string kind;
+  EventKind kind = EventKind::impact;
   double V_jump = 0;
 };
 

@@ -32,13 +32,13 @@ bool EstimatorSystem::rhs(double, const double* x, int, double* xdot) {
   LsqInfo info;
   estimate_error<double>(model_.ctrl, gbar, f_meas_, e_hat, &info);
   if (!info.full_rank()) {
-    fail_kind_ = "image_jacobian_rank_drop";
+    fail_kind_ = EventKind::image_jacobian_rank_drop;
     fail_detail_ = "rank " + std::to_string(info.rank) + " < 6";
     return false;
   }
   const Vec6d u_e = estimator_input<double>(model_.ctrl, model_.ctrl.gains.K_e, e_hat);
   if (!u_e.allFinite()) {
-    fail_kind_ = "non_finite_state";
+    fail_kind_ = EventKind::non_finite_state;
     fail_detail_ = "u_e is not finite";
     return false;
   }
@@ -62,7 +62,7 @@ void EstimatorSystem::roots(double, const double* x, int, double* g) {
 
 bool EstimatorSystem::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {
   bool terminal = false;
-  auto add = [&](const char* kind, bool term) {
+  auto add = [&](EventKind kind, bool term) {
     Event e;
     e.t = t;
     e.kind = kind;
@@ -74,17 +74,17 @@ bool EstimatorSystem::on_roots(double t, double* x, int& mode, const int* found,
   };
   const int range_root = num_roots() - 1;
   if (found[range_root]) {
-    Event* e = add("estimate_diverged", true);
-    e->data["p_bar_co_norm"] = pose_from_state(x).p.norm();
-    e->data["range"] = estimate_range(g_co_);
+    Event* e = add(EventKind::estimate_diverged, true);
+    e->data.set("p_bar_co_norm", pose_from_state(x).p.norm());
+    e->data.set("range", estimate_range(g_co_));
   }
   for (int i = 1; i < range_root; ++i)
     if (found[i]) {
-      Event* e = add("feature_behind_camera", true);
-      e->data["feature"] = i - 1;
-      e->data["which"] = "estimated";
+      Event* e = add(EventKind::feature_behind_camera, true);
+      e->data.set("feature", i - 1);
+      e->data.set("which", "estimated");
     }
-  if (found[0]) add(found[0] < 0 ? "small_angle_domain_left" : "small_angle_domain_reentered", false);
+  if (found[0]) add(found[0] < 0 ? EventKind::small_angle_domain_left : EventKind::small_angle_domain_reentered, false);
   return terminal;
 }
 
@@ -121,7 +121,7 @@ EstimatorTrajectory simulate_estimator(const Model& m, const Pose<double>& g_ee0
   EstimatorTrajectory tr;
   tr.events = run.events;
   tr.stats = run.stats;
-  tr.outcome = run.outcome == RunOutcome::finished ? "finished" : "failed:" + run.failure;
+  tr.outcome = outcome_label(run);
   const Trajectory& T = run.traj;
   for (size_t i = 0; i < T.rows(); ++i) {
     const Pose<double> g = sys.g_ee(T.state(i));

@@ -27,7 +27,7 @@ class EstimatorSystem final : public HybridSystem {
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
   void project(double* x) override;
   bool state_scales(double* s) const override;
-  std::string failure_kind() const override { return fail_kind_; }
+  EventKind failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }
   /// State of the estimate ḡ_co = g_co g_ee⁻¹.
   std::vector<double> initial_state(const Pose<double>& g_ee0) const;
@@ -38,7 +38,8 @@ class EstimatorSystem final : public HybridSystem {
   const Model& model_;
   Pose<double> g_co_;
   VecImg<double> f_meas_;
-  std::string fail_kind_, fail_detail_;
+  EventKind fail_kind_ = EventKind::rhs_failure;
+  std::string fail_detail_;
 };
 
 /// E(g_ee(t)) and |ê_R(t)| of the estimator alone.

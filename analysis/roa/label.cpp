@@ -18,7 +18,11 @@ const char* label_name(SampleLabel l) {
   return "unknown";
 }
 
-std::string failed_label(const std::string& reason) { return kFailedPrefix + reason; }
+std::string failed_label(EventKind reason) { return std::string(kFailedPrefix) + event_name(reason); }
+
+std::string failed_label(SampleFailure reason) {
+  return std::string(kFailedPrefix) + (reason == SampleFailure::ik_unreachable ? "ik_unreachable" : "exception");
+}
 
 bool has_label(const std::string& text, SampleLabel l) {
   if (l == SampleLabel::failed) return text.rfind(kFailedPrefix, 0) == 0;

@@ -5,6 +5,8 @@
 
 #include <string>
 
+#include "sim/event.hpp"
+
 namespace vff::roa {
 
 /// What became of one loop-(B) run of a sweep (see roa/runner.hpp for the criteria).
@@ -19,8 +21,14 @@ enum class SampleLabel {
 /// "not_converged", "failed".
 const char* label_name(SampleLabel l);
 
-/// "failed:<reason>", e.g. failed_label("zeno") == "failed:zeno".
-std::string failed_label(const std::string& reason);
+/// Why a sample failed outside any run's events: the start's inverse kinematics has no
+/// solution, or the run threw.
+enum class SampleFailure { ik_unreachable, exception };
+
+/// "failed:<reason>" of a run's terminal event, e.g. failed_label(EventKind::zeno) == "failed:zeno".
+std::string failed_label(EventKind reason);
+/// "failed:ik_unreachable", "failed:exception".
+std::string failed_label(SampleFailure reason);
 
 /// The kind of a samples.csv label text ("failed:<anything>" is SampleLabel::failed).
 /// \throws std::invalid_argument for any other text.

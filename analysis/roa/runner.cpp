@@ -20,15 +20,32 @@ double max_rise(const std::vector<double>& v) {
   for (size_t i = 1; i < v.size(); ++i) r = std::max(r, v[i] - v[i - 1]);
   return r;
 }
+/// A value of an event's data as event_reason writes it: numbers as %.6g, strings as they
+/// are, vectors as [a,b,…] of %.6g numbers.
+std::string data_text(const EventData::Value& v) {
+  char buf[32];
+  if (const double* d = std::get_if<double>(&v)) {
+    std::snprintf(buf, sizeof buf, "%.6g", *d);
+    return buf;
+  }
+  if (const long long* i = std::get_if<long long>(&v)) {
+    std::snprintf(buf, sizeof buf, "%.6g", static_cast<double>(*i));
+    return buf;
+  }
+  if (const std::string* str = std::get_if<std::string>(&v)) return *str;
+  std::string s = "[";
+  for (double x : std::get<std::vector<double>>(v)) {
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    s += (s.size() > 1 ? "," : "") + std::string(buf);
+  }
+  return s + "]";
+}
 /// "t = 0.11324 s, sigma_min = 0.00099, tol = 0.001": the time and numbers of a terminal event.
 std::string event_reason(const Event& e) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "t = %.6g s", e.t);
   std::string s = buf;
-  for (const auto& [k, v] : e.data.items()) {
-    if (v.is_number()) std::snprintf(buf, sizeof buf, "%.6g", v.get<double>());
-    s += ", " + k + " = " + (v.is_number() ? std::string(buf) : v.is_string() ? v.get<std::string>() : v.dump());
-  }
+  for (const auto& [k, v] : e.data) s += ", " + k + " = " + data_text(v);
   return s;
 }
 }  // namespace
@@ -78,7 +95,7 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
   res.E_ee0 = energy(m.init.g_ee);
   for (const auto& c : loop_extra_columns()) res.extra[c] = kNaN;
   if (!why.empty()) {
-    res.label = failed_label("ik_unreachable");
+    res.label = failed_label(SampleFailure::ik_unreachable);
     res.reason = why;
     return res;
   }
@@ -116,8 +133,8 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
   bool domain_left = false;
   double t_impact = kNaN;
   for (const Event& e : r.run.events) {
-    if (e.kind == "small_angle_domain_left") domain_left = true;
-    if (e.kind == "impact" && std::isnan(t_impact)) t_impact = e.t;
+    if (e.kind == EventKind::small_angle_domain_left) domain_left = true;
+    if (e.kind == EventKind::impact && std::isnan(t_impact)) t_impact = e.t;
   }
   const Diagnostics& f = r.final;
   const double lam_err = std::abs(f.lambda - m.ctrl.lambda_d);
@@ -135,15 +152,16 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
   const bool converged = !r.failed() && f.mode == Mode::contact && f.e_c.norm() <= tol_ && f.e_e.norm() <= tol_ &&
                          lam_err <= tol_;
   if (r.failed()) {
-    res.label = failed_label(r.run.failure);
+    res.label = outcome_label(r.run);
     for (const Event& e : r.run.events)
       if (e.terminal) res.reason = event_reason(e);
     // A run that grinds to a halt where |ê_R| = 1 is at the edge of (11)'s domain, where
     // d/dt asin|ê_R| and so q̈_r are unbounded: name that cause.
-    const std::string& kind = r.run.failure;
-    if ((kind == "integration_stalled" || kind == "too_many_steps") && std::abs(r.final.eR_norm - 1.0) < 1e-3) {
-      res.label = failed_label("small_angle_rebuild_singular");
-      res.reason = kind + " at |ê_R| = " + std::to_string(r.final.eR_norm) + " (the edge of the (11) domain), " + res.reason;
+    const EventKind kind = r.run.failure.value_or(EventKind::rhs_failure);
+    if ((kind == EventKind::integration_stalled || kind == EventKind::too_many_steps) &&
+        std::abs(r.final.eR_norm - 1.0) < 1e-3) {
+      res.label = failed_label(EventKind::small_angle_rebuild_singular);
+      res.reason = std::string(event_name(kind)) + " at |ê_R| = " + std::to_string(r.final.eR_norm) + " (the edge of the (11) domain), " + res.reason;
     }
   } else if (converged) {
     res.label = label_name(domain_left ? SampleLabel::converged_outside_domain : SampleLabel::converged);

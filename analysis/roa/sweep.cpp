@@ -173,11 +173,11 @@ SampleResult run_one(const SampleRunner& runner, const std::vector<double>& x, i
     r = runner(x, tid);
   } catch (const std::exception& e) {
     r = SampleResult{};
-    r.label = failed_label("exception");
+    r.label = failed_label(SampleFailure::exception);
     r.reason = e.what();
   } catch (...) {
     r = SampleResult{};
-    r.label = failed_label("exception");
+    r.label = failed_label(SampleFailure::exception);
     r.reason = "unknown exception";
   }
   r.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -105,7 +105,7 @@ ConditionEval run_condition(const ConditionSetup& in, const Pose<double>& g_ee0)
   if (in.gradients) o.sens_scale = in.k;
   Integrator integ;
   if (in.tau_constraint && !sys.initial_torque_bound(x0.data(), mode, e.g_tau0, in.gradients ? &e.dg_tau0 : nullptr)) {
-    e.failure = "loop (B) cannot be evaluated at t = 0: " + sys.failure_kind();
+    e.failure = std::string("loop (B) cannot be evaluated at t = 0: ") + event_name(sys.failure_kind());
     return e;
   }
   RunResult r;
@@ -118,7 +118,7 @@ ConditionEval run_condition(const ConditionSetup& in, const Pose<double>& g_ee0)
   e.rhs_evals = r.stats.rhs_evals + r.stats.rhs_evals_jac;
   e.sens_calls = r.sens_rhs_evals;
   if (r.outcome != RunOutcome::finished) {
-    e.failure = r.failure + " at t = " + std::to_string(r.t_final) + " s";
+    e.failure = std::string(r.failure ? event_name(*r.failure) : "unknown") + " at t = " + std::to_string(r.t_final) + " s";
     return e;
   }
   const int nx = sys.loop().size();
@@ -136,7 +136,7 @@ ConditionEval run_condition(const ConditionSetup& in, const Pose<double>& g_ee0)
   if (in.terminal_constraint &&
       !sys.terminal_bound(r.t_final, r.x_final.data(), r.mode_final, in.gradients ? r.sens_final.data() : nullptr,
                           e.g_T, in.gradients ? &e.dg_T : nullptr)) {
-    e.failure = "loop (B) cannot be evaluated at T: " + sys.failure_kind();
+    e.failure = std::string("loop (B) cannot be evaluated at T: ") + event_name(sys.failure_kind());
     return e;
   }
   if (in.peaks) sample_peaks(sys, mc, r, e);

@@ -36,7 +36,7 @@ class TunedLoop final : public HybridSystem {
   }
   bool state_scales(double* s) const override;
   void project(double* x) override { loop_.project(x); }
-  std::string failure_kind() const override { return loop_.failure_kind(); }
+  EventKind failure_kind() const override { return loop_.failure_kind(); }
   std::string failure_detail() const override { return loop_.failure_detail(); }
   int num_sensitivities() const override { return loop_.num_sensitivities(); }
   bool sens_rhs(double t, const double* x, int mode, const double* const* S, double* const* Sdot) override;

@@ -25,7 +25,7 @@ int run_simulate(const SimulateArgs& a) {
   reports::write_json(a.out + "/summary.json", reports::summary_json(m, r, mt));
   std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), m.sim.loop == LoopKind::A ? "A" : "B",
               r.outcome().c_str(), r.run.t_final);
-  for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.kind.c_str(), e.t);
+  for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.name(), e.t);
   std::printf("  |e_c(T)| = %.3e  |e_e(T)| = %.3e  lambda(T) - lambda_d = %.3e  f_n(T) = %.6g N\n",
               mt.final_norm_e_c, mt.final_norm_e_e, mt.final_lambda_error, mt.final_f_n_N);
   std::printf("  budget closure max rel %.2e; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n",

@@ -89,7 +89,7 @@ bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   LsqInfo info;
   const VecNd Jpu = lsq_solve(LsqMat<double>(w.kin.J_b), LsqVecR<double>(w.u_h), &info);
   if (!info.full_rank()) {
-    fail_kind_ = "kinematic_singularity";
+    fail_kind_ = EventKind::kinematic_singularity;
     return false;
   }
   const double alpha = G.alpha;
@@ -159,7 +159,7 @@ bool LoopA::on_roots(double t, double*, int& mode, const int* found, std::vector
   if (!found[0]) return false;
   Event e;
   e.t = t;
-  e.kind = "kinematic_singularity";
+  e.kind = EventKind::kinematic_singularity;
   e.terminal = true;
   e.mode_before = e.mode_after = mode;
   events.push_back(e);

@@ -37,7 +37,7 @@ class LoopA final : public ClosedLoop {
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
   void project(double* x) override;
-  std::string failure_kind() const override { return fail_kind_; }
+  EventKind failure_kind() const override { return fail_kind_; }
 
   std::vector<double> initial_state(int& mode) const override;
   Diagnostics diagnose(double t, const double* x, int mode) override;
@@ -49,7 +49,7 @@ class LoopA final : public ClosedLoop {
  private:
   int n_;
   EvalA ws_;
-  std::string fail_kind_;
+  EventKind fail_kind_ = EventKind::rhs_failure;
 };
 
 }  // namespace vff

@@ -135,7 +135,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
   const Plant& pl = model_.plant;
   const int n = n_;
   bool terminal = false;
-  auto add = [&](const std::string& kind, bool term, int after) {
+  auto add = [&](EventKind kind, bool term, int after) {
     Event e;
     e.t = t;
     e.kind = kind;
@@ -148,28 +148,28 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
   EvalB w;
   evaluate(t, x, mode, w);
   if (found[2]) {
-    Event* e = add("kinematic_singularity", true, mode);
-    e->data["sigma_min"] = sigma_min(w.kin.J_b);
-    e->data["tol"] = pl.robot.singularity_tol;
+    Event* e = add(EventKind::kinematic_singularity, true, mode);
+    e->data.set("sigma_min", sigma_min(w.kin.J_b));
+    e->data.set("tol", pl.robot.singularity_tol);
     terminal = true;
   }
   for (int i = 0; i < 2 * m_; ++i)
     if (found[4 + i]) {
-      Event* e = add("feature_behind_camera", true, mode);
-      e->data["feature"] = i % m_;
-      e->data["which"] = i < m_ ? "estimated" : "true";
+      Event* e = add(EventKind::feature_behind_camera, true, mode);
+      e->data.set("feature", i % m_);
+      e->data.set("which", i < m_ ? "estimated" : "true");
       terminal = true;
     }
   if (found[4 + 2 * m_]) {
-    Event* e = add("estimate_diverged", true, mode);
-    e->data["p_bar_co_norm"] = estimate(x).p.norm();
-    e->data["range"] = estimate_range();
+    Event* e = add(EventKind::estimate_diverged, true, mode);
+    e->data.set("p_bar_co_norm", estimate(x).p.norm());
+    e->data.set("range", estimate_range());
     terminal = true;
   }
   if (found[3]) {
     const bool leaving = found[3] < 0;
-    Event* e = add(leaving ? "small_angle_domain_left" : "small_angle_domain_reentered", false, mode);
-    e->data["eR_norm"] = std::sqrt(w.eR_norm2);
+    Event* e = add(leaving ? EventKind::small_angle_domain_left : EventKind::small_angle_domain_reentered, false, mode);
+    e->data.set("eR_norm", std::sqrt(w.eR_norm2));
   }
   if (terminal) return true;
 
@@ -187,25 +187,24 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
       // Stick only if the wall must push (λ ≥ 0) and the hand does not bounce (e_r = 0).
       const double lam = er == 0.0 ? contact_lambda(t, x) : -1.0;
       const int after = lam >= 0 ? Mode::contact : Mode::free_touched;
-      e = add("impact", false, after);
-      e->data["impulse_P_N_s"] = P;
-      e->data["impulse_Lambda"] = Lambda;
-      e->data["lambda_after"] = lam;
-      e->data["J_phi_T_qd_after"] = w.cg.J_phi.dot(qd);
-      e->data["kinetic_energy_before"] = ke_minus;
-      e->data["kinetic_energy_after"] = 0.5 * qd.dot(w.dyn.M * qd);
-      e->data["F_e_before"] = F_minus;
-      e->data["F_e_after"] = F;
-      std::vector<double> a(qd_minus.data(), qd_minus.data() + n), b(qd.data(), qd.data() + n);
-      e->data["qd_before"] = a;
-      e->data["qd_after"] = b;
+      e = add(EventKind::impact, false, after);
+      e->data.set("impulse_P_N_s", P);
+      e->data.set("impulse_Lambda", Lambda);
+      e->data.set("lambda_after", lam);
+      e->data.set("J_phi_T_qd_after", w.cg.J_phi.dot(qd));
+      e->data.set("kinetic_energy_before", ke_minus);
+      e->data.set("kinetic_energy_after", 0.5 * qd.dot(w.dyn.M * qd));
+      e->data.set("F_e_before", F_minus);
+      e->data.set("F_e_after", F);
+      e->data.set("qd_before", std::vector<double>(qd_minus.data(), qd_minus.data() + n));
+      e->data.set("qd_after", std::vector<double>(qd.data(), qd.data() + n));
       mode = after;
     } else {
-      e = add("contact", false, Mode::contact);
+      e = add(EventKind::contact, false, Mode::contact);
       mode = Mode::contact;
     }
   } else if (found[1] && mode == Mode::contact) {
-    add("separation", false, Mode::free_touched);
+    add(EventKind::separation, false, Mode::free_touched);
     mode = Mode::free_touched;
   }
   return false;

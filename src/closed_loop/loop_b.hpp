@@ -51,7 +51,7 @@ class LoopB final : public ClosedLoop {
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
   void project(double* x) override;
-  std::string failure_kind() const override { return fail_kind_; }
+  EventKind failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }
 
   std::vector<double> initial_state(int& mode) const override;
@@ -109,7 +109,8 @@ class LoopB final : public ClosedLoop {
   VecImg<double> f_meas_;
   Pose<double> g_co_;
   EvalB ws_;
-  std::string fail_kind_, fail_detail_;
+  EventKind fail_kind_ = EventKind::rhs_failure;
+  std::string fail_detail_;
   std::vector<int> sens_params_;
 };
 

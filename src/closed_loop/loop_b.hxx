@@ -135,7 +135,7 @@ void controller_torque(const Model& M, const GainsT<S>& G, const Q& q, const Qd&
 /// contact's solve is singular.
 template <class S, class Qd>
 bool plant_response(const ContactParams& contact, int mode, double lambda_d, const Qd& qd, const VecN<S>& tau0,
-                    const VecN<S>& tau_lambda, EvalT<S>& w, std::string& fail_kind, std::string& fail_detail) {
+                    const VecN<S>& tau_lambda, EvalT<S>& w, EventKind& fail_kind, std::string& fail_detail) {
   const VecN<S> h = tau0 - w.C * qd - w.dyn.g;
   const VecN<S> B = w.cg.J_phi + tau_lambda;
   const SpdSolve<S> ldlt(w.dyn.M);
@@ -146,7 +146,7 @@ bool plant_response(const ContactParams& contact, int mode, double lambda_d, con
     const VecN<S> Minv_B = ldlt.solve(B);
     const S den = w.cg.J_phi.dot(Minv_B);
     if (!(value_of(den) > 1e-12)) {
-      fail_kind = "contact_solve_singular";
+      fail_kind = EventKind::contact_solve_singular;
       fail_detail = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(value_of(den));
       return false;
     }
@@ -173,17 +173,17 @@ bool plant_response(const ContactParams& contact, int mode, double lambda_d, con
 }
 
 /// False (label in fail_kind/fail_detail) if q̈ is not finite.
-template <class S> bool finite_acceleration(int n, const EvalT<S>& w, std::string& fail_kind, std::string& fail_detail) {
+template <class S> bool finite_acceleration(int n, const EvalT<S>& w, EventKind& fail_kind, std::string& fail_detail) {
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(value_of(w.qdd(i)))) {
       // d/dt of (11)'s arcsine, ė/√(1 − |ê_R|²), is unbounded at the domain's edge |ê_R| = 1.
       bool a0_finite = true;
       for (int j = 0; j < n; ++j) a0_finite = a0_finite && std::isfinite(value_of(w.a0(j)));
       if (!a0_finite && std::abs(w.eR_norm2 - 1.0) < 1e-6) {
-        fail_kind = "small_angle_rebuild_singular";
+        fail_kind = EventKind::small_angle_rebuild_singular;
         fail_detail = "q̈_r is unbounded at |ê_R| = 1 (the derivative of (11)), |ê_R|² = " + std::to_string(w.eR_norm2);
       } else {
-        fail_kind = "non_finite_state";
+        fail_kind = EventKind::non_finite_state;
         fail_detail = "q̈ is not finite";
       }
       return false;
@@ -211,7 +211,7 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
   LsqQR image_qr;
   estimate_error<S>(P, gbar, f_meas_, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
   if (!w.image_info.full_rank()) {
-    fail_kind_ = "image_jacobian_rank_drop";
+    fail_kind_ = EventKind::image_jacobian_rank_drop;
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
     return false;
   }
@@ -232,7 +232,7 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
       control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f_meas_, project_now(mode), kDouble ? &image_qr : nullptr,
                      excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
   if (!sig.jb_info.full_rank()) {
-    fail_kind_ = "kinematic_singularity";
+    fail_kind_ = EventKind::kinematic_singularity;
     fail_detail_ = "J_b lost rank";
     return false;
   }

@@ -73,7 +73,7 @@ bool LoopB::event_derivatives(double t, const double* x_minus, int mode_minus, i
     seed(x_minus, k0, nb, dirs.data(), true, xa.data(), Ga);
     EvalT<ADp> w;
     if (!evaluate_t<ADp>(t, xa.data(), mode_minus, w, Ga))
-      throw std::runtime_error("loop (B) could not be evaluated at an event it had just evaluated: " + fail_kind_);
+      throw std::runtime_error(std::string("loop (B) could not be evaluated at an event it had just evaluated: ") + event_name(fail_kind_));
     const ADp g = root == 0 ? w.cg.phi : (rigid ? w.lambda : w.f_raw);
     if (reset) {
       ADp P, L;

@@ -20,13 +20,6 @@ double closure_ratio(const Diagnostics& d, double floor) {
 
 double identity_ratio(const Diagnostics& d, double floor) { return std::abs(d.Vdot + d.nuKnu) / (d.nuKnu + floor); }
 
-namespace {
-std::optional<double> number_in(const Event& e, const char* key) {
-  if (!e.data.contains(key) || !e.data[key].is_number()) return std::nullopt;
-  return e.data[key].get<double>();
-}
-}  // namespace
-
 // summary.json's closure ratio had its own floor, 1e-9 · max νᵀKν, while the certificate's
 // was CertificateOptions::floor (1e-15 · max νᵀKν): two numbers under one name. Both now
 // come from closure_ratio() with the scenario's certificate floor.
@@ -56,15 +49,15 @@ RunMetrics run_metrics(const Model& m, const SimulationResult& r) {
   mt.identity_max_rel = mt.max_nuKnu > 0 ? mt.identity_max_abs / mt.max_nuKnu : 0.0;
   mt.budget_closure_floor = floor;
   for (const auto& e : r.run.events) {
-    if (e.kind == "impact" || e.kind == "contact") {
+    if (e.kind == EventKind::impact || e.kind == EventKind::contact) {
       if (mt.impacts == 0) {
         mt.first_impact_time_s = e.t;
-        mt.first_impulse_P_N_s = number_in(e, "impulse_P_N_s");
-        mt.first_impulse_Lambda = number_in(e, "impulse_Lambda");
+        mt.first_impulse_P_N_s = e.data.number("impulse_P_N_s");
+        mt.first_impulse_Lambda = e.data.number("impulse_Lambda");
       }
       ++mt.impacts;
     }
-    if (e.kind == "separation") ++mt.separations;
+    if (e.kind == EventKind::separation) ++mt.separations;
   }
   const Diagnostics& f = r.final;
   mt.final_lambda_error = f.lambda - m.ctrl.lambda_d;

@@ -10,7 +10,7 @@ struct SimulationResult {
   std::vector<Diagnostics> diag;  ///< one per trajectory row (empty if not asked for)
   Diagnostics initial, final;     ///< at t0 and at the last state
   /// "finished" or "failed:<kind>" (the terminal event's label).
-  std::string outcome() const { return run.outcome == RunOutcome::finished ? "finished" : "failed:" + run.failure; }
+  std::string outcome() const { return outcome_label(run); }
   bool failed() const { return run.outcome != RunOutcome::finished; }
 };
 

@@ -7,25 +7,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
 namespace vff {
-
-nlohmann::json IntegratorStats::to_json() const {
-  return {{"steps", steps},
-          {"rhs_evals", rhs_evals},
-          {"rhs_evals_for_jacobian", rhs_evals_jac},
-          {"jacobian_evals", jac_evals},
-          {"linear_solver_setups", lin_setups},
-          {"root_function_evals", root_evals},
-          {"error_test_failures", err_test_fails},
-          {"nonlinear_iterations", nonlin_iters},
-          {"nonlinear_convergence_failures", nonlin_conv_fails},
-          {"restarts", restarts},
-          {"wall_time_s", wall_time}};
-}
 
 struct Integrator::Impl {
   SUNContext ctx = nullptr;
@@ -328,7 +315,7 @@ template <class Impl> class RunLoop {
   }
   double grid_time(long k) const { return k >= n_grid_ ? o_.t_end : o_.t0 + static_cast<double>(k) * o_.output_dt; }
   /// A terminal failure event of kind `kind` at tf; the run's outcome becomes failed.
-  Event* fail(double tf, const std::string& kind) {
+  Event* fail(double tf, EventKind kind) {
     Event ev;
     ev.t = tf;
     ev.kind = kind;
@@ -343,15 +330,15 @@ template <class Impl> class RunLoop {
   /// call, this the run). False: the run has failed.
   bool guard_step() {
     if (++steps_taken_ > o_.max_steps) {
-      Event* ev = fail(t_, "too_many_steps");
-      ev->data["max_steps"] = o_.max_steps;
+      Event* ev = fail(t_, EventKind::too_many_steps);
+      ev->data.set("max_steps", o_.max_steps);
       return false;
     }
     double& t_then = t_hist_[static_cast<size_t>(steps_taken_ % kStallWindow)];
     if (t_ - t_then < stall_advance_) {
-      Event* ev = fail(t_, "integration_stalled");
-      ev->data["window_steps"] = kStallWindow;
-      ev->data["advance_s"] = t_ - t_then;
+      Event* ev = fail(t_, EventKind::integration_stalled);
+      ev->data.set("window_steps", kStallWindow);
+      ev->data.set("advance_s", t_ - t_then);
       return false;
     }
     t_then = t_;
@@ -363,11 +350,13 @@ template <class Impl> class RunLoop {
     CVodeGetCurrentTime(m_.mem, &tc);
     t_ = tc;
     if (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
-      fail(tc, sys_.failure_kind())->data["detail"] = sys_.failure_detail();
+      fail(tc, sys_.failure_kind())->data.set("detail", sys_.failure_detail());
     } else {
-      Event* ev = fail(tc, "integrator_failure");
-      ev->data["flag"] = CVodeGetReturnFlagName(flag);
-      ev->data["detail"] = m_.last_error;
+      Event* ev = fail(tc, EventKind::integrator_failure);
+      char* flag_name = CVodeGetReturnFlagName(flag);  // malloc'ed by CVODES: ours to free
+      ev->data.set("flag", flag_name ? flag_name : "unknown");
+      std::free(flag_name);
+      ev->data.set("detail", m_.last_error);
     }
   }
   /// The grid points passed by this step (up to the root time on a root return). False: a
@@ -382,7 +371,7 @@ template <class Impl> class RunLoop {
       }
       const double* yk = N_VGetArrayPointer(ytmp_);
       if (!std::all_of(yk, yk + nx_, [](double v) { return std::isfinite(v); })) {
-        fail(tk, "non_finite_state");
+        fail(tk, EventKind::non_finite_state);
         return false;
       }
       record(tk, yk, m_.mode);
@@ -416,10 +405,10 @@ template <class Impl> class RunLoop {
     bool terminal = sys_.on_roots(t_, y, mode, found.data(), res_.events);
     n_events_ += static_cast<int>(res_.events.size() - before);
     if (!terminal && n_events_ > o_.max_events) {
-      Event* ev = fail(t_, "zeno");
+      Event* ev = fail(t_, EventKind::zeno);
       ev->mode_before = ev->mode_after = mode;
-      ev->data["events"] = n_events_;
-      ev->data["max_events"] = o_.max_events;
+      ev->data.set("events", n_events_);
+      ev->data.set("max_events", o_.max_events);
       terminal = true;
     }
     // An event that changes neither the state nor the mode (e.g. the small-angle domain

@@ -8,20 +8,13 @@
 #pragma once
 
 #include <memory>
-#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
-namespace vff {
+#include "sim/event.hpp"
 
-/// A labelled event of a run: a mode change, a jump, or a numerical failure.
-struct Event {
-  double t = 0;
-  std::string kind;      ///< impact, separation, small_angle_domain_left, kinematic_singularity, …
-  bool terminal = false; ///< the run stopped here
-  int mode_before = 0, mode_after = 0;
-  nlohmann::json data = nlohmann::json::object();  ///< kind-specific numbers (impulse, σ_min, …)
-};
+namespace vff {
 
 class HybridSystem {
  public:
@@ -59,7 +52,7 @@ class HybridSystem {
     return false;
   }
   /// Label and detail of the last failed rhs() evaluation.
-  virtual std::string failure_kind() const { return "rhs_failure"; }
+  virtual EventKind failure_kind() const { return EventKind::rhs_failure; }
   virtual std::string failure_detail() const { return ""; }
 };
 
@@ -101,7 +94,6 @@ struct IntegratorStats {
   long root_evals = 0, err_test_fails = 0, nonlin_iters = 0, nonlin_conv_fails = 0;
   int restarts = 0;
   double wall_time = 0;  ///< [s]
-  nlohmann::json to_json() const;
 };
 
 /// States on the output grid (plus event times, where the pre- and post-jump rows both appear).
@@ -122,7 +114,7 @@ struct RunResult {
   Trajectory traj;
   std::vector<Event> events;
   RunOutcome outcome = RunOutcome::finished;
-  std::string failure;        ///< kind of the terminal event, if any
+  std::optional<EventKind> failure;  ///< kind of the terminal event, if any
   double t_final = 0;
   std::vector<double> x_final;
   int mode_final = 0;
@@ -131,6 +123,12 @@ struct RunResult {
   std::vector<std::vector<double>> event_dtau;  ///< per event with a jump: dτ/dp_k (Ns)
   long sens_rhs_evals = 0;                      ///< sensitivity right-hand-side calls
 };
+
+/// "finished", or "failed:<kind>" with the terminal event's name.
+inline std::string outcome_label(const RunResult& r) {
+  if (r.outcome == RunOutcome::finished) return "finished";
+  return std::string("failed:") + (r.failure ? event_name(*r.failure) : "unknown");
+}
 
 /// Owns one CVODES instance; not thread-safe (use one per thread).
 class Integrator {

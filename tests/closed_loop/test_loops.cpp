@@ -138,9 +138,9 @@ TEST_CASE("impact maps: J_φᵀq̇⁺ = −e_r J_φᵀq̇⁻ and no kinetic ener
   CHECK(w.cg.J_phi.dot(qd_plus) == Approx(-er * vn_minus).margin(kSolve * std::abs(vn_minus)));
   const double ke_minus = 0.5 * qd_minus.dot(w.dyn.M * qd_minus), ke_plus = 0.5 * qd_plus.dot(w.dyn.M * qd_plus);
   if (map == ContactParams::ImpactMap::plant) CHECK(ke_plus <= ke_minus);
-  CHECK(events[0].data["impulse_Lambda"].get<double>() > 0);
+  CHECK(events[0].data.number("impulse_Lambda").value() > 0);
   // F_e gains the generalised impulse (contact.integrate_impulse)
-  CHECK(x[2 * n + 7] - x_pre[2 * n + 7] == Approx(events[0].data["impulse_Lambda"].get<double>()).margin(kIc));
+  CHECK(x[2 * n + 7] - x_pre[2 * n + 7] == Approx(events[0].data.number("impulse_Lambda").value()).margin(kIc));
 }
 
 TEST_CASE("paper scenario (B): one impact, convergence, contact held", "[closed_loop][paper][acceptance]") {
@@ -150,8 +150,8 @@ TEST_CASE("paper scenario (B): one impact, convergence, contact held", "[closed_
   REQUIRE(r.outcome() == "finished");
   int impacts = 0, separations = 0;
   for (const auto& e : r.run.events) {
-    impacts += e.kind == "impact";
-    separations += e.kind == "separation";
+    impacts += e.kind == EventKind::impact;
+    separations += e.kind == EventKind::separation;
   }
   CHECK(impacts == 1);
   CHECK(separations == 0);
@@ -215,7 +215,7 @@ TEST_CASE("the text's initial estimate ends in a labelled singularity, and witho
   m.ctrl.project_in_free_flight = false;
   const SimulationResult r2 = simulate(m, integ);
   bool impact = false;
-  for (const auto& e : r2.run.events) impact = impact || e.kind == "impact";
+  for (const auto& e : r2.run.events) impact = impact || e.kind == EventKind::impact;
   CHECK(impact);
 }
 
@@ -339,7 +339,7 @@ TEST_CASE("compliant contact: the spring carries λ_d at rest and the budget sti
   const SimulationResult r = simulate(m, integ);
   REQUIRE(r.outcome() == "finished");
   int contacts = 0;
-  for (const auto& e : r.run.events) contacts += e.kind == "contact";
+  for (const auto& e : r.run.events) contacts += e.kind == EventKind::contact;
   CHECK(contacts == 1);
   CHECK(r.final.mode == Mode::contact);
   CHECK(std::abs(r.final.lambda - m.ctrl.lambda_d) < kConverged);

@@ -132,8 +132,9 @@ TEST_CASE("roa: sample labels: one name table, failed:<reason> as samples.csv wr
   for (SampleLabel l : {SampleLabel::converged, SampleLabel::converged_outside_domain, SampleLabel::not_converged})
     CHECK(label_kind(label_name(l)) == l);
   CHECK(std::string(label_name(SampleLabel::converged_outside_domain)) == "converged_outside_domain");
-  CHECK(failed_label("zeno") == "failed:zeno");
-  CHECK(label_kind(failed_label("zeno")) == SampleLabel::failed);
+  CHECK(failed_label(EventKind::zeno) == "failed:zeno");
+  CHECK(failed_label(SampleFailure::ik_unreachable) == "failed:ik_unreachable");
+  CHECK(label_kind(failed_label(EventKind::zeno)) == SampleLabel::failed);
   CHECK(has_label("failed:exception", SampleLabel::failed));
   CHECK_FALSE(has_label("failed", SampleLabel::failed));
   CHECK_FALSE(has_label("converged_outside_domain", SampleLabel::converged));

@@ -92,7 +92,7 @@ template <class Make> void check_sens_rhs(const Model& m, Make make) {
         for (int i = 0; i < nx; ++i) xe[i] = x[i] + e * scale * S[k][i];
         INFO("k " << k << " mode " << mode << " e " << e);
         const bool ok = sk->rhs(0.1, xe.data(), mode, fe.data());
-        INFO(sk->failure_kind() << ": " << sk->failure_detail());
+        INFO(event_name(sk->failure_kind()) << ": " << sk->failure_detail());
         REQUIRE(ok);
         Eigen::VectorXd out(nx);
         for (int i = 0; i < nx; ++i) out(i) = fe[i];
