@@ -17,6 +17,7 @@ const char* kAxes[6] = {"px", "py", "pz", "wx", "wy", "wz"};
 std::vector<double> vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
 
 nlohmann::json errors_json(const Diagnostics& d) {
+  if (!d.evaluated) return {{"t", d.t}, {"mode", d.mode}, {"evaluated", false}};
   return {{"t", d.t},
           {"e_c", vec(d.e_c)},
           {"e_e", vec(d.e_e)},
@@ -65,9 +66,22 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Simulat
   const auto cols = trajectory_columns(m);
   for (size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
   std::fputc('\n', f);
+  // A row where the loop cannot be evaluated (the state of a failed run) holds only what
+  // the integrator computed: t, q, q̇ (where the state has it) and the mode; every other
+  // field is empty (absent), so the row has the header's fields and no invented number.
   auto put = [&](double v) { std::fprintf(f, ",%.17g", v); };
+  auto put_state = [&](double v) { std::isnan(v) ? (void)std::fputc(',', f) : put(v); };
+  const size_t derived = cols.size() - 2 - 2 * static_cast<size_t>(m.plant.robot.dof());
   for (const Diagnostics& d : r.diag) {
     std::fprintf(f, "%.17g", d.t);
+    if (!d.evaluated) {
+      for (int i = 0; i < d.q.size(); ++i) put_state(d.q(i));
+      for (int i = 0; i < d.qd.size(); ++i) put_state(d.qd(i));
+      std::fprintf(f, ",%d", d.mode);
+      for (size_t k = 0; k < derived; ++k) std::fputc(',', f);
+      std::fputc('\n', f);
+      continue;
+    }
     for (int i = 0; i < d.q.size(); ++i) put(d.q(i));
     for (int i = 0; i < d.qd.size(); ++i) put(d.qd(i));
     std::fprintf(f, ",%d", d.mode);
@@ -88,28 +102,37 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Simulat
 nlohmann::json metrics_json(const RunMetrics& mt) {
   auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   nlohmann::json j;
-  j["max_abs_phi_in_contact_m"] = opt(mt.max_abs_phi_in_contact_m);
-  j["max_abs_drift_in_contact"] = opt(mt.max_abs_drift_in_contact);
-  j["max_eR_norm"] = mt.max_eR_norm;
-  j["max_quat_norm_error"] = mt.max_quat_norm_error;
-  j["min_V"] = mt.min_V;
-  j["max_nuKnu"] = mt.max_nuKnu;
-  j["identity_max_abs"] = mt.identity_max_abs;
-  j["identity_max_rel"] = mt.identity_max_rel;
-  j["budget_closure_max_abs"] = mt.budget_closure_max_abs;
-  j["budget_closure_max_rel"] = mt.budget_closure_max_rel;
-  j["budget_closure_floor"] = mt.budget_closure_floor;
+  j["rows"] = mt.rows;
+  j["rows_evaluated"] = mt.rows_evaluated;
+  // A compliant wall is entered, not hit: its onsets, penetration and penetration rate are
+  // named for what they are; the rigid names are the constraint's drift and impacts.
+  if (mt.compliant) {
+    j["max_penetration_m"] = opt(mt.max_abs_phi_in_contact_m);
+    j["max_penetration_rate_m_per_s"] = opt(mt.max_abs_drift_in_contact);
+  } else {
+    j["max_abs_phi_in_contact_m"] = opt(mt.max_abs_phi_in_contact_m);
+    j["max_abs_drift_in_contact"] = opt(mt.max_abs_drift_in_contact);
+  }
+  j["max_eR_norm"] = opt(mt.max_eR_norm);
+  j["max_quat_norm_error"] = opt(mt.max_quat_norm_error);
+  j["min_V"] = opt(mt.min_V);
+  j["max_nuKnu"] = opt(mt.max_nuKnu);
+  j["identity_max_abs"] = opt(mt.identity_max_abs);
+  j["identity_max_rel"] = opt(mt.identity_max_rel);
+  j["budget_closure_max_abs"] = opt(mt.budget_closure_max_abs);
+  j["budget_closure_max_rel"] = opt(mt.budget_closure_max_rel);
+  j["budget_closure_floor"] = opt(mt.budget_closure_floor);
   // absent, not null, when the run has no impact (or the impact carries no impulse)
-  if (mt.first_impact_time_s) j["first_impact_time_s"] = *mt.first_impact_time_s;
+  if (mt.first_impact_time_s) j[mt.compliant ? "first_contact_time_s" : "first_impact_time_s"] = *mt.first_impact_time_s;
   if (mt.first_impulse_P_N_s) j["first_impulse_P_N_s"] = *mt.first_impulse_P_N_s;
   if (mt.first_impulse_Lambda) j["first_impulse_Lambda"] = *mt.first_impulse_Lambda;
-  j["impacts"] = mt.impacts;
+  j[mt.compliant ? "contact_onsets" : "impacts"] = mt.impacts;
   j["separations"] = mt.separations;
-  j["final_lambda_error"] = mt.final_lambda_error;
-  j["final_f_n_N"] = mt.final_f_n_N;
-  j["final_norm_e_c"] = mt.final_norm_e_c;
-  j["final_norm_e_e"] = mt.final_norm_e_e;
-  j["final_norm_e_kin"] = mt.final_norm_e_kin;
+  j["final_lambda_error"] = opt(mt.final_lambda_error);
+  j["final_f_n_N"] = opt(mt.final_f_n_N);
+  j["final_norm_e_c"] = opt(mt.final_norm_e_c);
+  j["final_norm_e_e"] = opt(mt.final_norm_e_e);
+  j["final_norm_e_kin"] = opt(mt.final_norm_e_kin);
   return j;
 }
 

@@ -25,6 +25,11 @@ class EstimatorSystem final : public HybridSystem {
   bool rhs(double t, const double* x, int mode, double* xdot) override;
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
+  /// A start with a feature behind the camera or the estimate out of range ends the run there;
+  /// a start outside |ê_R| ≤ 1 has left the domain at t0.
+  bool check_state(double t, const double* x, int mode, bool at_start, std::vector<Event>& events) override {
+    return report_violated(t, x, mode, events, [at_start](int i) { return i != 0 || at_start; });
+  }
   void project(double* x) override;
   bool state_scales(double* s) const override;
   EventKind failure_kind() const override { return fail_kind_; }

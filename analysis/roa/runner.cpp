@@ -36,7 +36,8 @@ std::string data_text(const EventData::Value& v) {
   std::string s = "[";
   for (double x : std::get<std::vector<double>>(v)) {
     std::snprintf(buf, sizeof buf, "%.6g", x);
-    s += (s.size() > 1 ? "," : "") + std::string(buf);
+    if (s.size() > 1) s += ',';
+    s += buf;
   }
   return s + "]";
 }

@@ -26,11 +26,17 @@ int run_simulate(const SimulateArgs& a) {
   std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), m.sim.loop == LoopKind::A ? "A" : "B",
               r.outcome().c_str(), r.run.t_final);
   for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.name(), e.t);
-  std::printf("  |e_c(T)| = %.3e  |e_e(T)| = %.3e  lambda(T) - lambda_d = %.3e  f_n(T) = %.6g N\n",
-              mt.final_norm_e_c, mt.final_norm_e_e, mt.final_lambda_error, mt.final_f_n_N);
-  std::printf("  budget closure max rel %.2e; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n",
-              mt.budget_closure_max_rel, r.run.stats.steps, r.run.stats.rhs_evals,
-              r.run.stats.rhs_evals_jac, r.run.stats.jac_evals, r.run.stats.wall_time);
+  if (mt.final_norm_e_c)
+    std::printf("  |e_c(T)| = %.3e  |e_e(T)| = %.3e  lambda(T) - lambda_d = %.3e  f_n(T) = %.6g N\n",
+                *mt.final_norm_e_c, *mt.final_norm_e_e, *mt.final_lambda_error, *mt.final_f_n_N);
+  else
+    std::printf("  errors at T: not computed (the loop cannot be evaluated at the final state)\n");
+  if (mt.budget_closure_max_rel)
+    std::printf("  budget closure max rel %.2e", *mt.budget_closure_max_rel);
+  else
+    std::printf("  budget closure: not computed (no output row could be evaluated)");
+  std::printf("; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n", r.run.stats.steps,
+              r.run.stats.rhs_evals, r.run.stats.rhs_evals_jac, r.run.stats.jac_evals, r.run.stats.wall_time);
   std::printf("  wrote %s/trajectory.csv, %s/summary.json\n", a.out.c_str(), a.out.c_str());
   return r.failed() ? kExitFailureEvent : kExitOk;
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,10 +38,32 @@ struct Diagnostics {
   double eR_norm = 0;      ///< |ê_R| before clamping
   double quat_norm_err = 0;///< max over state quaternions of | |quat| − 1 |
   double sigma_min = 0;    ///< σ_min(J_b) of the plant
+  /// False where the loop cannot be evaluated (the state of a failed run): then t, mode and
+  /// the state's own q (and, in (B), q̇) are set, and every other number is NaN.
+  bool evaluated = true;
   double r_sum() const { return r_est + r_feas + r_free + r_w + r_model; }
   /// What the budget says V̇ is: −νᵀKν + Σ r + u_extᵀν (MODEL.md §8).
   double budget_Vdot() const { return -nuKnu + r_sum() + u_ext_nu; }
 };
+
+/// The diagnostics of a state at which the loop cannot be evaluated (evaluated = false): q
+/// and qd as given (qd NaN where the state does not hold it), every derived number NaN.
+inline Diagnostics unevaluated_diagnostics(double t, int mode, const VecNd& q, const VecNd& qd) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Diagnostics d;
+  d.t = t;
+  d.mode = mode;
+  d.evaluated = false;
+  d.q = q;
+  d.qd = qd;
+  d.s = d.tau = VecNd::Constant(q.size(), nan);
+  d.phi = d.lambda = d.f_n = d.F_e = d.drift = d.grad_norm = nan;
+  d.e_c = d.e_e = d.e_hat_c = d.e_hat_e = d.e_kin = Vec6d::Constant(nan);
+  d.V = d.nuKnu = d.Vdot = nan;
+  d.r_est = d.r_feas = d.r_free = d.r_w = d.r_model = nan;
+  d.u_ext_nu = d.supply = d.eR_norm = d.quat_norm_err = d.sigma_min = nan;
+  return d;
+}
 
 /// Common interface of loops (A) and (B).
 class ClosedLoop : public HybridSystem {

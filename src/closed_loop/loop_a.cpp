@@ -174,12 +174,10 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
   d.t = t;
   d.mode = mode;
   EvalA w;
-  if (!evaluate(t, x, w)) {
-    d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
-    return d;
-  }
   std::vector<double> xdot(size());
-  rhs(t, x, mode, xdot.data());
+  if (!evaluate(t, x, w) || !rhs(t, x, mode, xdot.data()))  // (A)'s state holds q and s, not q̇
+    return unevaluated_diagnostics(t, mode, Eigen::Map<const VecNd>(x, n),
+                                   VecNd::Constant(n, std::numeric_limits<double>::quiet_NaN()));
   const Eigen::Map<const VecNd> q(x, n), s(x + n, n);
   const double F = x[2 * n];
   d.q = q;

@@ -36,6 +36,10 @@ class LoopA final : public ClosedLoop {
   bool rhs(double t, const double* x, int mode, double* xdot) override;
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
+  /// A start with σ_min(J_b) below the tolerance ends the run there (kinematic_singularity).
+  bool check_state(double t, const double* x, int mode, bool, std::vector<Event>& events) override {
+    return report_violated(t, x, mode, events, [](int) { return true; });
+  }
   void project(double* x) override;
   EventKind failure_kind() const override { return fail_kind_; }
 

@@ -101,12 +101,16 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
       return;
     }
     g[0] = 1.0;
-    g[1] = rigid ? w.lambda : w.f_raw;
+    g[1] = rigid ? w.lambda : compliant_switch(model_.plant.contact, w.cg.phi, w.cg.grad.dot(Eigen::Map<const VecNd>(x + n_, n_)));
     J_b = &w.kin.J_b;
     eR_norm2 = w.eR_norm2;
   } else {
     kin = forward_kinematics<double>(model_.plant.robot, Eigen::Map<const VecNd>(x, n_));
     g[0] = model_.plant.surface.n.dot(kin.g_wh.p) - model_.plant.surface.d;
+    if (!rigid) {
+      const ConstraintGeometry<double> cg = constraint_geometry<double>(model_.plant.surface, kin);
+      g[0] = -compliant_switch(model_.plant.contact, cg.phi, cg.grad.dot(Eigen::Map<const VecNd>(x + n_, n_)));
+    }
     g[1] = 1.0;
     J_b = &kin.J_b;
     Vec6d e_hat_e;
@@ -129,6 +133,16 @@ double LoopB::contact_lambda(double t, const double* x) {
   EvalB w;
   if (!evaluate(t, x, Mode::contact, w)) return -1.0;
   return model_.plant.contact.kind == ContactParams::Kind::rigid ? w.lambda : w.f_raw;
+}
+
+// A start (t0, or the state after a jump) on the wrong side of a root function: the
+// terminal conditions (σ_min(J_b) < tol, a feature behind the camera, the estimate out of
+// range) end the run there, labelled as on_roots() labels their crossing; a run that starts
+// outside (11)'s domain |ê_R| ≤ 1 has left it at t0 (after a jump it was reported already:
+// ê_R does not jump). The contact roots (0, 1) are the initial mode's business
+// (initial_state()), not a violation.
+bool LoopB::check_state(double t, const double* x, int mode, bool at_start, std::vector<Event>& events) {
+  return report_violated(t, x, mode, events, [at_start](int i) { return i >= 2 && (i != 3 || at_start); });
 }
 
 bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {

@@ -41,6 +41,16 @@ template <class S> struct EvalT {
 };
 using EvalB = EvalT<double>;
 
+/// The compliant contact's switching function σ = min(δ, kδ + cδ̇), δ = −φ the penetration
+/// [m] (φ̇ = ∇φ·q̇): the wall pushes while σ > 0. Onset is σ rising through 0, lift-off σ
+/// falling through 0 — also where the clamp kδ + cδ̇ releases with the hand still inside
+/// (δ > 0), so that engaging again from there is an onset too (MODEL.md §5).
+template <class S> S compliant_switch(const ContactParams& c, const S& phi, const S& phi_dot) {
+  const S delta = -phi;
+  const S f = c.stiffness * delta - c.damping * phi_dot;
+  return value_of(delta) <= value_of(f) ? delta : f;
+}
+
 class LoopB final : public ClosedLoop {
  public:
   explicit LoopB(const Model& m);
@@ -50,6 +60,7 @@ class LoopB final : public ClosedLoop {
   bool rhs(double t, const double* x, int mode, double* xdot) override;
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
+  bool check_state(double t, const double* x, int mode, bool at_start, std::vector<Event>& events) override;
   void project(double* x) override;
   EventKind failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }

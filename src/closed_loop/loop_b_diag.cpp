@@ -99,10 +99,7 @@ Diagnostics LoopB::budget(double t, const double* x, int mode) {
   Diagnostics d;
   d.t = t;
   EvalB w;
-  if (!evaluate(t, x, mode, w)) {
-    d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
-    return d;
-  }
+  if (!evaluate(t, x, mode, w)) return unevaluated_diagnostics(t, mode, Eigen::Map<const VecNd>(x, n_), Eigen::Map<const VecNd>(x + n_, n_));
   fill_budget(x, mode, w, d);
   return d;
 }
@@ -114,10 +111,8 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   d.t = t;
   EvalB w;
   std::vector<double> xdot(size());
-  if (!evaluate(t, x, mode, w) || !rhs(t, x, mode, xdot.data())) {
-    d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
-    return d;
-  }
+  if (!evaluate(t, x, mode, w) || !rhs(t, x, mode, xdot.data()))
+    return unevaluated_diagnostics(t, mode, Eigen::Map<const VecNd>(x, n), Eigen::Map<const VecNd>(x + n, n));
   fill_budget(x, mode, w, d);
 
   // V̇ independently of the budget algebra: d/dε V(x + ε ẋ), ḡ_co straight from the state

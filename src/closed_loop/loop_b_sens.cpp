@@ -74,7 +74,15 @@ bool LoopB::event_derivatives(double t, const double* x_minus, int mode_minus, i
     EvalT<ADp> w;
     if (!evaluate_t<ADp>(t, xa.data(), mode_minus, w, Ga))
       throw std::runtime_error(std::string("loop (B) could not be evaluated at an event it had just evaluated: ") + event_name(fail_kind_));
-    const ADp g = root == 0 ? w.cg.phi : (rigid ? w.lambda : w.f_raw);
+    ADp g;
+    if (rigid) {
+      g = root == 0 ? w.cg.phi : w.lambda;
+    } else {
+      ADp phi_dot = ADp(0.0);
+      for (int i = 0; i < n_; ++i) phi_dot += w.cg.grad(i) * xa[n_ + i];
+      const ADp sw = compliant_switch(model_.plant.contact, w.cg.phi, phi_dot);
+      g = root == 0 ? ADp(-sw) : sw;
+    }
     if (reset) {
       ADp P, L;
       impact_reset<ADp>(w, Ga.alpha, xa.data(), P, L);

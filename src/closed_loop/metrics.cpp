@@ -7,7 +7,8 @@ namespace vff {
 
 double ratio_floor(const std::vector<Diagnostics>& D, double rel_floor) {
   double max_nuKnu = 0;
-  for (const auto& d : D) max_nuKnu = std::max(max_nuKnu, d.nuKnu);
+  for (const auto& d : D)
+    if (d.evaluated) max_nuKnu = std::max(max_nuKnu, d.nuKnu);
   return rel_floor * max_nuKnu;
 }
 
@@ -25,29 +26,29 @@ double identity_ratio(const Diagnostics& d, double floor) { return std::abs(d.Vd
 // come from closure_ratio() with the scenario's certificate floor.
 RunMetrics run_metrics(const Model& m, const SimulationResult& r) {
   RunMetrics mt;
-  const double floor = ratio_floor(r.diag, m.cert.floor);
-  double max_phi = 0, max_drift = 0;
-  bool any_contact = false;
-  for (const auto& d : r.diag) {
-    if (d.mode == Mode::contact) {
-      any_contact = true;
-      max_phi = std::max(max_phi, std::abs(d.phi));
-      max_drift = std::max(max_drift, std::abs(d.drift));
+  mt.compliant = m.plant.contact.kind == ContactParams::Kind::compliant;
+  mt.rows = static_cast<long>(r.diag.size());
+  auto raise = [](std::optional<double>& acc, double v) { acc = acc ? std::max(*acc, v) : v; };
+  mt.rows_evaluated = std::count_if(r.diag.begin(), r.diag.end(), [](const Diagnostics& d) { return d.evaluated; });
+  if (mt.rows_evaluated > 0) {
+    const double floor = ratio_floor(r.diag, m.cert.floor);
+    mt.budget_closure_floor = floor;
+    for (const auto& d : r.diag) {
+      if (!d.evaluated) continue;
+      if (d.mode == Mode::contact) {
+        raise(mt.max_abs_phi_in_contact_m, std::abs(d.phi));
+        raise(mt.max_abs_drift_in_contact, std::abs(d.drift));
+      }
+      raise(mt.max_nuKnu, d.nuKnu);
+      raise(mt.max_eR_norm, d.eR_norm);
+      raise(mt.max_quat_norm_error, d.quat_norm_err);
+      mt.min_V = mt.min_V ? std::min(*mt.min_V, d.V) : d.V;
+      raise(mt.identity_max_abs, std::abs(d.Vdot + d.nuKnu));
+      raise(mt.budget_closure_max_abs, std::abs(d.Vdot - d.budget_Vdot()));
+      raise(mt.budget_closure_max_rel, closure_ratio(d, floor));
     }
-    mt.max_nuKnu = std::max(mt.max_nuKnu, d.nuKnu);
-    mt.max_eR_norm = std::max(mt.max_eR_norm, d.eR_norm);
-    mt.max_quat_norm_error = std::max(mt.max_quat_norm_error, d.quat_norm_err);
-    mt.min_V = std::min(mt.min_V, d.V);
-    mt.identity_max_abs = std::max(mt.identity_max_abs, std::abs(d.Vdot + d.nuKnu));
-    mt.budget_closure_max_abs = std::max(mt.budget_closure_max_abs, std::abs(d.Vdot - d.budget_Vdot()));
-    mt.budget_closure_max_rel = std::max(mt.budget_closure_max_rel, closure_ratio(d, floor));
+    mt.identity_max_rel = *mt.max_nuKnu > 0 ? *mt.identity_max_abs / *mt.max_nuKnu : 0.0;
   }
-  if (any_contact) {
-    mt.max_abs_phi_in_contact_m = max_phi;
-    mt.max_abs_drift_in_contact = max_drift;
-  }
-  mt.identity_max_rel = mt.max_nuKnu > 0 ? mt.identity_max_abs / mt.max_nuKnu : 0.0;
-  mt.budget_closure_floor = floor;
   for (const auto& e : r.run.events) {
     if (e.kind == EventKind::impact || e.kind == EventKind::contact) {
       if (mt.impacts == 0) {
@@ -60,11 +61,13 @@ RunMetrics run_metrics(const Model& m, const SimulationResult& r) {
     if (e.kind == EventKind::separation) ++mt.separations;
   }
   const Diagnostics& f = r.final;
-  mt.final_lambda_error = f.lambda - m.ctrl.lambda_d;
-  mt.final_f_n_N = f.f_n;
-  mt.final_norm_e_c = f.e_c.norm();
-  mt.final_norm_e_e = f.e_e.norm();
-  mt.final_norm_e_kin = f.e_kin.norm();
+  if (f.evaluated) {
+    mt.final_lambda_error = f.lambda - m.ctrl.lambda_d;
+    mt.final_f_n_N = f.f_n;
+    mt.final_norm_e_c = f.e_c.norm();
+    mt.final_norm_e_e = f.e_e.norm();
+    mt.final_norm_e_kin = f.e_kin.norm();
+  }
   return mt;
 }
 

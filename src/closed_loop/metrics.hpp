@@ -30,36 +30,46 @@ double closure_ratio(const Diagnostics& d, double floor);
 /// @return the identity ratio [1]: 0 where V̇ = −νᵀKν exactly.
 double identity_ratio(const Diagnostics& d, double floor);
 
-/// Headline numbers of a run (summary.json "metrics"); maxima over the output rows.
+/// Headline numbers of a run (summary.json "metrics"). Maxima and minima are over the output
+/// rows at which the loop could be evaluated (Diagnostics::evaluated); each is none when there
+/// is no such row (a run that failed at t = 0), and the final numbers are none when the loop
+/// cannot be evaluated at the final state. Nothing here is a sentinel.
 struct RunMetrics {
-  std::optional<double> max_abs_phi_in_contact_m;  ///< max |φ| in contact [m]; none without contact
-  std::optional<double> max_abs_drift_in_contact;  ///< max |J_φᵀq̇| in contact; none without contact
-  double max_eR_norm = 0;          ///< max |ê_R| before clamping [1]
-  double max_quat_norm_error = 0;  ///< max | |quat| − 1 | of the state quaternions [1]
-  double min_V = 1e300;            ///< min V [1]
-  double max_nuKnu = 0;            ///< max νᵀKν [1/s]
-  double identity_max_abs = 0;     ///< max |V̇ + νᵀKν| [1/s]
+  long rows = 0;            ///< output rows
+  long rows_evaluated = 0;  ///< rows at which the loop could be evaluated
+  bool compliant = false;   ///< a compliant contact: the contact numbers below have their compliant names
+  /// Rigid: max |φ| in contact (the constraint's drift in position) [m]. Compliant: the peak
+  /// penetration max |φ| while in contact [m]. None without contact.
+  std::optional<double> max_abs_phi_in_contact_m;
+  /// Rigid: max |J_φᵀq̇| in contact (the constraint's drift in velocity). Compliant: the peak
+  /// penetration rate [m/s]. None without contact.
+  std::optional<double> max_abs_drift_in_contact;
+  std::optional<double> max_eR_norm;          ///< max |ê_R| before clamping [1]
+  std::optional<double> max_quat_norm_error;  ///< max | |quat| − 1 | of the state quaternions [1]
+  std::optional<double> min_V;                ///< min V [1]
+  std::optional<double> max_nuKnu;            ///< max νᵀKν [1/s]
+  std::optional<double> identity_max_abs;     ///< max |V̇ + νᵀKν| [1/s]
   /// identity_max_abs / max_nuKnu [1] (a ratio of maxima, not the pointwise identity_ratio()).
-  double identity_max_rel = 0;
-  double budget_closure_max_abs = 0;  ///< max |V̇ − budget| [1/s]
-  double budget_closure_max_rel = 0;  ///< max closure_ratio() [1]
-  double budget_closure_floor = 0;    ///< the floor of closure_ratio() [1/s]
-  std::optional<double> first_impact_time_s;   ///< t of the first impact/contact event [s]
+  std::optional<double> identity_max_rel;
+  std::optional<double> budget_closure_max_abs;  ///< max |V̇ − budget| [1/s]
+  std::optional<double> budget_closure_max_rel;  ///< max closure_ratio() [1]
+  std::optional<double> budget_closure_floor;    ///< the floor of closure_ratio() [1/s]
+  std::optional<double> first_impact_time_s;   ///< t of the first impact (rigid) or contact onset (compliant) [s]
   std::optional<double> first_impulse_P_N_s;   ///< its impulse P [N s], if the event carries it
   std::optional<double> first_impulse_Lambda;  ///< its generalised impulse Λ, if carried
-  int impacts = 0;      ///< impact and contact events
+  int impacts = 0;      ///< impact events (rigid) or contact onsets (compliant)
   int separations = 0;  ///< separation events
-  double final_lambda_error = 0;  ///< λ(T) − λ_d [generalised]
-  double final_f_n_N = 0;         ///< f_n(T) [N]
-  double final_norm_e_c = 0;      ///< |e_c(T)| [1]
-  double final_norm_e_e = 0;      ///< |e_e(T)| [1]
-  double final_norm_e_kin = 0;    ///< |e_kin(T)| [1]
+  std::optional<double> final_lambda_error;  ///< λ(T) − λ_d [generalised]
+  std::optional<double> final_f_n_N;         ///< f_n(T) [N]
+  std::optional<double> final_norm_e_c;      ///< |e_c(T)| [1]
+  std::optional<double> final_norm_e_e;      ///< |e_e(T)| [1]
+  std::optional<double> final_norm_e_kin;    ///< |e_kin(T)| [1]
 };
 
 /// @brief The metrics of a run (MODEL.md §8, §11).
 /// @param m the model that was simulated (λ_d, and m.cert.floor for the closure ratio).
 /// @param r its result, with diagnostics (r.diag one per output row).
-/// @return the metrics; maxima over an empty r.diag are 0 (min_V 1e300).
+/// @return the metrics (none where no row could be evaluated).
 RunMetrics run_metrics(const Model& m, const SimulationResult& r);
 
 }  // namespace vff

@@ -262,11 +262,15 @@ template <class Impl> class RunLoop {
     m_.sens_calls = 0;
     m_.start(sys_, o_, o_.t0, x_.data(), ns_, S_.data());
     record(o_.t0, x_.data(), mode0);
-    n_grid_ = std::max<long>(1, static_cast<long>(std::ceil((o_.t_end - o_.t0) / o_.output_dt - 1e-9)));
+    const double grid = std::ceil((o_.t_end - o_.t0) / o_.output_dt - 1e-9);
+    if (!(o_.output_dt > 0) || !(grid <= kMaxGrid))
+      throw std::invalid_argument("Integrator::run: an output grid of (t_end - t0)/output_dt = " + std::to_string(grid) +
+                                  " points (more than 1e9, or output_dt <= 0)");
+    n_grid_ = std::max<long>(1, static_cast<long>(grid));
     ytmp_ = N_VClone(m_.y);
     qtmp_ = nq_ > 0 ? N_VClone(m_.yQ) : nullptr;
     t_hist_.assign(kStallWindow, -std::numeric_limits<double>::infinity());
-    stall_advance_ = kStallWindow * 1e-10 * std::max(1.0, std::abs(o_.t_end - o_.t0));
+    stall_scale_ = std::min(1.0, std::abs(o_.t_end - o_.t0));
   }
   ~RunLoop() {
     N_VDestroy(ytmp_);
@@ -278,10 +282,15 @@ template <class Impl> class RunLoop {
   /// One step at a time; the output grid is filled by CVODES's interpolant (CVodeGetDky), so
   /// that an output point costs neither a step nor a root-function evaluation.
   RunResult run() {
+    if (start_invalid(N_VGetArrayPointer(m_.y), m_.mode, true)) return finish();
     bool done = false;
     while (!done) {
       if (!guard_step()) break;
-      const int flag = CVode(m_.mem, o_.t_end, m_.y, &t_, CV_ONE_STEP);
+      // In CV_ONE_STEP mode CVODES reads tout only after a (re)start, for the direction and
+      // its initial-step heuristic, whose lower bound is 100 ε |tout|: a horizon of 1e100 s
+      // would make the first step 1e86 s. The heuristic sees at most kStepHorizon ahead.
+      const double tout = std::min(o_.t_end, t_ + kStepHorizon);
+      const int flag = CVode(m_.mem, tout, m_.y, &t_, CV_ONE_STEP);
       if (flag < 0) {
         step_failed(flag);
         break;
@@ -304,6 +313,20 @@ template <class Impl> class RunLoop {
 
  private:
   static constexpr long kStallWindow = 500;  ///< steps over which the time must advance
+  static constexpr double kStepHorizon = 1e6;  ///< [s] see run()
+  static constexpr double kMaxGrid = 1e9;      ///< output grid points of one run, at most
+
+  /// HybridSystem::check_state at a (re)start; true if a violated condition ends the run.
+  bool start_invalid(const double* y, int mode, bool at_start) {
+    if (!sys_.check_state(t_, y, mode, at_start, res_.events)) return false;
+    res_.outcome = RunOutcome::failed;
+    for (const auto& ev : res_.events)
+      if (ev.terminal) {
+        res_.failure = ev.kind;
+        break;
+      }
+    return true;
+  }
 
   void record(double t, const double* xs, int mode) {
     if (!o_.record) return;
@@ -335,7 +358,11 @@ template <class Impl> class RunLoop {
       return false;
     }
     double& t_then = t_hist_[static_cast<size_t>(steps_taken_ % kStallWindow)];
-    if (t_ - t_then < stall_advance_) {
+    // Stalled: kStallWindow steps advanced time by less than 1e-10 of its own scale each, the
+    // scale being |t| (where round-off puts a floor under the steps) but at least the
+    // horizon's, up to 1 s: it does not grow with t_end, or a long horizon would call the
+    // ordinary small steps of an impact a stall.
+    if (t_ - t_then < kStallWindow * 1e-10 * std::max(stall_scale_, std::abs(t_))) {
       Event* ev = fail(t_, EventKind::integration_stalled);
       ev->data.set("window_steps", kStallWindow);
       ev->data.set("advance_s", t_ - t_then);
@@ -434,7 +461,7 @@ template <class Impl> class RunLoop {
     for (int i = 0; i < nq_; ++i) q_offset_[i] += qv_[i];
     std::fill(qv_.begin(), qv_.end(), 0.0);
     m_.start(sys_, o_, t_, y, ns_, S_.data());
-    return true;
+    return !start_invalid(N_VGetArrayPointer(m_.y), m_.mode, false);
   }
   /// Final state, sensitivities and counters.
   RunResult finish() {
@@ -469,7 +496,7 @@ template <class Impl> class RunLoop {
   int n_events_ = 0;
   N_Vector ytmp_ = nullptr, qtmp_ = nullptr;
   std::vector<double> t_hist_;  ///< the time reached kStallWindow steps ago (a ring buffer)
-  double stall_advance_ = 0;
+  double stall_scale_ = 1;  ///< [s] see guard_step()
 };
 }  // namespace
 

@@ -32,6 +32,11 @@ class HybridSystem {
   virtual void roots(double, const double*, int, double*) {}
   /// Called at a root: may reset x and mode and append events; returns true to stop the run.
   virtual bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) = 0;
+  /// The conditions that the root functions watch, checked at a state the run starts from:
+  /// at t0 (at_start) and after every jump. A root fires only on a crossing, so a condition
+  /// violated already there would otherwise go unreported. Appends an event per violated
+  /// condition; returns true to stop the run (a terminal one is violated).
+  virtual bool check_state(double, const double*, int, bool /*at_start*/, std::vector<Event>&) { return false; }
   /// Typical magnitude of each state component (for the difference-quotient Jacobian's
   /// increments); false leaves CVODES's own difference quotients in charge.
   virtual bool state_scales(double*) const { return false; }
@@ -54,6 +59,26 @@ class HybridSystem {
   /// Label and detail of the last failed rhs() evaluation.
   virtual EventKind failure_kind() const { return EventKind::rhs_failure; }
   virtual std::string failure_detail() const { return ""; }
+
+ protected:
+  /// check_state() by on_roots(): every root function i with watch(i) and g_i < 0 at (t, x)
+  /// is passed to on_roots() as a downward crossing (on a copy of x: nothing is reset).
+  template <class Watch> bool report_violated(double t, const double* x, int mode, std::vector<Event>& events, Watch watch) {
+    const int nr = num_roots();
+    std::vector<double> g(static_cast<size_t>(nr));
+    roots(t, x, mode, g.data());
+    std::vector<int> found(static_cast<size_t>(nr), 0);
+    bool any = false;
+    for (int i = 0; i < nr; ++i)
+      if (watch(i) && g[i] < 0) {
+        found[i] = -1;
+        any = true;
+      }
+    if (!any) return false;
+    std::vector<double> xs(x, x + size());
+    int m = mode;
+    return on_roots(t, xs.data(), m, found.data(), events);
+  }
 };
 
 /// Default integration tolerances of every run (a scenario's `simulation` and `tuning`
@@ -71,8 +96,8 @@ struct IntegratorOptions {
   double rtol = kDefaultRtol, atol = kDefaultAtol;
   bool adams = false;        ///< CV_ADAMS instead of CV_BDF (Newton + dense direct solver both)
   /// More steps than this in one run is a "too_many_steps" failure. Independently, a run
-  /// whose time advances less than 500 · 1e-10 · max(1, t_end − t0) over 500 steps fails as
-  /// "integration_stalled" (steps shrinking at a singularity of the vector field).
+  /// whose time advances less than 500 · 1e-10 · max(min(1 s, t_end − t0), |t|) over 500
+  /// steps fails as "integration_stalled" (steps shrinking at a singularity of the vector field).
   long max_steps = kDefaultMaxSteps;
   int max_events = 100;      ///< more events than this is a "zeno" failure
   bool record = true;        ///< store the output grid (false: only the final state)

@@ -106,14 +106,14 @@ TEST_CASE("output: summary.json holds the scenario, the errors, the events and t
   CHECK(j["first_impact_time_s"].get<double>() == run.r.run.events[0].t);
   CHECK(j["first_impulse_P_N_s"].is_number());
   CHECK(j["max_abs_phi_in_contact_m"].get<double>() == *mt.max_abs_phi_in_contact_m);
-  CHECK(j["budget_closure_max_rel"].get<double>() == mt.budget_closure_max_rel);
-  CHECK(j["final_norm_e_c"].get<double>() == mt.final_norm_e_c);
+  CHECK(j["budget_closure_max_rel"].get<double>() == mt.budget_closure_max_rel.value());
+  CHECK(j["final_norm_e_c"].get<double>() == mt.final_norm_e_c.value());
   // the closure ratio and its floor are the certificate's (MODEL.md §8, check 1)
   CHECK(j["budget_closure_floor"].get<double>() == ratio_floor(run.r.diag, run.m.cert.floor));
   double worst = 0;
-  for (const auto& d : run.r.diag) worst = std::max(worst, closure_ratio(d, mt.budget_closure_floor));
+  for (const auto& d : run.r.diag) worst = std::max(worst, closure_ratio(d, mt.budget_closure_floor.value()));
   CHECK(mt.budget_closure_max_rel == worst);
-  CHECK(mt.budget_closure_max_rel < run.m.cert.closure_tol);
+  CHECK(*mt.budget_closure_max_rel < run.m.cert.closure_tol);
 
   // before the impact: no contact maxima (null), no impact fields (absent)
   Model early = run.m;
@@ -124,4 +124,75 @@ TEST_CASE("output: summary.json holds the scenario, the errors, the events and t
   CHECK(m0["max_abs_phi_in_contact_m"].is_null());
   CHECK_FALSE(m0.contains("first_impact_time_s"));
   CHECK(m0["impacts"] == 0);
+}
+
+TEST_CASE("output: a run that fails at t = 0 writes only what it computed and reports no convergence", "[output]") {
+  // q = (π/2, 0, 0): the arm stretched out, J_b singular at the start (issue: 46 fields under
+  // a 58-field header, uninitialised numbers, |e_c(T)| = 0 and min V = 1e300 were written).
+  Model m = load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  m.init.q = VecNd::Zero(3);
+  m.init.q(0) = M_PI / 2;
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE(r.failed());
+  CHECK(r.run.t_final == 0.0);
+  REQUIRE_FALSE(r.diag.empty());
+  for (const Diagnostics& d : r.diag) CHECK_FALSE(d.evaluated);
+
+  const fs::path dir = fresh_dir("report_output_failed_t0");
+  reports::write_trajectory_csv((dir / "trajectory.csv").string(), m, r);
+  std::stringstream csv(read_file(dir / "trajectory.csv"));
+  std::string header;
+  REQUIRE(std::getline(csv, header));
+  const std::size_t fields = reports::trajectory_columns(m).size();
+  const int n = m.plant.robot.dof();
+  std::size_t rows = 0;
+  for (std::string line; std::getline(csv, line); ++rows) {
+    INFO(line);
+    CHECK(static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1 == fields);
+    std::vector<std::string> cells;
+    std::string cell;
+    for (char c : line) {
+      if (c == ',') {
+        cells.push_back(cell);
+        cell.clear();
+      } else {
+        cell += c;
+      }
+    }
+    cells.push_back(cell);
+    // t, q, q̇ and the mode come from the integrator; nothing else was computed
+    for (std::size_t k = 0; k < cells.size(); ++k) CHECK(cells[k].empty() == (k > static_cast<std::size_t>(1 + 2 * n)));
+    CHECK(std::stod(cells[1]) == Approx(M_PI / 2));
+  }
+  CHECK(rows == r.diag.size());
+
+  const RunMetrics mt = run_metrics(m, r);
+  CHECK(mt.rows_evaluated == 0);
+  CHECK_FALSE(mt.final_norm_e_c.has_value());
+  CHECK_FALSE(mt.min_V.has_value());
+  const json s = reports::summary_json(m, r, mt);
+  CHECK(s["outcome"] == "failed:kinematic_singularity");
+  CHECK(s["metrics"]["final_norm_e_c"].is_null());
+  CHECK(s["metrics"]["final_norm_e_e"].is_null());
+  CHECK(s["metrics"]["min_V"].is_null());
+  CHECK(s["metrics"]["budget_closure_max_rel"].is_null());
+  CHECK(s["final"]["evaluated"] == false);
+  CHECK_FALSE(s["final"].contains("norm_e_c"));
+}
+
+TEST_CASE("output: a compliant run names its contact onsets and penetration for what they are", "[output]") {
+  Model m = load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  m.plant.contact.kind = ContactParams::Kind::compliant;
+  m.sim.t_end = kTEnd;
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE_FALSE(r.failed());
+  const json j = reports::summary_json(m, r, run_metrics(m, r))["metrics"];
+  CHECK(j["contact_onsets"] == 1);
+  CHECK(j.contains("first_contact_time_s"));
+  CHECK(j["max_penetration_m"].get<double>() > 0);
+  CHECK(j.contains("max_penetration_rate_m_per_s"));
+  for (const char* rigid : {"impacts", "first_impact_time_s", "max_abs_phi_in_contact_m", "max_abs_drift_in_contact"})
+    CHECK_FALSE(j.contains(rigid));
 }
