@@ -14,6 +14,7 @@ add_library(vff_core STATIC
   closed_loop/simulate.cpp
   sim/event.cpp
   sim/hybrid.cpp
+  sim/saltation.cpp
   scenario/reader.cpp
   scenario/number.cpp
   scenario/read_plant.cpp

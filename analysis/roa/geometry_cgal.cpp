@@ -86,9 +86,18 @@ std::vector<Ring> chain_rings(const std::vector<Point2>& pts, const std::vector<
       const double cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
       if (cross != 0) r.vertices.push_back(b);
     }
+    // One ring, one text: start at the lexicographically smallest vertex (the edges come in
+    // the order of CGAL's containers, which for equal α values is that of face addresses,
+    // so the start, the shoelace sum and the ring order would change from run to run).
+    if (r.vertices.empty()) continue;
+    std::rotate(r.vertices.begin(), std::min_element(r.vertices.begin(), r.vertices.end()), r.vertices.end());
     r.signed_area = shoelace(r.vertices);
     rings.push_back(std::move(r));
   }
+  std::sort(rings.begin(), rings.end(), [](const Ring& x, const Ring& y) {
+    return x.vertices.front() != y.vertices.front() ? x.vertices.front() < y.vertices.front()
+                                                    : x.signed_area < y.signed_area;
+  });
   return rings;
 }
 

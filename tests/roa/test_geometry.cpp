@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -112,6 +113,30 @@ TEST_CASE("roa: alpha shape of an annulus: an outer ring and a clockwise hole", 
   for (const Ring& r : g.rings) {
     if (r.signed_area < 0) CHECK(std::abs(-r.signed_area - kPi * 0.25) <= 2 * kAreaRel * kPi * 0.25);  // the hole
   }
+}
+
+TEST_CASE("roa: alpha-shape rings do not depend on the order of the points (one text per region)",
+          "[roa][geometry][alpha]") {
+  // CGAL visits edges of equal α in an order set by face addresses: the rings' start vertex,
+  // their order and the shoelace sums changed from process to process (roa.json differed
+  // between two runs of the same sweep). Rings are now canonical.
+  const double h = 0.01;
+  auto pts = jittered(-1.0, 1.0, h, 0.25, 7, [](const Point2& p) {
+    const double r2 = p[0] * p[0] + p[1] * p[1];
+    return r2 <= 1.0 && r2 >= 0.25;
+  });
+  const Region2D g1 = alpha_region_2d(pts, std::pow(kDefaultAlphaCells * h, 2));
+  std::mt19937 rng(3);
+  std::shuffle(pts.begin(), pts.end(), rng);
+  const Region2D g2 = alpha_region_2d(pts, std::pow(kDefaultAlphaCells * h, 2));
+  REQUIRE(g1.rings.size() == 2);
+  REQUIRE(g2.rings.size() == g1.rings.size());
+  for (size_t k = 0; k < g1.rings.size(); ++k) {
+    CHECK(g1.rings[k].vertices == g2.rings[k].vertices);
+    CHECK(g1.rings[k].signed_area == g2.rings[k].signed_area);
+    CHECK(g1.rings[k].vertices.front() == *std::min_element(g1.rings[k].vertices.begin(), g1.rings[k].vertices.end()));
+  }
+  CHECK(g1.ring_area == g2.ring_area);
 }
 
 TEST_CASE("roa: alpha shape degenerate inputs give an empty region", "[roa][geometry][alpha]") {

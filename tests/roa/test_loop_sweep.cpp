@@ -121,8 +121,10 @@ TEST_CASE("roa: each sample of a tiny sweep is the direct simulation of its scen
     CHECK(s.result.E_ee0 == energy(m.init.g_ee));
     CHECK(s.result.V0 == d.initial.V);
     CHECK(s.result.events == static_cast<int>(d.run.events.size()));
-    CHECK(s.result.extra.at("norm_e_c_T") == d.final.e_c.norm());
-    if (d.failed()) CHECK(s.result.label == "failed:" + d.run.failure);
+    // not computed (NaN) in both where the loop cannot be evaluated at the final state
+    const double e_c_T = d.final.e_c.norm();
+    CHECK((s.result.extra.at("norm_e_c_T") == e_c_T || (std::isnan(e_c_T) && std::isnan(s.result.extra.at("norm_e_c_T")))));
+    if (d.failed()) CHECK(s.result.label == outcome_label(d.run));
     else CHECK(s.result.label.rfind("converged", 0) == 0);
     ++seen[s.result.label];
   }
