@@ -12,7 +12,9 @@ add_library(vff_core STATIC
   closed_loop/loop_b_sens.cpp
   closed_loop/metrics.cpp
   closed_loop/simulate.cpp
+  sim/event.cpp
   sim/hybrid.cpp
+  sim/saltation.cpp
   scenario/reader.cpp
   scenario/number.cpp
   scenario/read_plant.cpp

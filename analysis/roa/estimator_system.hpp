@@ -25,9 +25,14 @@ class EstimatorSystem final : public HybridSystem {
   bool rhs(double t, const double* x, int mode, double* xdot) override;
   void roots(double t, const double* x, int mode, double* g) override;
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
+  /// A start with a feature behind the camera or the estimate out of range ends the run there;
+  /// a start outside |ê_R| ≤ 1 has left the domain at t0.
+  bool check_state(double t, const double* x, int mode, bool at_start, std::vector<Event>& events) override {
+    return report_violated(t, x, mode, events, [at_start](int i) { return i != 0 || at_start; });
+  }
   void project(double* x) override;
   bool state_scales(double* s) const override;
-  std::string failure_kind() const override { return fail_kind_; }
+  EventKind failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }
   /// State of the estimate ḡ_co = g_co g_ee⁻¹.
   std::vector<double> initial_state(const Pose<double>& g_ee0) const;
@@ -38,7 +43,8 @@ class EstimatorSystem final : public HybridSystem {
   const Model& model_;
   Pose<double> g_co_;
   VecImg<double> f_meas_;
-  std::string fail_kind_, fail_detail_;
+  EventKind fail_kind_ = EventKind::rhs_failure;
+  std::string fail_detail_;
 };
 
 /// E(g_ee(t)) and |ê_R(t)| of the estimator alone.

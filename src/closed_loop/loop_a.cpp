@@ -89,7 +89,7 @@ bool LoopA::evaluate(double t, const double* x, EvalA& w) {
   LsqInfo info;
   const VecNd Jpu = lsq_solve(LsqMat<double>(w.kin.J_b), LsqVecR<double>(w.u_h), &info);
   if (!info.full_rank()) {
-    fail_kind_ = "kinematic_singularity";
+    fail_kind_ = EventKind::kinematic_singularity;
     return false;
   }
   const double alpha = G.alpha;
@@ -159,7 +159,7 @@ bool LoopA::on_roots(double t, double*, int& mode, const int* found, std::vector
   if (!found[0]) return false;
   Event e;
   e.t = t;
-  e.kind = "kinematic_singularity";
+  e.kind = EventKind::kinematic_singularity;
   e.terminal = true;
   e.mode_before = e.mode_after = mode;
   events.push_back(e);
@@ -174,12 +174,10 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
   d.t = t;
   d.mode = mode;
   EvalA w;
-  if (!evaluate(t, x, w)) {
-    d.V = d.Vdot = d.nuKnu = std::numeric_limits<double>::quiet_NaN();
-    return d;
-  }
   std::vector<double> xdot(size());
-  rhs(t, x, mode, xdot.data());
+  if (!evaluate(t, x, w) || !rhs(t, x, mode, xdot.data()))  // (A)'s state holds q and s, not q̇
+    return unevaluated_diagnostics(t, mode, Eigen::Map<const VecNd>(x, n),
+                                   VecNd::Constant(n, std::numeric_limits<double>::quiet_NaN()));
   const Eigen::Map<const VecNd> q(x, n), s(x + n, n);
   const double F = x[2 * n];
   d.q = q;

@@ -7,25 +7,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-namespace vff {
+#include "sim/saltation.hpp"
 
-nlohmann::json IntegratorStats::to_json() const {
-  return {{"steps", steps},
-          {"rhs_evals", rhs_evals},
-          {"rhs_evals_for_jacobian", rhs_evals_jac},
-          {"jacobian_evals", jac_evals},
-          {"linear_solver_setups", lin_setups},
-          {"root_function_evals", root_evals},
-          {"error_test_failures", err_test_fails},
-          {"nonlinear_iterations", nonlin_iters},
-          {"nonlinear_convergence_failures", nonlin_conv_fails},
-          {"restarts", restarts},
-          {"wall_time_s", wall_time}};
-}
+namespace vff {
 
 struct Integrator::Impl {
   SUNContext ctx = nullptr;
@@ -221,37 +210,6 @@ struct Integrator::Impl {
 };
 
 namespace {
-/// The saltation jump at an event (DEPENDENCIES.md pitfall 6): for a reset R at a root of
-/// g, s⁺ = R_x s⁻ + R_p + (R_x f⁻ − f⁺) dτ/dp with dτ/dp = −(g_x s⁻ + g_p)/(g_x f⁻).
-/// S: Ns × nx, in/out. Without `o.saltation` only the reset's own derivative is applied
-/// (the wrong answer the tests show).
-void apply_saltation(HybridSystem& sys, const IntegratorOptions& o, double t, const std::vector<double>& x_minus,
-                     int mode_minus, const int* found, const std::vector<double>& f_minus, const double* x_plus,
-                     int mode_plus, std::vector<double>& S, RunResult& res) {
-  const int nx = sys.size(), ns = static_cast<int>(S.size()) / nx;
-  std::vector<double> Rd(static_cast<size_t>(ns + 1) * nx), gd(ns + 1);
-  std::vector<const double*> Sp(ns);
-  std::vector<double*> Rp(ns + 1);
-  for (int k = 0; k < ns; ++k) Sp[k] = S.data() + k * nx;
-  for (int k = 0; k <= ns; ++k) Rp[k] = Rd.data() + k * nx;
-  if (!sys.event_derivatives(t, x_minus.data(), mode_minus, mode_plus, found, Sp.data(), f_minus.data(), Rp.data(),
-                             gd.data()))
-    return;
-  std::vector<double> f_plus(nx);
-  std::vector<double> xp(x_plus, x_plus + nx);
-  if (!sys.rhs(t, xp.data(), mode_plus, f_plus.data()))
-    throw std::runtime_error("Integrator::run: right-hand side failed just after an event");
-  const double gf = gd[ns];
-  std::vector<double> dtau(ns, 0.0);
-  for (int k = 0; k < ns; ++k) {
-    dtau[k] = -gd[k] / gf;
-    for (int i = 0; i < nx; ++i) {
-      const double jump = o.saltation ? (Rd[ns * nx + i] - f_plus[i]) * dtau[k] : 0.0;
-      S[k * nx + i] = Rd[k * nx + i] + jump;
-    }
-  }
-  res.event_dtau.push_back(dtau);
-}
 
 /// One Integrator::run, split into its steps. Impl is Integrator::Impl (a template
 /// parameter, so that this helper need not name the private type).
@@ -275,11 +233,15 @@ template <class Impl> class RunLoop {
     m_.sens_calls = 0;
     m_.start(sys_, o_, o_.t0, x_.data(), ns_, S_.data());
     record(o_.t0, x_.data(), mode0);
-    n_grid_ = std::max<long>(1, static_cast<long>(std::ceil((o_.t_end - o_.t0) / o_.output_dt - 1e-9)));
+    const double grid = std::ceil((o_.t_end - o_.t0) / o_.output_dt - 1e-9);
+    if (!(o_.output_dt > 0) || !(grid <= kMaxGrid))
+      throw std::invalid_argument("Integrator::run: an output grid of (t_end - t0)/output_dt = " + std::to_string(grid) +
+                                  " points (more than 1e9, or output_dt <= 0)");
+    n_grid_ = std::max<long>(1, static_cast<long>(grid));
     ytmp_ = N_VClone(m_.y);
     qtmp_ = nq_ > 0 ? N_VClone(m_.yQ) : nullptr;
     t_hist_.assign(kStallWindow, -std::numeric_limits<double>::infinity());
-    stall_advance_ = kStallWindow * 1e-10 * std::max(1.0, std::abs(o_.t_end - o_.t0));
+    stall_scale_ = std::min(1.0, std::abs(o_.t_end - o_.t0));
   }
   ~RunLoop() {
     N_VDestroy(ytmp_);
@@ -291,10 +253,15 @@ template <class Impl> class RunLoop {
   /// One step at a time; the output grid is filled by CVODES's interpolant (CVodeGetDky), so
   /// that an output point costs neither a step nor a root-function evaluation.
   RunResult run() {
+    if (start_invalid(N_VGetArrayPointer(m_.y), m_.mode, true)) return finish();
     bool done = false;
     while (!done) {
       if (!guard_step()) break;
-      const int flag = CVode(m_.mem, o_.t_end, m_.y, &t_, CV_ONE_STEP);
+      // In CV_ONE_STEP mode CVODES reads tout only after a (re)start, for the direction and
+      // its initial-step heuristic, whose lower bound is 100 ε |tout|: a horizon of 1e100 s
+      // would make the first step 1e86 s. The heuristic sees at most kStepHorizon ahead.
+      const double tout = std::min(o_.t_end, t_ + kStepHorizon);
+      const int flag = CVode(m_.mem, tout, m_.y, &t_, CV_ONE_STEP);
       if (flag < 0) {
         step_failed(flag);
         break;
@@ -317,6 +284,20 @@ template <class Impl> class RunLoop {
 
  private:
   static constexpr long kStallWindow = 500;  ///< steps over which the time must advance
+  static constexpr double kStepHorizon = 1e6;  ///< [s] see run()
+  static constexpr double kMaxGrid = 1e9;      ///< output grid points of one run, at most
+
+  /// HybridSystem::check_state at a (re)start; true if a violated condition ends the run.
+  bool start_invalid(const double* y, int mode, bool at_start) {
+    if (!sys_.check_state(t_, y, mode, at_start, res_.events)) return false;
+    res_.outcome = RunOutcome::failed;
+    for (const auto& ev : res_.events)
+      if (ev.terminal) {
+        res_.failure = ev.kind;
+        break;
+      }
+    return true;
+  }
 
   void record(double t, const double* xs, int mode) {
     if (!o_.record) return;
@@ -328,7 +309,7 @@ template <class Impl> class RunLoop {
   }
   double grid_time(long k) const { return k >= n_grid_ ? o_.t_end : o_.t0 + static_cast<double>(k) * o_.output_dt; }
   /// A terminal failure event of kind `kind` at tf; the run's outcome becomes failed.
-  Event* fail(double tf, const std::string& kind) {
+  Event* fail(double tf, EventKind kind) {
     Event ev;
     ev.t = tf;
     ev.kind = kind;
@@ -343,15 +324,19 @@ template <class Impl> class RunLoop {
   /// call, this the run). False: the run has failed.
   bool guard_step() {
     if (++steps_taken_ > o_.max_steps) {
-      Event* ev = fail(t_, "too_many_steps");
-      ev->data["max_steps"] = o_.max_steps;
+      Event* ev = fail(t_, EventKind::too_many_steps);
+      ev->data.set("max_steps", o_.max_steps);
       return false;
     }
     double& t_then = t_hist_[static_cast<size_t>(steps_taken_ % kStallWindow)];
-    if (t_ - t_then < stall_advance_) {
-      Event* ev = fail(t_, "integration_stalled");
-      ev->data["window_steps"] = kStallWindow;
-      ev->data["advance_s"] = t_ - t_then;
+    // Stalled: kStallWindow steps advanced time by less than 1e-10 of its own scale each, the
+    // scale being |t| (where round-off puts a floor under the steps) but at least the
+    // horizon's, up to 1 s: it does not grow with t_end, or a long horizon would call the
+    // ordinary small steps of an impact a stall.
+    if (t_ - t_then < kStallWindow * 1e-10 * std::max(stall_scale_, std::abs(t_))) {
+      Event* ev = fail(t_, EventKind::integration_stalled);
+      ev->data.set("window_steps", kStallWindow);
+      ev->data.set("advance_s", t_ - t_then);
       return false;
     }
     t_then = t_;
@@ -363,11 +348,13 @@ template <class Impl> class RunLoop {
     CVodeGetCurrentTime(m_.mem, &tc);
     t_ = tc;
     if (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR) {
-      fail(tc, sys_.failure_kind())->data["detail"] = sys_.failure_detail();
+      fail(tc, sys_.failure_kind())->data.set("detail", sys_.failure_detail());
     } else {
-      Event* ev = fail(tc, "integrator_failure");
-      ev->data["flag"] = CVodeGetReturnFlagName(flag);
-      ev->data["detail"] = m_.last_error;
+      Event* ev = fail(tc, EventKind::integrator_failure);
+      char* flag_name = CVodeGetReturnFlagName(flag);  // malloc'ed by CVODES: ours to free
+      ev->data.set("flag", flag_name ? flag_name : "unknown");
+      std::free(flag_name);
+      ev->data.set("detail", m_.last_error);
     }
   }
   /// The grid points passed by this step (up to the root time on a root return). False: a
@@ -382,7 +369,7 @@ template <class Impl> class RunLoop {
       }
       const double* yk = N_VGetArrayPointer(ytmp_);
       if (!std::all_of(yk, yk + nx_, [](double v) { return std::isfinite(v); })) {
-        fail(tk, "non_finite_state");
+        fail(tk, EventKind::non_finite_state);
         return false;
       }
       record(tk, yk, m_.mode);
@@ -416,10 +403,10 @@ template <class Impl> class RunLoop {
     bool terminal = sys_.on_roots(t_, y, mode, found.data(), res_.events);
     n_events_ += static_cast<int>(res_.events.size() - before);
     if (!terminal && n_events_ > o_.max_events) {
-      Event* ev = fail(t_, "zeno");
+      Event* ev = fail(t_, EventKind::zeno);
       ev->mode_before = ev->mode_after = mode;
-      ev->data["events"] = n_events_;
-      ev->data["max_events"] = o_.max_events;
+      ev->data.set("events", n_events_);
+      ev->data.set("max_events", o_.max_events);
       terminal = true;
     }
     // An event that changes neither the state nor the mode (e.g. the small-angle domain
@@ -445,7 +432,7 @@ template <class Impl> class RunLoop {
     for (int i = 0; i < nq_; ++i) q_offset_[i] += qv_[i];
     std::fill(qv_.begin(), qv_.end(), 0.0);
     m_.start(sys_, o_, t_, y, ns_, S_.data());
-    return true;
+    return !start_invalid(N_VGetArrayPointer(m_.y), m_.mode, false);
   }
   /// Final state, sensitivities and counters.
   RunResult finish() {
@@ -480,7 +467,7 @@ template <class Impl> class RunLoop {
   int n_events_ = 0;
   N_Vector ytmp_ = nullptr, qtmp_ = nullptr;
   std::vector<double> t_hist_;  ///< the time reached kStallWindow steps ago (a ring buffer)
-  double stall_advance_ = 0;
+  double stall_scale_ = 1;  ///< [s] see guard_step()
 };
 }  // namespace
 
