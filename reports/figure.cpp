@@ -1,6 +1,8 @@
 // render_svg: Figure -> gnuplot script + data files -> SVG text. Only formatting here.
 #include "figure.hpp"
 
+#include "output.hpp"
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -86,12 +88,7 @@ class TempDir {
   fs::path path_;
 };
 
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream f(p, std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error(p.string() + ": cannot write file");
-}
+void write_text(const fs::path& p, const std::string& text) { write_file(p.string(), text); }
 
 std::string read_text(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);

@@ -1,6 +1,12 @@
 #include "output.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -58,29 +64,28 @@ std::vector<std::string> trajectory_columns(const Model& m) {
 }
 
 void write_trajectory_csv(const std::string& path, const Model& m, const SimulationResult& r) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw std::runtime_error(path + ": cannot write file");
-  const auto cols = trajectory_columns(m);
-  for (size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
-  std::fputc('\n', f);
-  auto put = [&](double v) { std::fprintf(f, ",%.17g", v); };
-  for (const Diagnostics& d : r.diag) {
-    std::fprintf(f, "%.17g", d.t);
-    for (int i = 0; i < d.q.size(); ++i) put(d.q(i));
-    for (int i = 0; i < d.qd.size(); ++i) put(d.qd(i));
-    std::fprintf(f, ",%d", d.mode);
-    for (double v : {d.phi, d.lambda, d.f_n, d.F_e}) put(v);
-    for (int i = 0; i < d.s.size(); ++i) put(d.s(i));
-    for (const Vec6d* e : {&d.e_c, &d.e_e, &d.e_hat_c, &d.e_hat_e})
-      for (int k = 0; k < 6; ++k) put((*e)(k));
-    for (double v : {d.V, d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.Vdot}) put(v);
-    for (int i = 0; i < d.tau.size(); ++i) put(d.tau(i));
-    put(d.eR_norm);
-    put(d.drift);
-    for (int k = 0; k < 6; ++k) put(d.e_kin(k));
+  write_file(path, [&](std::FILE* f) {
+    const auto cols = trajectory_columns(m);
+    for (size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
     std::fputc('\n', f);
-  }
-  if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
+    auto put = [&](double v) { std::fprintf(f, ",%.17g", v); };
+    for (const Diagnostics& d : r.diag) {
+      std::fprintf(f, "%.17g", d.t);
+      for (int i = 0; i < d.q.size(); ++i) put(d.q(i));
+      for (int i = 0; i < d.qd.size(); ++i) put(d.qd(i));
+      std::fprintf(f, ",%d", d.mode);
+      for (double v : {d.phi, d.lambda, d.f_n, d.F_e}) put(v);
+      for (int i = 0; i < d.s.size(); ++i) put(d.s(i));
+      for (const Vec6d* e : {&d.e_c, &d.e_e, &d.e_hat_c, &d.e_hat_e})
+        for (int k = 0; k < 6; ++k) put((*e)(k));
+      for (double v : {d.V, d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.Vdot}) put(v);
+      for (int i = 0; i < d.tau.size(); ++i) put(d.tau(i));
+      put(d.eR_norm);
+      put(d.drift);
+      for (int k = 0; k < 6; ++k) put(d.e_kin(k));
+      std::fputc('\n', f);
+    }
+  });
 }
 
 nlohmann::json metrics_json(const RunMetrics& mt) {
@@ -137,24 +142,78 @@ nlohmann::json summary_json(const Model& m, const SimulationResult& r, const Run
   return j;
 }
 
-void write_json(const std::string& path, const nlohmann::json& j) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot write file");
-  f << j.dump(2) << '\n';
-  if (!f) throw std::runtime_error(path + ": write failed");
-}
+void write_json(const std::string& path, const nlohmann::json& j) { write_file(path, j.dump(2) + '\n'); }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error(path + ": cannot write file");
-}
+void write_text(const std::string& path, const std::string& text) { write_file(path, text); }
 
 void ensure_directory(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(dir + ": cannot create directory: " + ec.message());
+  if (ec) throw OutputError(dir + ": cannot create directory: " + ec.message());
+}
+
+void prepare_output_directory(const std::string& dir) {
+  ensure_directory(dir);
+  std::string probe = (std::filesystem::path(dir) / ".vff-write-test-XXXXXX").string();
+  const int fd = ::mkstemp(probe.data());
+  if (fd < 0) throw OutputError(dir + ": cannot write in the output directory: " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+namespace detail {
+void fill_and_close(std::FILE* f, const std::function<void(std::FILE*)>& fill, const std::string& name) {
+  int err = 0;
+  try {
+    fill(f);
+  } catch (...) {
+    std::fclose(f);
+    throw;
+  }
+  if (std::ferror(f) || std::fflush(f) != 0 || ::fsync(fileno(f)) != 0) err = errno ? errno : EIO;
+  if (std::fclose(f) != 0 && err == 0) err = errno ? errno : EIO;
+  if (err != 0) throw OutputError(name + ": write failed: " + std::strerror(err));
+}
+}  // namespace detail
+
+void write_file(const std::string& path, const std::function<void(std::FILE*)>& fill) {
+  const std::filesystem::path p(path);
+  // A name of this process that no other writer uses; created with the mode a plain fopen
+  // gives (0666 less the umask), unlike mkstemp's 0600.
+  static std::atomic<unsigned> counter{0};
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; fd < 0 && attempt < 100; ++attempt) {
+    tmp = (p.parent_path() / ("." + p.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                              std::to_string(counter++)))
+              .string();
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) break;
+  }
+  if (fd < 0) throw OutputError(path + ": cannot write file: " + std::strerror(errno));
+  std::FILE* f = ::fdopen(fd, "w");
+  if (!f) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw OutputError(path + ": cannot write file: " + std::strerror(errno));
+  }
+  try {
+    errno = 0;
+    detail::fill_and_close(f, fill, path);
+  } catch (...) {
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, p, ec);
+  if (ec) {
+    ::unlink(tmp.c_str());
+    throw OutputError(path + ": cannot write file: " + ec.message());
+  }
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  write_file(path, [&text](std::FILE* f) { std::fwrite(text.data(), 1, text.size(), f); });
 }
 
 }  // namespace vff::reports

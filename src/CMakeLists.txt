@@ -14,6 +14,7 @@ add_library(vff_core STATIC
   closed_loop/simulate.cpp
   sim/hybrid.cpp
   scenario/reader.cpp
+  scenario/tree.cpp
   scenario/number.cpp
   scenario/read_plant.cpp
   scenario/read_controller.cpp

@@ -25,6 +25,7 @@ int run_certify(const CertifyArgs& a) {
       throw ScenarioError(e.what());
     }
   }
+  prepare_out(a.out);
   Integrator integ;
   const CertificateResult c = certify(m, integ);
   reports::write_certificate(a.out, m, c);

@@ -4,20 +4,30 @@
 //               [--no-resume] [--progress auto|on|off]
 // vff roa merge SCENARIO --axis … --out DIR [--c-star C] SHARD_CSV…
 // (MODEL.md §9; analysis/roa; the report is reports/roa_report.)
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <limits>
 #include <memory>
 
 #include "commands.hpp"
+#include "control/gain_layout.hpp"
 #include "roa/estimator.hpp"
 #include "roa/region_sweep.hpp"
 #include "roa_report.hpp"
+#include "scenario/format.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff::cli {
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxInt = 2147483647;          ///< 2^31 - 1
+constexpr double kMaxExact = 9007199254740992;  ///< 2^53
+constexpr double kMaxThreads = 1024;
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_sigint(int) { g_stop = true; }
@@ -46,11 +56,32 @@ std::vector<roa::Axis> parse_axes(const std::vector<std::string>& specs, const M
     throw ScenarioError(std::string("--axis: ") + e.what());
   }
   if (auto e = roa::region_axes_error(m, axes); !e.empty()) throw ScenarioError("--axis: " + e);
+  // A gain axis sweeps the controller's gains: each value must be a gain the scenario accepts
+  // (models/README.md: in (0, 1e6]); lambda_d a set point >= 0.
+  for (const roa::Axis& ax : axes) {
+    const std::string base = ax.name.substr(0, ax.name.find('.'));
+    const std::string head = "--axis: axis \"" + ax.name + "\": ";
+    if (gain_group_from_name(base) && !(ax.min > 0 && ax.max <= kMaxGain))
+      throw ScenarioError(head + "a gain axis must lie in (0, " + shortest(kMaxGain) + "], got MIN = " +
+                          shortest(ax.min) + ", MAX = " + shortest(ax.max));
+    if (base == "lambda_d" && !(ax.min >= 0))
+      throw ScenarioError(head + "lambda_d must be >= 0, got MIN = " + shortest(ax.min));
+  }
   return axes;
+}
+
+/// The sweep's own output grid is bounded like the scenario's (models/README.md "Limits").
+void check_sweep_output_dt(const Model& m, double output_dt) {
+  const double rows = std::ceil(m.sim.t_end / std::min(output_dt, m.sim.t_end)) + 1;
+  if (!(rows <= kMaxOutputRows))
+    throw ScenarioError("--output-dt: each run would write about " + sig(rows, 3) + " output rows (simulation.t_end (" +
+                        shortest(m.sim.t_end) + ") / --output-dt (" + shortest(output_dt) + ")), more than the limit " +
+                        sig(kMaxOutputRows) + ": raise --output-dt");
 }
 
 roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Model& m) {
   roa::RegionSweepOptions o = a.o;
+  check_sweep_output_dt(m, o.output_dt);
   o.axes = parse_axes(a.axes, m);
   try {
     o.shard = roa::parse_shard(a.shard);
@@ -83,6 +114,7 @@ int exit_status(const roa::RegionSweepResult& r) {
 int run_estimator(const RoaArgs& a) {
   const Model m = load_with_overrides(loop_b(a.sc));
   if (auto e = a.o.level.validate(); !e.empty()) throw ScenarioError(e);
+  prepare_out(a.o.out_dir);
   const roa::EstimatorRoa r = roa::estimate_c_star(m, a.o.level);
   std::fputs(reports::write_estimator_outputs(a.o.out_dir, r).c_str(), stdout);
   return kExitOk;
@@ -99,6 +131,7 @@ int report(const roa::RegionSweepResult& r, const std::string& out) {
 int run_sweep_cmd(const RoaArgs& a) {
   const Model base = load_with_overrides(loop_b(a.sc));
   const roa::RegionSweepOptions o = sweep_options(a, base);
+  prepare_out(a.o.out_dir);
   std::signal(SIGINT, on_sigint);
   std::signal(SIGTERM, on_sigint);
   return report(roa::run_region_sweep(base, o), a.o.out_dir);
@@ -106,27 +139,28 @@ int run_sweep_cmd(const RoaArgs& a) {
 
 int run_merge(const RoaArgs& a) {
   const Model m = load_with_overrides(loop_b(a.sc));
-  return report(roa::merge_region_sweep(m, sweep_options(a, m), a.shards), a.o.out_dir);
+  const roa::RegionSweepOptions o = sweep_options(a, m);
+  prepare_out(a.o.out_dir);
+  return report(roa::merge_region_sweep(m, o, a.shards), a.o.out_dir);
 }
 
 void add_estimator_options(CLI::App& sub, RoaArgs& a) {
-  sub.add_option("--seed", a.o.level.seed, "seed of the estimator's sampling design")->capture_default_str();
-  sub.add_option("--samples", a.o.level.samples, "points of the estimator's sampling design")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  add_number(sub, "--seed", a.o.level.seed, "seed of the estimator's sampling design", 0, kMaxExact)
+      ->default_str(std::to_string(a.o.level.seed));
+  add_number(sub, "--samples", a.o.level.samples, "points of the estimator's sampling design", 1, kMaxInt)
+      ->default_str(std::to_string(a.o.level.samples));
 }
 
 void add_sweep_options(CLI::App& sub, RoaArgs& a) {
   sub.add_option("--axis", a.axes, "NAME:MIN:MAX:COUNT, 2 or 3 times (names: theta_ee, p_ee_x, p_ee_y, p_ee_norm, "
                                     "p_ee_angle, theta_ec, p_ec_x, p_ec_y, K_e, K_c.1, …; see analysis/roa/initial.hpp)")
       ->required();
-  sub.add_option("--c-star", a.o.c_star, "level of the certified set instead of estimating it (e.g. to test soundness)");
-  sub.add_option("--output-dt", a.o.output_dt, "[s] grid on which each run is checked")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  sub.add_option("--max-steps", a.o.max_steps, "integrator steps per run (more: failed:too_many_steps)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  add_number(sub, "--c-star", a.o.c_star, "level of the certified set instead of estimating it (e.g. to test soundness)",
+             0, kInf);
+  add_number(sub, "--output-dt", a.o.output_dt, "[s] grid on which each run is checked", 0, kInf, true)
+      ->default_str(shortest(a.o.output_dt));
+  add_number(sub, "--max-steps", a.o.max_steps, "integrator steps per run (more: failed:too_many_steps)", 1, kMaxExact)
+      ->default_str(std::to_string(a.o.max_steps));
 }
 
 }  // namespace
@@ -148,7 +182,7 @@ void register_roa(CLI::App& app, Registry& r) {
   sw->add_option("--out", a->o.out_dir, "output directory (created; an existing samples.csv is resumed)")->capture_default_str();
   add_sweep_options(*sw, *a);
   add_estimator_options(*sw, *a);
-  sw->add_option("--threads", a->o.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  add_number(*sw, "--threads", a->o.threads, "worker threads (0: all cores)", 0, kMaxThreads);
   sw->add_option("--shard", a->shard, "I/N: compute only the samples with index % N == I")->capture_default_str();
   sw->add_option("--compare", a->o.compare,
                  "KEY=VALUE: sweep the scenario with this change too and compare, e.g. "

@@ -17,9 +17,9 @@ struct SimulateArgs {
 
 int run_simulate(const SimulateArgs& a) {
   const Model m = load_with_overrides(a.sc);
+  prepare_out(a.out);
   Integrator integ;
   const SimulationResult r = simulate(m, integ);
-  reports::ensure_directory(a.out);
   reports::write_trajectory_csv(a.out + "/trajectory.csv", m, r);
   const RunMetrics mt = run_metrics(m, r);
   reports::write_json(a.out + "/summary.json", reports::summary_json(m, r, mt));

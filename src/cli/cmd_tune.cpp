@@ -4,7 +4,6 @@
 // sensitivity gradients; writes tuned.yaml (the scenario with the tuned gains, a valid input
 // to simulate, certify and roa), tune.json and tune.html (before/after, certificates of both).
 #include <cstdio>
-#include <fstream>
 #include <memory>
 
 #include "commands.hpp"
@@ -36,16 +35,12 @@ int run_tune(const TuneArgs& a) {
   opt.gradient_check = !a.no_check;
   opt.print_level = a.print_level;
   if (const std::string msg = opt.validate(); !msg.empty()) throw ScenarioError("vff tune: " + msg);
+  prepare_out(a.out);
   const TuneResult r = tune(m, opt);
 
   reports::ensure_directory(a.out);
-  const std::string yaml = scenario_yaml(r.tuned.echo);
-  {
-    std::ofstream f(a.out + "/tuned.yaml", std::ios::binary);
-    f << "# " << m.name << " with the gains tuned by `vff tune` (MODEL.md §10); Ipopt: " << r.status_name << "\n"
-      << yaml;
-    if (!f) throw std::runtime_error(a.out + "/tuned.yaml: cannot write");
-  }
+  reports::write_file(a.out + "/tuned.yaml", "# " + m.name + " with the gains tuned by `vff tune` (MODEL.md §10); Ipopt: " +
+                                                 r.status_name + "\n" + scenario_yaml(r.tuned.echo));
   // The tuned file must load: check it now rather than hand the user a broken scenario.
   const Model reloaded = load_scenario(a.out + "/tuned.yaml");
 
@@ -71,10 +66,10 @@ void register_tune(CLI::App& app, Registry& r) {
               "tune.html");
   add_scenario_options(*sub, a->sc);
   sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
-  sub->add_option("--max-iter", a->max_iter, "Ipopt iterations (default: tuning.max_iterations)");
+  add_number(*sub, "--max-iter", a->max_iter, "Ipopt iterations (default: tuning.max_iterations)", 0, 2147483647);
   sub->add_flag("--no-gradient-check", a->no_check, "skip the central-difference check of the gradient at the start");
   sub->add_flag("--no-certify", a->no_certify, "skip certifying the original and the tuned scenario");
-  sub->add_option("--print-level", a->print_level, "Ipopt's print_level (0: silent)")->capture_default_str();
+  add_number(*sub, "--print-level", a->print_level, "Ipopt's print_level (0: silent)", 0, 12)->default_str("0");
   r.push_back({sub, [a] { return run_tune(*a); }});
 }
 

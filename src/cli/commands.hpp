@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "closed_loop/model.hpp"
@@ -15,6 +16,7 @@ constexpr int kExitOk = 0;           ///< finished, every check passed
 constexpr int kExitCheckFailed = 1;  ///< finished, a check failed (certificate, soundness, …)
 constexpr int kExitBadInput = 2;     ///< bad input: one line on stderr
 constexpr int kExitFailureEvent = 3; ///< the run ended in a failure event
+constexpr int kExitIoError = 4;      ///< an output file could not be written (disk full, permissions): one line
 
 /// A registered subcommand: run() is called when `app` was selected on the command line.
 struct Command {
@@ -41,6 +43,31 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a);
 /// The scenario with the command-line overrides applied and validated again, so that an
 /// override is checked exactly like a key in the file and the echo stays a valid scenario.
 Model load_with_overrides(const ScenarioArgs& a);
+
+/// The value of a flag that number_in accepted (it reads back the shortest form it wrote).
+double flag_number(const std::string& s);
+template <class T> T parse_flag_number(const std::string& s) { return static_cast<T>(flag_number(s)); }
+
+/// A check of a numeric flag that reads it with the scenario's number parser (parse_number):
+/// a value in [lo, hi] (`lo_open`: (lo, hi]), a whole number if `integer`; the flag's text is
+/// replaced by the number's shortest form, which CLI11 then converts exactly. Its message is
+/// one short line stating the bound ("--rtol: must be in [1e-14, 0.01], got 1e-15").
+CLI::Validator number_in(double lo, double hi, bool lo_open = false, bool integer = false);
+
+/// Adds a numeric flag read by number_in(lo, hi, lo_open, integer) into `target` (an
+/// arithmetic type), converted from parse_number's double, not by CLI11's own conversion
+/// (which accepts `0x10`, `nan` and `inf`).
+template <class T>
+CLI::Option* add_number(CLI::App& sub, const std::string& name, T& target, const std::string& desc, double lo,
+                        double hi, bool lo_open = false) {
+  constexpr bool integer = std::is_integral_v<T>;
+  return sub.add_option_function<std::string>(name, [&target](const std::string& s) { target = parse_flag_number<T>(s); },
+                                               desc)
+      ->check(number_in(lo, hi, lo_open, integer));
+}
+
+/// `--out DIR`: created and checked writable before any work (reports::prepare_output_directory).
+void prepare_out(const std::string& dir);
 
 void register_simulate(CLI::App& app, Registry& r);
 void register_certify(CLI::App& app, Registry& r);

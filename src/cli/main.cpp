@@ -1,9 +1,10 @@
 // vff — command-line front end: parses, then runs the selected subcommand (cmd_*.cpp).
-// Exit status: see commands.hpp (0 ok, 1 a check failed, 2 bad input, 3 failure event).
+// Exit status: see commands.hpp (0 ok, 1 a check failed, 2 bad input, 3 failure event, 4 I/O failure).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
 #include "commands.hpp"
+#include "output.hpp"
 #include "scenario/scenario.hpp"
 
 int main(int argc, char** argv) {
@@ -31,6 +32,9 @@ int main(int argc, char** argv) {
   try {
     for (const Command& c : commands)
       if (*c.app) return c.run();
+  } catch (const vff::reports::OutputError& e) {
+    std::fprintf(stderr, "vff: cannot write output: %s\n", e.what());
+    return kExitIoError;
   } catch (const vff::ScenarioError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return kExitBadInput;

@@ -2,10 +2,39 @@
 //
 // The flags carry text: each is one apply_override of its key, checked when the echo is
 // loaded again, so a flag's bounds are the key's (models/README.md), written once in the loader.
+#include <cmath>
+#include <cstdio>
+
 #include "commands.hpp"
+#include "output.hpp"
+#include "scenario/format.hpp"
+#include "scenario/number.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff::cli {
+
+CLI::Validator number_in(double lo, double hi, bool lo_open, bool integer) {
+  const auto show = [integer](double x) {
+    return integer && std::abs(x) < 9.007199254740992e15 ? std::to_string(static_cast<long long>(x)) : shortest(x);
+  };
+  const std::string range = std::isinf(hi) ? std::string(lo_open ? "> " : ">= ") + show(lo)
+                                            : (lo_open ? "(" : "[") + show(lo) + ", " + show(hi) + "]";
+  const std::string what = integer ? "an integer" : "a number";
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        const auto v = parse_number(s);
+        if (!v || (integer && *v != std::floor(*v)))
+          return "must be " + what + (std::isinf(hi) ? " " : " in ") + range + ", got " + s;
+        if (!(lo_open ? *v > lo : *v >= lo) || !(*v <= hi))
+          return std::string(std::isinf(hi) ? "must be " : "must be in ") + range + ", got " + s;
+        return "";
+      },
+      (integer ? "INT " : "NUMBER ") + range);
+}
+
+double flag_number(const std::string& s) { return parse_number(s).value(); }
+
+void prepare_out(const std::string& dir) { reports::prepare_output_directory(dir); }
 
 void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
   sub.add_option("scenario", a.scenario, "scenario YAML file")->required()->check(CLI::ExistingFile);
@@ -17,7 +46,9 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
 }
 
 Model load_with_overrides(const ScenarioArgs& a) {
-  Model m = load_scenario(a.scenario);
+  Warnings warnings;
+  Model m = load_scenario(a.scenario, &warnings);
+  for (const std::string& w : warnings) std::fprintf(stderr, "vff: %s\n", w.c_str());
   const std::pair<const char*, const std::string*> flags[] = {{"model", &a.model},
                                                               {"t_end", &a.t_end},
                                                               {"rtol", &a.rtol},

@@ -8,6 +8,7 @@
 // Model's fields and patched the echo by hand.
 #include <yaml-cpp/yaml.h>
 
+#include "scenario/reader.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff {
@@ -62,6 +63,8 @@ void apply_override(json& echo, const std::string& key, const std::string& value
   } catch (const YAML::Exception& ex) {
     fail(key, "must be a YAML value (" + ex.msg + ")");
   }
+  // to_json walks the value: a cyclic alias or an alias bomb must not reach it.
+  if (const scenario::TreeError e = scenario::tree_error(v, key); !e.what.empty()) fail(e.path, e.what);
   *node = to_json(v);
   if (key == "simulation.model" && echo.contains("initial") && node->is_string())
     echo["initial"].erase(*node == "A" ? "qd" : "s");  // the other loop's initial velocity key

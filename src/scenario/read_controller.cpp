@@ -92,8 +92,8 @@ ControllerRead read_controller(const Reader& r, const Section& top, const RobotR
   Gains& gains = ctrl.gains;  // holds the in-class defaults
   gains.K_s.setConstant(n, Gains::kK_s_entry);
   r.gain(gs, "K_s", n, gains.K_s);
-  gains.k_F = r.scalar(gs, "k_F", def.gains.k_F, Rule::positive);
-  gains.alpha = r.scalar(gs, "alpha", def.gains.alpha, Rule::positive);
+  gains.k_F = r.scalar_up_to(gs, "k_F", def.gains.k_F, kMaxGain);
+  gains.alpha = r.scalar_up_to(gs, "alpha", def.gains.alpha, kMaxGain);
   r.gain(gs, "K_c", 6, gains.K_c);
   r.gain(gs, "K_e", 6, gains.K_e);
   if (gs.has("lambda_d") && gs.has("f_n_d"))

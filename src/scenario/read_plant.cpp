@@ -108,15 +108,15 @@ ContactRead read_contact(const Reader& r, const Section& top) {
   surface.n = r.unit_vector(ks, "normal", def_surface.n);
   surface.d = r.scalar(ks, "offset", def_surface.d, Rule::any);
   contact.zeta = r.scalar(ks, "baumgarte_zeta", def.zeta, Rule::positive);
-  contact.omega_b = r.scalar(ks, "baumgarte_omega", def.omega_b, Rule::positive);
+  contact.omega_b = r.scalar_up_to(ks, "baumgarte_omega", def.omega_b, kMaxBaumgarteOmega);
   contact.restitution = r.scalar(ks, "restitution", def.restitution, Rule::unit_interval);
   const std::string impact_map = r.choice(
       ks, "impact_map", def.impact_map == ContactParams::ImpactMap::plant ? "plant" : "closed_loop", {"plant", "closed_loop"});
   contact.impact_map = impact_map == "plant" ? ContactParams::ImpactMap::plant : ContactParams::ImpactMap::closed_loop;
   contact.integrate_impulse = r.boolean(ks, "integrate_impulse", def.integrate_impulse);
-  contact.max_events = static_cast<int>(r.integer(ks, "max_events", def.max_events, 1));
-  contact.stiffness = r.scalar(ks, "stiffness", def.stiffness, Rule::positive);
-  contact.damping = r.scalar(ks, "damping", def.damping, Rule::nonneg);
+  contact.max_events = static_cast<int>(r.integer(ks, "max_events", def.max_events, 1, kMaxInt));
+  contact.stiffness = r.scalar_up_to(ks, "stiffness", def.stiffness, kMaxStiffness);
+  contact.damping = r.scalar_up_to(ks, "damping", def.damping, kMaxDamping, true);
   out.echo = {{"model", contact_model},
               {"normal", jvec(surface.n)},
               {"offset", surface.d},

@@ -20,7 +20,7 @@ Read<SimOptions> read_simulation(const Reader& r, const Section& top) {
                                    show(*ss.get("output_dt")));
   const std::string method = r.choice(ss, "method", def.method == Method::bdf ? "bdf" : "adams", {"bdf", "adams"});
   sim.method = method == "bdf" ? Method::bdf : Method::adams;
-  sim.max_steps = r.integer(ss, "max_steps", def.max_steps, 1);
+  sim.max_steps = r.integer(ss, "max_steps", def.max_steps, 1, kMaxExactInteger);
   out.echo = {{"model", loop},         {"t_end", sim.t_end},         {"rtol", sim.rtol},
               {"atol", sim.atol},      {"output_dt", sim.output_dt}, {"method", method},
               {"max_steps", sim.max_steps}};
@@ -34,8 +34,8 @@ Read<Excitation> read_excitation(const Reader& r, const Section& top, int n) {
   Excitation& ex = out.value;
   const Excitation def;
   ex.enabled = r.boolean(xs, "enabled", def.enabled);
-  ex.seed = static_cast<unsigned long long>(r.integer(xs, "seed", static_cast<long>(def.seed), 0));
-  ex.sines = static_cast<int>(r.integer(xs, "sines", def.sines, 1));
+  ex.seed = static_cast<unsigned long long>(r.integer(xs, "seed", static_cast<long>(def.seed), 0, kMaxExactInteger));
+  ex.sines = static_cast<int>(r.integer(xs, "sines", def.sines, 1, kMaxSines));
   ex.f_min = r.scalar(xs, "f_min", def.f_min, Rule::positive);
   ex.f_max = r.scalar(xs, "f_max", def.f_max, Rule::positive);
   if (!(ex.f_max >= ex.f_min))

@@ -58,7 +58,7 @@ Read<TuningSpec> read_tuning(const Reader& r, const Section& top) {
                                              "atol", "threads"});
   tun.free = read_free(r, us, def.free);
   tun.lower = r.scalar(us, "lower", def.lower, Rule::positive);
-  tun.upper = r.scalar(us, "upper", def.upper, Rule::positive);
+  tun.upper = r.scalar_up_to(us, "upper", def.upper, kMaxGain);  // the tuned gains must load again
   if (!(tun.upper > tun.lower))
     r.fail(us.at("upper"), "must be > tuning.lower (" + shortest(tun.lower) + "), got " + shortest(tun.upper));
   tun.t_end = r.scalar(us, "t_end", def.t_end, Rule::positive);
@@ -78,14 +78,14 @@ Read<TuningSpec> read_tuning(const Reader& r, const Section& top) {
   if (tun.c_req == 0 || tun.c_req > 1)
     r.fail(us.at("c_req"), "must be in (0, 1] (a level of E; 1 is the analytic bound of (11)) or negative (no "
                            "constraint), got " + shortest(tun.c_req));
-  tun.aggregate_p = static_cast<int>(r.integer(us, "aggregate_p", def.aggregate_p, 1));
+  tun.aggregate_p = static_cast<int>(r.integer(us, "aggregate_p", def.aggregate_p, 1, kMaxAggregateP));
   tun.aggregate_window = r.scalar(us, "aggregate_window", def.aggregate_window, Rule::positive);
   const json jics = read_initial_conditions(r, us, tun.extra_g_ee);
-  tun.max_iterations = static_cast<int>(r.integer(us, "max_iterations", def.max_iterations, 0));
+  tun.max_iterations = static_cast<int>(r.integer(us, "max_iterations", def.max_iterations, 0, kMaxInt));
   tun.tol = r.scalar(us, "tol", def.tol, Rule::positive);
   tun.rtol = r.scalar(us, "rtol", def.rtol, Rule::rtol);
   tun.atol = r.scalar(us, "atol", def.atol, Rule::positive);
-  tun.threads = static_cast<int>(r.integer(us, "threads", def.threads, 0));
+  tun.threads = static_cast<int>(r.integer(us, "threads", def.threads, 0, kMaxThreads));
   out.echo = {{"free", tun.free},
               {"lower", tun.lower},
               {"upper", tun.upper},

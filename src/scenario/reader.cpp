@@ -6,41 +6,57 @@ namespace {
 
 constexpr std::size_t kMaxShown = 160;  ///< longest offending value quoted in a message
 
-std::string show_node_full(const YAML::Node& n) {
+/// Appends `n` in flow style to `s`, stopping once `s` is longer than kMaxShown or the
+/// walk is kMaxTreeDepth deep: the printer stays bounded whatever the node is (a cyclic
+/// alias, an alias bomb), and a message needs only the value's first kMaxShown characters.
+void show_node(const YAML::Node& n, std::string& s, std::size_t depth) {
+  if (s.size() > kMaxShown) return;
+  if (depth >= kMaxTreeDepth) {
+    s += "...";
+    return;
+  }
   switch (n.Type()) {
     case YAML::NodeType::Null:
-      return "null";
+      s += "null";
+      return;
     case YAML::NodeType::Scalar:
-      return n.Scalar().empty() ? "\"\"" : n.Scalar();
+      s += n.Scalar().empty() ? "\"\"" : n.Scalar().substr(0, kMaxShown + 1);
+      return;
     case YAML::NodeType::Sequence: {
-      std::string s = "[";
+      s += "[";
       bool first = true;
-      for (const auto& e : n) {
-        s += (first ? "" : ", ") + show_node_full(e);
+      for (auto it = n.begin(); it != n.end() && s.size() <= kMaxShown; ++it) {
+        if (!first) s += ", ";
+        show_node(*it, s, depth + 1);
         first = false;
       }
-      return s + "]";
+      s += "]";
+      return;
     }
     case YAML::NodeType::Map: {
-      std::string s = "{";
+      s += "{";
       bool first = true;
-      for (const auto& kv : n) {
-        s += (first ? "" : ", ") + show_node_full(kv.first) + ": " + show_node_full(kv.second);
+      for (auto it = n.begin(); it != n.end() && s.size() <= kMaxShown; ++it) {
+        if (!first) s += ", ";
+        show_node(it->first, s, depth + 1);
+        s += ": ";
+        show_node(it->second, s, depth + 1);
         first = false;
       }
-      return s + "}";
+      s += "}";
+      return;
     }
     default:
-      return "nothing";
+      s += "nothing";
   }
 }
-
 
 }  // namespace
 
 /// The offending value as written (flow style, on one line, shortened if long).
 std::string show(const YAML::Node& n) {
-  std::string s = show_node_full(n);
+  std::string s;
+  show_node(n, s, 0);
   if (s.size() > kMaxShown) s = s.substr(0, kMaxShown - 3) + "...";
   return s;
 }

@@ -27,6 +27,31 @@ using Vec4d = Vec4<double>;
 constexpr double kUnitTol = 1e-9;         ///< | |v| − 1 | for axes, normals, quaternions
 constexpr double kInertiaTol = 1e-12;     ///< symmetry / PSD of a 3×3 inertia, relative to its size
 constexpr double kCollinearTol = 1e-9;    ///< σ₂/σ₁ of the centred features: below is "on one line"
+constexpr double kMinRtol = 1e-14;        ///< smallest rtol: below, CVODES cannot meet it (models/README.md)
+constexpr double kMaxBaumgarteOmega = 1e4;  ///< contact.baumgarte_omega [rad/s]
+constexpr double kMaxStiffness = 1e9;     ///< contact.stiffness [N/m]
+constexpr double kMaxDamping = 1e6;       ///< contact.damping [N s/m]
+constexpr long kMaxInt = 2147483647;             ///< the largest value of an `int` key (2^31 - 1)
+constexpr long kMaxExactInteger = 9007199254740992;  ///< 2^53: every integer up to it is a double
+constexpr long kMaxSines = 1000;        ///< excitation.sines: each sinusoid costs every right-hand side
+constexpr long kMaxAggregateP = 50;     ///< tuning.aggregate_p: (ratio)^(2p) finite for ratios up to 1000
+constexpr long kMaxThreads = 1024;      ///< tuning.threads
+constexpr std::size_t kMaxTreeNodes = 100000;  ///< YAML nodes of a scenario, aliases expanded (models/README.md)
+constexpr std::size_t kMaxTreeDepth = 32;      ///< nesting levels of a scenario (it needs 8)
+
+// ---------------------------------------------------------------------------------------
+// The tree
+
+/// What is wrong with a YAML tree, at which key path (`what` empty: nothing).
+struct TreeError {
+  std::string path, what;
+};
+
+/// Whether the YAML tree `root` can be walked: no alias that refers to a node containing it,
+/// at most kMaxTreeDepth levels and kMaxTreeNodes nodes with every alias expanded where it
+/// is used (the error names the top-level key for the size limits, the alias for a cycle).
+/// `path` is the key of `root` ("" for a whole document). Checked before any other walk.
+TreeError tree_error(const YAML::Node& root, const std::string& path);
 
 // ---------------------------------------------------------------------------------------
 // Text helpers
@@ -101,7 +126,7 @@ struct Num {
   std::string raw;  ///< as written
 };
 
-/// The bound a number is checked against; `rtol` is (0, kMaxRtol] (sim/hybrid.hpp).
+/// The bound a number is checked against; `rtol` is [kMinRtol, kMaxRtol] (sim/hybrid.hpp).
 enum class Rule { any, positive, nonneg, unit_interval, rtol };
 
 /// Planar link data or chain joints, as the plant or the controller's copy has them.
@@ -173,7 +198,8 @@ class Reader {
         if (!(x.v >= 0 && x.v <= 1)) fail(path, "must be in [0, 1], got " + x.raw);
         break;
       case Rule::rtol:
-        if (!(x.v > 0 && x.v <= kMaxRtol)) fail(path, "must be in (0, " + shortest(kMaxRtol) + "], got " + x.raw);
+        if (!(x.v >= kMinRtol && x.v <= kMaxRtol))
+          fail(path, "must be in [" + shortest(kMinRtol) + ", " + shortest(kMaxRtol) + "], got " + x.raw);
         break;
     }
     return x.v;
@@ -185,12 +211,29 @@ class Reader {
     return check(number(*n, s.at(key)), rule, s.at(key));
   }
 
-  long integer(const Section& s, const std::string& key, long def, long lo) const {
+  /// An integer in [lo, hi]: a whole number in range, read exactly (hi <= kMaxExactInteger,
+  /// so that every integer up to hi is a double); never converted out of range.
+  /// A number in (0, hi], or [0, hi] if `zero_ok`: the keys whose large values only make the
+  /// run stiff (gains, contact stiffness and damping, ω_b; models/README.md "Limits").
+  double up_to(const Num& x, double hi, bool zero_ok, const std::string& path) const {
+    check(x, zero_ok ? Rule::nonneg : Rule::positive, path);
+    if (!(x.v <= hi)) fail(path, "must be <= " + shortest(hi) + " (models/README.md \"Limits\"), got " + x.raw);
+    return x.v;
+  }
+
+  double scalar_up_to(const Section& s, const std::string& key, double def, double hi, bool zero_ok = false) const {
+    const auto n = s.get(key);
+    if (!n) return def;
+    return up_to(number(*n, s.at(key)), hi, zero_ok, s.at(key));
+  }
+
+  long integer(const Section& s, const std::string& key, long def, long lo, long hi) const {
     const auto n = s.get(key);
     if (!n) return def;
     const Num x = number(*n, s.at(key));
-    if (!(x.v == std::floor(x.v) && x.v >= static_cast<double>(lo) && x.v <= 9.0e15))
+    if (!(x.v == std::floor(x.v) && x.v >= static_cast<double>(lo)))
       fail(s.at(key), "must be an integer >= " + std::to_string(lo) + ", got " + x.raw);
+    if (!(x.v <= static_cast<double>(hi))) fail(s.at(key), "must be an integer <= " + std::to_string(hi) + ", got " + x.raw);
     return static_cast<long>(x.v);
   }
 
@@ -251,18 +294,22 @@ class Reader {
     return out;
   }
 
-  /// A gain: a positive scalar broadcast to `count` entries or a list of `count` positive numbers.
+  /// A gain: a scalar in (0, kMaxGain] broadcast to `count` entries or a list of `count` of them.
   /// `out` holds the default on entry (sized `count`) and is left alone if the key is absent.
   template <class V> void gain(const Section& s, const std::string& key, int count, V& out) const {
     const auto n = s.get(key);
     if (!n) return;
     if (n->IsScalar()) {
-      out.setConstant(check(number(*n, s.at(key)), Rule::positive, s.at(key)));
+      out.setConstant(up_to(number(*n, s.at(key)), kMaxGain, false, s.at(key)));
       return;
     }
     const std::string c = std::to_string(count);
-    const auto v = numbers(*n, s.at(key), count, count, "a number or a list of " + c + " numbers", Rule::positive);
-    for (int i = 0; i < count; ++i) out(i) = v[i];
+    if (!n->IsSequence() || n->size() != static_cast<std::size_t>(count))
+      fail(s.at(key), "must be a number or a list of " + c + " numbers, got " + show(*n));
+    for (int i = 0; i < count; ++i) {
+      const std::string at = idx(s.at(key), static_cast<std::size_t>(i));
+      out(i) = up_to(number((*n)[i], at), kMaxGain, false, at);
+    }
   }
 
   /// A unit 3-vector (joint axis, surface normal): non-zero, then unit to kUnitTol.

@@ -24,6 +24,7 @@ namespace {
 constexpr double kConstraintTol = 1e-9;   ///< model A: |φ(q0)| [m] and |J_φᵀ s0 + α F_e0|
 constexpr double kIkResidualTol = 1e-10;  ///< |log(g_wh(q_goal)⁻¹ g_wh_goal)| accepted
 constexpr double kGradTol = 1e-12;        ///< |∇φ| at the goal below this [m/rad] is degenerate
+constexpr std::size_t kMaxFileBytes = 4u << 20;  ///< a scenario file, 4 MiB (models/README.md "Limits")
 
 bool name_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; }
 
@@ -85,13 +86,48 @@ double check_initial_contact(const Reader& r, const Model& m) {
   return cg0.phi;
 }
 
-Model build(const std::string& source, const YAML::Node& root) {
+/// The size of the run's output, estimated before anything runs (the integrator allocates a
+/// row per grid point and two per event: a grid of 10^9 points ends in std::bad_alloc after
+/// seconds, one of 10^300 overflows the row count). Bounding the ratio t_end / output_dt here
+/// also keeps the integrator's grid count, a `long`, far from overflow.
+void check_output_size(const Reader& r, const Model& m) {
+  const auto rows = [&m](double t_end) {
+    return std::ceil(t_end / std::min(m.sim.output_dt, t_end)) + 1 + 2.0 * m.plant.contact.max_events;
+  };
+  const std::string limit = ", more than the limit " + sig(kMaxOutputRows) + ": raise simulation.output_dt or lower ";
+  const std::string events = " + 1 + 2 contact.max_events (" + std::to_string(m.plant.contact.max_events) + ")";
+  const double sim_rows = rows(m.sim.t_end);
+  if (!(sim_rows <= kMaxOutputRows))
+    r.fail("simulation.output_dt", "the run would write about " + sig(sim_rows, 3) +
+                                       " output rows (simulation.t_end (" + shortest(m.sim.t_end) +
+                                       ") / simulation.output_dt (" + shortest(m.sim.output_dt) + ")" + events + ")" +
+                                       limit + "simulation.t_end");
+  if (!m.tuning.present) return;
+  const double tune_rows = rows(m.tuning.t_end);
+  if (!(tune_rows <= kMaxOutputRows))
+    r.fail("tuning.t_end", "each tuning run would write about " + sig(tune_rows, 3) + " output rows (tuning.t_end (" +
+                               shortest(m.tuning.t_end) + ") / simulation.output_dt (" + shortest(m.sim.output_dt) +
+                               ")" + events + ")" + limit + "tuning.t_end");
+}
+
+/// A file that holds no key of the schema runs the paper's defaults: valid, but rarely meant.
+void warn_if_empty(const Reader& r, const Section& top, Warnings* warnings) {
+  if (!warnings) return;
+  for (const auto& [k, v] : top.items)
+    if (k != "derived") return;
+  warnings->push_back(r.source() + ": warning: holds no scenario key, so the paper scenario's defaults run "
+                                   "(models/README.md)");
+}
+
+Model build(const std::string& source, const YAML::Node& root, Warnings* warnings) {
   const Reader r(source);
+  if (const TreeError e = tree_error(root, ""); !e.what.empty()) r.fail(e.path, e.what);
   Model model;
   model.source = source;
   const Section top = r.section(root, "", {"name", "description", "robot", "camera", "target", "contact",
                                            "controller", "initial", "simulation", "excitation", "certificate",
                                            "tuning", "derived"});
+  warn_if_empty(r, top, warnings);
   // `derived` is output only (the echo writes it); its content is ignored on input.
   json e;
   model.name = read_name(r, top);
@@ -120,6 +156,7 @@ Model build(const std::string& source, const YAML::Node& root) {
   model.cert = cert.value;
   model.tuning = tuning.value;
   const double phi_q0 = check_initial_contact(r, model);
+  check_output_size(r, model);
 
   e["robot"] = robot.echo;
   e["camera"] = camera.echo;
@@ -142,7 +179,29 @@ Model build(const std::string& source, const YAML::Node& root) {
 }  // namespace
 }  // namespace scenario
 
-Model load_scenario_string(const std::string& yaml, const std::string& source_name) {
+namespace {
+
+/// CR LF and lone CR (classic Mac OS) line ends as LF: yaml-cpp breaks lines at LF only, so
+/// a CR-only file is one line, a comment if it starts with one, and read as empty.
+std::string normalise_line_ends(const std::string& text) {
+  if (text.find('\r') == std::string::npos) return text;
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '\r') {
+      out += text[i];
+    } else {
+      out += '\n';
+      if (i + 1 < text.size() && text[i + 1] == '\n') ++i;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Model load_scenario_string(const std::string& raw, const std::string& source_name, Warnings* warnings) {
+  const std::string yaml = normalise_line_ends(raw);
   std::vector<YAML::Node> docs;
   try {
     docs = YAML::LoadAll(yaml);
@@ -153,18 +212,30 @@ Model load_scenario_string(const std::string& yaml, const std::string& source_na
   }
   if (docs.size() > 1)
     throw ScenarioError(source_name + ": (document): must hold one YAML document, got " + std::to_string(docs.size()));
-  return scenario::build(source_name, docs.empty() ? YAML::Node() : docs.front());
+  return scenario::build(source_name, docs.empty() ? YAML::Node() : docs.front(), warnings);
 }
 
-Model load_scenario(const std::string& path) {
+Model load_scenario(const std::string& path, Warnings* warnings) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ScenarioError(path + ": cannot open file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path + ": cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  // At most one byte more than the limit is read: /dev/zero or a huge file is refused at once.
+  std::string text(scenario::kMaxFileBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) throw ScenarioError(path + ": cannot read file");
-  return load_scenario_string(text.str(), path);
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > scenario::kMaxFileBytes)
+    throw ScenarioError(path + ": larger than " + std::to_string(scenario::kMaxFileBytes >> 20) +
+                        " MiB, the limit of a scenario file (is it a scenario?)");
+  if (warnings && !text.empty() && text.back() != '\n' && text.back() != '\r') {
+    const std::size_t b = text.find_last_of("\r\n");
+    std::string last = text.substr(b == std::string::npos ? 0 : b + 1);
+    if (last.size() > 60) last = last.substr(0, 57) + "...";
+    warnings->push_back(path + ": warning: does not end with a newline (a truncated file?); its last line reads: " +
+                        last);
+  }
+  return load_scenario_string(text, path, warnings);
 }
 
 }  // namespace vff

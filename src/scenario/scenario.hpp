@@ -16,24 +16,38 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "closed_loop/model.hpp"
 
 namespace vff {
+
+/// The most output rows one run may write (grid points plus two per event); the loader and
+/// `vff roa sweep --output-dt` refuse more (models/README.md "Limits").
+inline constexpr double kMaxOutputRows = 1e6;
+
+/// The largest value of every controller gain and of tuning.upper (models/README.md "Limits").
+inline constexpr double kMaxGain = 1e6;
 
 /// Bad user input in a scenario file (error tier 1 of STYLE.md); what() is one line.
 struct ScenarioError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Reads, validates and builds the scenario in the YAML file at `path`.
-/// Messages name the file as `path` is written (pass a relative path for relative messages).
+/// One-line warnings of a load ("<file>: warning: ..."): a valid scenario that is probably
+/// not what its author meant (models/README.md "Bad input"). The caller prints them.
+using Warnings = std::vector<std::string>;
+
+/// Reads, validates and builds the scenario in the YAML file at `path` (at most 4 MiB; LF,
+/// CR LF or CR line ends). Messages name the file as `path` is written (pass a relative path
+/// for relative messages). Appends to `warnings`, if given: a file without a final newline.
 /// Throws ScenarioError.
-Model load_scenario(const std::string& path);
+Model load_scenario(const std::string& path, Warnings* warnings = nullptr);
 
 /// As load_scenario, from YAML text; `source_name` stands for the file in messages, in
-/// Model::source and as the default name (its stem). Throws ScenarioError.
-Model load_scenario_string(const std::string& yaml, const std::string& source_name);
+/// Model::source and as the default name (its stem). Appends to `warnings`, if given: a
+/// scenario that holds no key. Throws ScenarioError.
+Model load_scenario_string(const std::string& yaml, const std::string& source_name, Warnings* warnings = nullptr);
 
 /// Sets `key`, a dotted key path of the scenario (`simulation.rtol`, `controller.K_c`), in a
 /// scenario echo (Model::echo, or one of its sections with a key path relative to it) to
