@@ -184,9 +184,14 @@ void write_file(const std::string& path, const std::function<void(std::FILE*)>& 
   std::string tmp;
   int fd = -1;
   for (int attempt = 0; fd < 0 && attempt < 100; ++attempt) {
-    tmp = (p.parent_path() / ("." + p.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                              std::to_string(counter++)))
-              .string();
+    // appended piece by piece: GCC 12 warns (-Wrestrict) on "." + temporary
+    std::string name = ".";
+    name += p.filename().string();
+    name += ".tmp-";
+    name += std::to_string(::getpid());
+    name += '-';
+    name += std::to_string(counter++);
+    tmp = (p.parent_path() / name).string();
     fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0 && errno != EEXIST) break;
   }

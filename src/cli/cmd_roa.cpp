@@ -74,9 +74,9 @@ std::vector<roa::Axis> parse_axes(const std::vector<std::string>& specs, const M
 void check_sweep_output_dt(const Model& m, double output_dt) {
   const double rows = std::ceil(m.sim.t_end / std::min(output_dt, m.sim.t_end)) + 1;
   if (!(rows <= kMaxOutputRows))
-    throw ScenarioError("--output-dt: each run would write about " + sig(rows, 3) + " output rows (simulation.t_end (" +
-                        shortest(m.sim.t_end) + ") / --output-dt (" + shortest(output_dt) + ")), more than the limit " +
-                        sig(kMaxOutputRows) + ": raise --output-dt");
+    throw ScenarioError("--output-dt: each run would write about " + sig(rows, 3) + " output rows (simulation.t_end " +
+                        shortest(m.sim.t_end) + " / --output-dt " + shortest(output_dt) + "), more than the limit " +
+                        sig(kMaxOutputRows));
 }
 
 roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Model& m) {

@@ -27,8 +27,7 @@ using Vec4d = Vec4<double>;
 constexpr double kUnitTol = 1e-9;         ///< | |v| − 1 | for axes, normals, quaternions
 constexpr double kInertiaTol = 1e-12;     ///< symmetry / PSD of a 3×3 inertia, relative to its size
 constexpr double kCollinearTol = 1e-9;    ///< σ₂/σ₁ of the centred features: below is "on one line"
-constexpr double kMinRtol = 1e-14;        ///< smallest rtol: below, CVODES cannot meet it (models/README.md)
-constexpr double kMaxBaumgarteOmega = 1e4;  ///< contact.baumgarte_omega [rad/s]
+constexpr double kMaxBaumgarteOmega = 1e5;  ///< contact.baumgarte_omega [rad/s]
 constexpr double kMaxStiffness = 1e9;     ///< contact.stiffness [N/m]
 constexpr double kMaxDamping = 1e6;       ///< contact.damping [N s/m]
 constexpr long kMaxInt = 2147483647;             ///< the largest value of an `int` key (2^31 - 1)
@@ -126,7 +125,7 @@ struct Num {
   std::string raw;  ///< as written
 };
 
-/// The bound a number is checked against; `rtol` is [kMinRtol, kMaxRtol] (sim/hybrid.hpp).
+/// The bound a number is checked against; `rtol` is (0, kMaxRtol] (sim/hybrid.hpp).
 enum class Rule { any, positive, nonneg, unit_interval, rtol };
 
 /// Planar link data or chain joints, as the plant or the controller's copy has them.
@@ -198,8 +197,7 @@ class Reader {
         if (!(x.v >= 0 && x.v <= 1)) fail(path, "must be in [0, 1], got " + x.raw);
         break;
       case Rule::rtol:
-        if (!(x.v >= kMinRtol && x.v <= kMaxRtol))
-          fail(path, "must be in [" + shortest(kMinRtol) + ", " + shortest(kMaxRtol) + "], got " + x.raw);
+        if (!(x.v > 0 && x.v <= kMaxRtol)) fail(path, "must be in (0, " + shortest(kMaxRtol) + "], got " + x.raw);
         break;
     }
     return x.v;

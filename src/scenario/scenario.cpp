@@ -94,20 +94,17 @@ void check_output_size(const Reader& r, const Model& m) {
   const auto rows = [&m](double t_end) {
     return std::ceil(t_end / std::min(m.sim.output_dt, t_end)) + 1 + 2.0 * m.plant.contact.max_events;
   };
-  const std::string limit = ", more than the limit " + sig(kMaxOutputRows) + ": raise simulation.output_dt or lower ";
-  const std::string events = " + 1 + 2 contact.max_events (" + std::to_string(m.plant.contact.max_events) + ")";
+  const std::string tail = " / simulation.output_dt " + shortest(m.sim.output_dt) +
+                           ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows);
   const double sim_rows = rows(m.sim.t_end);
   if (!(sim_rows <= kMaxOutputRows))
-    r.fail("simulation.output_dt", "the run would write about " + sig(sim_rows, 3) +
-                                       " output rows (simulation.t_end (" + shortest(m.sim.t_end) +
-                                       ") / simulation.output_dt (" + shortest(m.sim.output_dt) + ")" + events + ")" +
-                                       limit + "simulation.t_end");
+    r.fail("simulation.output_dt", "the run would write about " + sig(sim_rows, 3) + " output rows (simulation.t_end " +
+                                       shortest(m.sim.t_end) + tail);
   if (!m.tuning.present) return;
   const double tune_rows = rows(m.tuning.t_end);
   if (!(tune_rows <= kMaxOutputRows))
-    r.fail("tuning.t_end", "each tuning run would write about " + sig(tune_rows, 3) + " output rows (tuning.t_end (" +
-                               shortest(m.tuning.t_end) + ") / simulation.output_dt (" + shortest(m.sim.output_dt) +
-                               ")" + events + ")" + limit + "tuning.t_end");
+    r.fail("tuning.t_end", "each tuning run would write about " + sig(tune_rows, 3) + " output rows (tuning.t_end " +
+                               shortest(m.tuning.t_end) + tail);
 }
 
 /// A file that holds no key of the schema runs the paper's defaults: valid, but rarely meant.
