@@ -16,6 +16,7 @@ add_library(vff_core STATIC
   sim/hybrid.cpp
   sim/saltation.cpp
   scenario/reader.cpp
+  scenario/tree.cpp
   scenario/number.cpp
   scenario/read_plant.cpp
   scenario/read_controller.cpp
