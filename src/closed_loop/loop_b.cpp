@@ -159,11 +159,14 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     events.push_back(e);
     return &events.back();
   };
+  // At a start where the loop cannot be evaluated (check_state) a full evaluation stops
+  // before filling w: the events' numbers then come from the kinematics and the estimator.
   EvalB w;
-  evaluate(t, x, mode, w);
+  const bool evaluated = evaluate(t, x, mode, w);
+  const Kinematics<double> kin = forward_kinematics<double>(pl.robot, Eigen::Map<const VecNd>(x, n));
   if (found[2]) {
     Event* e = add(EventKind::kinematic_singularity, true, mode);
-    e->data.set("sigma_min", sigma_min(w.kin.J_b));
+    e->data.set("sigma_min", sigma_min(kin.J_b));
     e->data.set("tol", pl.robot.singularity_tol);
     terminal = true;
   }
@@ -183,9 +186,16 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
   if (found[3]) {
     const bool leaving = found[3] < 0;
     Event* e = add(leaving ? EventKind::small_angle_domain_left : EventKind::small_angle_domain_reentered, false, mode);
-    e->data.set("eR_norm", std::sqrt(w.eR_norm2));
+    double eR_norm = evaluated ? std::sqrt(w.eR_norm2) : 0.0;
+    if (!evaluated) {
+      Vec6d e_hat_e;
+      LsqInfo info;
+      estimate_error<double>(model_.ctrl, estimate(x), f_meas_, e_hat_e, &info);
+      eR_norm = e_hat_e.tail<3>().norm();
+    }
+    e->data.set("eR_norm", eR_norm);
   }
-  if (terminal) return true;
+  if (terminal || !evaluated) return terminal;
 
   if (found[0] && mode != Mode::contact) {
     Eigen::Map<VecNd> qd(x + n, n);
