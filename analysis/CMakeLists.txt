@@ -32,6 +32,7 @@ add_library(vff_analysis STATIC
   roa/summary.cpp
   roa/sweep.cpp
   roa/region_sweep.cpp
+  roa/sweep_dir.cpp
   tune/tuned_loop.cpp
   tune/problem.cpp
   tune/evaluate.cpp

@@ -2,12 +2,16 @@
 // certified level, the summaries and their comparison.
 #include "roa/region_sweep.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <memory>
 
 #include "roa/initial.hpp"
 #include "roa/runner.hpp"
+#include "roa/sweep_dir.hpp"
 #include "scenario/format.hpp"
 #include "scenario/scenario.hpp"
 
@@ -125,6 +129,69 @@ void check_options(const Model& base, const RegionSweepOptions& opt) {
   if (auto e = opt.validate(); !e.empty()) throw ScenarioError("roa sweep options: " + e);
 }
 
+SweepOrigin origin_of(const Model& m, const RegionSweepOptions& opt, const Shard& shard) {
+  return make_origin(m, opt.axes, samples_header(opt.axes, loop_extra_columns()), opt.output_dt, opt.max_steps, shard);
+}
+
+void remove_sweep_files(const std::string& csv) {
+  for (const std::string& f : {csv, timing_path_for(csv), origin_path_for(csv)}) std::filesystem::remove(f);
+}
+
+/// Before a sweep appends to csv: resuming an existing csv needs its recorded origin to be
+/// of this sweep and shard; otherwise the old files go and `now` is recorded first.
+void prepare_csv(const std::string& csv, const SweepOrigin& now, bool resume) {
+  if (resume && std::filesystem::exists(csv)) {
+    const std::string again = "; use another --out, or --no-resume to start again";
+    const auto rec = read_origin(csv);
+    if (!rec) throw std::invalid_argument(csv + ": cannot resume: no " + origin_path_for(csv) + " records which sweep made it" + again);
+    if (auto d = origin_difference(*rec, now); !d.empty())
+      throw std::invalid_argument(csv + ": cannot resume: made by another sweep: " + d + again);
+    if (rec->shard.index != now.shard.index || rec->shard.count != now.shard.count)
+      throw std::invalid_argument(csv + ": cannot resume: shard " + std::to_string(rec->shard.index) + "/" +
+                                  std::to_string(rec->shard.count) + " recorded, " + std::to_string(now.shard.index) + "/" +
+                                  std::to_string(now.shard.count) + " now" + again);
+    return;
+  }
+  remove_sweep_files(csv);
+  write_origin(csv, now);
+}
+
+std::string shard_name(const Shard& s) { return std::to_string(s.index) + "/" + std::to_string(s.count); }
+
+/// The inputs of a merge: each recorded as a shard of this sweep (`now`), all of one N,
+/// none twice, and all N of them.
+void check_shard_set(const std::vector<std::string>& csvs, const SweepOrigin& now) {
+  std::map<int, std::string> by_index;
+  int count = 0;
+  for (const std::string& path : csvs) {
+    const auto rec = read_origin(path);
+    if (!rec)
+      throw std::invalid_argument(path + ": no " + origin_path_for(path) +
+                                  " records which sweep it is of (merge the samples.csv that vff roa sweep wrote, with its "
+                                  "origin file beside it)");
+    if (auto d = origin_difference(*rec, now); !d.empty())
+      throw std::invalid_argument(path + ": a shard of another sweep: " + d);
+    if (count == 0) count = rec->shard.count;
+    if (rec->shard.count != count)
+      throw std::invalid_argument(path + ": is shard " + shard_name(rec->shard) + " but " + by_index.begin()->second +
+                                  " is shard " + shard_name({by_index.begin()->first, count}) +
+                                  ": the shards of one sweep share N (overlapping shards)");
+    const auto [it, fresh] = by_index.emplace(rec->shard.index, path);
+    if (!fresh)
+      throw std::invalid_argument(path + " and " + it->second + " are both shard " + shard_name(rec->shard) +
+                                  " (overlapping shards)");
+  }
+  if (static_cast<int>(by_index.size()) == count) return;
+  std::string missing, given;
+  for (int i = 0; i < count; ++i) (by_index.count(i) ? given : missing) += (std::string(1, ' ') + shard_name({i, count}));
+  throw std::invalid_argument("incomplete shard set: missing" + missing + " (given" + given + ")");
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec);
+}
+
 }  // namespace
 
 RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& opt) {
@@ -132,12 +199,19 @@ RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& 
   std::vector<std::pair<std::string, Model>> models = {{"", base}};
   for (const auto& spec : opt.compare) models.emplace_back(spec, variant_model(base, spec));
   const int threads = resolve_threads(opt.threads);
-  make_directory(opt.out_dir);
+  // Every directory of the sweep is locked for the whole run, and checked (resume) or
+  // cleared before any sample is computed.
+  std::vector<std::unique_ptr<DirectoryLock>> locks;
+  for (const auto& [variant, m] : models) {
+    const std::string dir = variant.empty() ? opt.out_dir : opt.out_dir + "/" + slug(variant);
+    make_directory(dir);
+    locks.push_back(std::make_unique<DirectoryLock>(dir, "vff roa sweep"));
+    prepare_csv(dir + "/samples.csv", origin_of(m, opt, opt.shard), opt.resume);
+  }
 
   RegionSweepResult R;
   for (const auto& [variant, m] : models) {
     const std::string dir = variant.empty() ? opt.out_dir : opt.out_dir + "/" + slug(variant);
-    make_directory(dir);
     LoopRunner runner(m, opt.axes, loop_options(opt), threads);
     SweepOptions so;
     so.axes = opt.axes;
@@ -183,9 +257,16 @@ RegionSweepResult merge_region_sweep(const Model& base, const RegionSweepOptions
                                      const std::vector<std::string>& shard_csvs) {
   check_options(base, opt);
   make_directory(opt.out_dir);
+  const DirectoryLock lock(opt.out_dir, "vff roa merge");
   const std::string csv = opt.out_dir + "/samples.csv";
+  const SweepOrigin now = origin_of(base, opt, Shard{});
   MergeResult mr;
   try {
+    check_shard_set(shard_csvs, now);
+    // The files of another sweep in the output directory go first (not an input: they were checked).
+    if (std::none_of(shard_csvs.begin(), shard_csvs.end(), [&](const std::string& p) { return same_file(p, csv); }))
+      remove_sweep_files(csv);
+    write_origin(csv, now);
     mr = merge_shards(shard_csvs, csv, opt.axes);
   } catch (const std::invalid_argument& e) {
     throw ScenarioError(std::string("merge: ") + e.what());

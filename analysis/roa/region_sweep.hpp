@@ -80,13 +80,19 @@ struct RegionSweepResult {
 };
 
 /// Sweeps the scenario (loop B) and each variant over opt.axes, writing samples.csv (and
-/// its timing file) in opt.out_dir and in a subdirectory per variant, and summarises them.
+/// its timing file and origin record, sweep_dir.hpp) in opt.out_dir and in a subdirectory
+/// per variant, and summarises them. Each directory is locked while the sweep runs; a resume
+/// needs the recorded origin to be this sweep's and shard's (else std::invalid_argument,
+/// one line naming what differs); without resume the old files are removed first.
 /// \throws ScenarioError for unusable options, axes or variants; std::invalid_argument or
 /// std::runtime_error as run_sweep does
 RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& opt);
 
 /// Joins the samples.csv of shards into opt.out_dir/samples.csv and summarises the sweep.
-/// \throws ScenarioError for unusable options or inputs of another sweep
+/// The inputs' origins must all be of this sweep (base and opt), of one N, each shard once
+/// and all N of them; opt.out_dir is locked meanwhile and recorded as the unsharded sweep.
+/// \throws ScenarioError for unusable options, inputs of another sweep, overlapping shards
+/// or an incomplete shard set; std::runtime_error when opt.out_dir is in use
 RegionSweepResult merge_region_sweep(const Model& base, const RegionSweepOptions& opt,
                                      const std::vector<std::string>& shard_csvs);
 

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "roa/samples_io.hpp"
 
@@ -75,9 +76,11 @@ MergeResult merge_shards(const std::vector<std::string>& csvs, const std::string
       throw std::invalid_argument("merge: " + path + ": header \"" + first + "\" differs from \"" + header + "\" of " + csvs[0]);
     }
     const size_t n_columns = split_csv(header).size();
+    std::unordered_map<std::int64_t, size_t> seen;
     const CsvRows in = axes.empty()
         ? read_rows(path,
                     [&](size_t line_no, const std::string&, const std::vector<std::string>& f) {
+                      check_unique(path, line_no, *parse_int(f[0]), seen);
                       if (f.size() != n_columns)
                         throw std::invalid_argument("merge: " + path + ": line " + std::to_string(line_no) + ": expected " +
                                                     std::to_string(n_columns) + " fields, got " + std::to_string(f.size()));

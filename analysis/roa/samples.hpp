@@ -55,7 +55,8 @@ std::string samples_header(const std::vector<Axis>& axes, const std::vector<std:
 
 /// Reads a samples.csv written for `axes` (and `extra_columns`), sorted by index, with the
 /// wall times from its timing file if present. A torn last line is ignored. Throws
-/// std::invalid_argument if the header differs or a row is not on the grid.
+/// std::invalid_argument if the header differs, a row is not on the grid or a sample has
+/// two rows (naming the file and the line).
 std::vector<Sample> read_samples(const std::string& csv_path, const std::vector<Axis>& axes,
                                  const std::vector<std::string>& extra_columns = {});
 
@@ -71,8 +72,9 @@ struct MergeResult {
 /// sorted by index: for shards 0/N … N−1/N of a finished sweep, the same bytes as the
 /// unsharded samples.csv. Their timing files, where present, are joined the same way into
 /// timing_path_for(out_csv). With `axes`, every row is checked against the grid and
-/// missing samples are counted. Throws std::invalid_argument if the headers differ or two
-/// inputs disagree on a sample.
+/// missing samples are counted. Throws std::invalid_argument if the headers differ, two
+/// inputs disagree on a sample or one input holds a sample twice. Inputs are not checked to
+/// be of one sweep here: merge_region_sweep does that with their origins (sweep_dir.hpp).
 MergeResult merge_shards(const std::vector<std::string>& csvs, const std::string& out_csv,
                          const std::vector<Axis>& axes = {});
 

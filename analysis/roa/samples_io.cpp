@@ -12,9 +12,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace vff::roa {
 namespace io {
@@ -192,10 +194,19 @@ std::string join_rows(const std::string& header, const std::vector<CsvRows::Row>
   return out;
 }
 
+void check_unique(const std::string& path, size_t line_no, std::int64_t index, std::unordered_map<std::int64_t, size_t>& seen) {
+  const auto [it, fresh] = seen.emplace(index, line_no);
+  if (!fresh)
+    throw std::invalid_argument(path + ": line " + std::to_string(line_no) + ": sample " + std::to_string(index) +
+                                " again (first on line " + std::to_string(it->second) +
+                                "): a samples.csv holds each sample once (rows of two runs mixed? remove the file or the line)");
+}
+
 /// A validator of samples.csv rows against the grid: column count, index in range (and in
 /// the shard), axis values exactly as the grid writes them, numbers that parse.
 RowCheck grid_row_check(const std::string& path, const std::vector<Axis>& axes, size_t n_columns, const Shard* shard) {
-  return [&path, &axes, n_columns, shard](size_t line_no, const std::string&, const std::vector<std::string>& f) {
+  auto seen = std::make_shared<std::unordered_map<std::int64_t, size_t>>();  // index -> line
+  return [&path, &axes, n_columns, shard, seen](size_t line_no, const std::string&, const std::vector<std::string>& f) {
     auto bad = [&](const std::string& what) {
       throw std::invalid_argument(path + ": line " + std::to_string(line_no) + ": " + what +
                                   " (a file of another sweep? use another output or remove it)");
@@ -203,6 +214,7 @@ RowCheck grid_row_check(const std::string& path, const std::vector<Axis>& axes, 
     if (f.size() != n_columns)
       bad("expected " + std::to_string(n_columns) + " fields, got " + std::to_string(f.size()));
     const std::int64_t idx = *parse_int(f[0]);
+    check_unique(path, line_no, idx, *seen);
     if (idx < 0 || idx >= grid_size(axes)) bad("index " + f[0] + " is not on the grid");
     if (shard && !shard->contains(idx))
       bad("index " + f[0] + " is not in shard " + std::to_string(shard->index) + "/" + std::to_string(shard->count));

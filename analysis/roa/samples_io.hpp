@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "roa/grid.hpp"
@@ -63,8 +64,11 @@ std::vector<CsvRows::Row> sorted_unique(std::vector<CsvRows::Row> rows);
 bool is_sorted_unique(const std::vector<CsvRows::Row>& rows);
 std::string join_rows(const std::string& header, const std::vector<CsvRows::Row>& rows);
 
+/// Throws std::invalid_argument naming path and line if `index` is in `seen` (index -> line
+/// number), else records it: a samples.csv holds each sample once.
+void check_unique(const std::string& path, size_t line_no, std::int64_t index, std::unordered_map<std::int64_t, size_t>& seen);
 /// A validator of samples.csv rows against the grid: column count, index in range (and in
-/// the shard, if not null), axis values exactly as the grid writes them.
+/// the shard, if not null), axis values exactly as the grid writes them, each index once.
 RowCheck grid_row_check(const std::string& path, const std::vector<Axis>& axes, size_t n_columns, const Shard* shard);
 /// A samples.csv row's fields as a Sample. \pre the row passed grid_row_check
 Sample parse_sample(const std::vector<std::string>& f, const std::vector<Axis>& axes,

@@ -2,7 +2,8 @@
 // vff roa sweep SCENARIO --axis NAME:MIN:MAX:COUNT [--axis …] [--out DIR] [--threads N]
 //               [--shard I/N] [--compare KEY=VALUE …] [--c-star C] [--output-dt DT]
 //               [--no-resume] [--progress auto|on|off]
-// vff roa merge SCENARIO --axis … --out DIR [--c-star C] SHARD_CSV…
+// vff roa merge SCENARIO --axis … --out DIR [--c-star C] [--output-dt DT] [--max-steps N] SHARD_CSV…
+// (sweep and merge refuse a directory in use, a resume or shards of another sweep: roa/sweep_dir.hpp)
 // (MODEL.md §9; analysis/roa; the report is reports/roa_report.)
 #include <atomic>
 #include <csignal>
