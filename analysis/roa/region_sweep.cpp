@@ -183,7 +183,11 @@ void check_shard_set(const std::vector<std::string>& csvs, const SweepOrigin& no
   }
   if (static_cast<int>(by_index.size()) == count) return;
   std::string missing, given;
-  for (int i = 0; i < count; ++i) (by_index.count(i) ? given : missing) += (std::string(1, ' ') + shard_name({i, count}));
+  for (int i = 0; i < count; ++i) {  // appended, not concatenated: GCC 12 warns (-Wrestrict) on the temporaries
+    std::string& list = by_index.count(i) ? given : missing;
+    list += ' ';
+    list += shard_name({i, count});
+  }
   throw std::invalid_argument("incomplete shard set: missing" + missing + " (given" + given + ")");
 }
 
