@@ -115,7 +115,7 @@ TEST_CASE("vff roa merge: shards of different sweeps, overlapping or incomplete 
   fs::remove_all(d);
 }
 
-TEST_CASE("vff roa merge into the directory of a running sweep is refused; the sweep keeps every row", "[cli][roa][lock]") {
+TEST_CASE("vff roa merge into the directory of a running sweep is refused and the sweep keeps every row", "[cli][roa][lock]") {
   const fs::path d = fresh("lock");
   const fs::path run = d / "run", csv = run / "samples.csv";
   // 144 samples on one thread: seconds of work, during which the merge comes.

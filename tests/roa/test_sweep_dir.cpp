@@ -132,7 +132,7 @@ TEST_CASE("roa: a sweep's origin hash: shards share it, each part of a sample ch
   CHECK(make_origin(load_scenario_string(e.dump(), "x"), kAxes, samples_header(kAxes), 0.01, 20000, {}).hash() == o.hash());
 }
 
-TEST_CASE("roa: a sweep's origin reads back as written; an edited record is refused", "[roa][origin]") {
+TEST_CASE("roa: a sweep's origin reads back as written, an edited record is refused", "[roa][origin]") {
   TempDir dir("origin");
   const std::string csv = dir / "samples.csv";
   CHECK(origin_path_for(csv) == dir / "samples_origin.json");
