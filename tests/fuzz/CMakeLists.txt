@@ -4,7 +4,8 @@
 # Only the sources the two targets need are compiled (listed, not globbed):
 #   fuzz_scenario  the scenario loader from a byte string (load_scenario_string)
 #   fuzz_samples   the samples.csv reader, the merge and the resume of a sweep
-# Run both as .ci/fuzz does (bounded, seeded with tests/fuzz/corpus/<target>/).
+# Run both as .ci/fuzz does (bounded, seeded with tests/fuzz/corpus/<target>/: the named seeds
+# and the corpus a 30-minute run grew, minimised with -merge=1; findings: tests/fuzz/crashes/).
 cmake_minimum_required(VERSION 3.20)
 project(vff_fuzz LANGUAGES CXX)
 
