@@ -14,6 +14,8 @@ namespace {
 using json = nlohmann::json;
 
 json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+/// A number the run computed, or null where it computed none.
+json opt(const std::optional<double>& v) { return v ? finite_or_null(*v) : json(nullptr); }
 
 std::string joined(const std::vector<Residual>& rs) {
   std::string s;
@@ -25,7 +27,8 @@ json intervals_json(const std::vector<IdentityInterval>& intervals) {
   json a = json::array();
   for (const IdentityInterval& iv : intervals)
     a.push_back({{"t0", iv.t0}, {"t1", iv.t1}, {"mode", name(iv.mode)}, {"holds", iv.holds},
-                 {"assessed", iv.assessed}, {"max_ratio", iv.max_ratio}, {"dominant", joined(iv.dominant)}});
+                 {"assessed", iv.assessed}, {"status", name(iv.status())}, {"max_ratio", iv.max_ratio},
+                 {"dominant", joined(iv.dominant)}});
   return a;
 }
 
@@ -38,59 +41,66 @@ json identity_details(const IdentityCheck& c) {
     for (Residual r : *names) list.push_back(name(r));
     dom[label(phase)] = list;
   }
-  return {{"holds_fraction", c.holds_fraction},
+  return {{"holds_fraction", opt(c.holds_fraction)},
           {"tolerance", c.tolerance},
-          {"floor", c.floor},
+          {"floor", opt(c.floor)},
           {"ratio", "max |V̇ + νᵀKν| / (νᵀKν + floor) over the interval"},
           {"intervals", intervals_json(c.intervals)},
           {"dominant_residuals_where_failing", dom},
-          {"contact_max_ratio", c.contact_max_ratio},
-          {"contact_max_r_feas_over_nuKnu", c.contact_max_r_feas_over_nuKnu},
+          {"contact_max_ratio", opt(c.contact_max_ratio)},
+          {"contact_max_r_feas_over_nuKnu", opt(c.contact_max_r_feas_over_nuKnu)},
           {"contact_dominant_residual", c.contact_dominant ? name(*c.contact_dominant) : "none"},
           {"loose_tolerance", c.loose_tolerance},
           {"loose_verdict", name(c.loose_verdict)},
-          {"loose_holds_fraction", c.loose_holds_fraction},
+          {"loose_holds_fraction", opt(c.loose_holds_fraction)},
           {"loose_intervals", intervals_json(c.loose_intervals)}};
 }
 
 json details_of(const CertificateResult& r, CheckId id) {
   switch (id) {
     case CheckId::budget_closure:
-      return {{"worst_time_s", r.closure.worst_time_s}, {"floor", r.closure.floor}};
+      return {{"worst_time_s", opt(r.closure.worst_time_s)}, {"floor", opt(r.closure.floor)}};
     case CheckId::identity:
       return identity_details(r.identity);
     case CheckId::integral_balance:
-      return {{"max_abs_error", r.integral_balance.max_abs_error}, {"scale", r.integral_balance.scale}};
+      return {{"max_abs_error", opt(r.integral_balance.max_abs_error)}, {"scale", opt(r.integral_balance.scale)}};
     case CheckId::lemma2: {
       const Lemma2Check& c = r.lemma2;
-      return {{"storage_balance_max_abs", c.storage_balance_max_abs}, {"supply_integral", c.supply_integral},
-              {"V0", c.V0}, {"VT", c.VT}, {"supply_plus_V0", c.supply_plus_V0},
-              {"residual_integral", c.residual_integral}, {"seed", c.seed}, {"outcome", c.outcome}};
+      return {{"storage_balance_max_abs", opt(c.storage_balance_max_abs)},
+              {"storage_balance_rel", opt(c.storage_balance_rel)},
+              {"supply_integral", opt(c.supply_integral)},
+              {"V0", opt(c.V0)},
+              {"VT", opt(c.VT)},
+              {"t_end", c.supply_integral ? json(c.t_end) : json(nullptr)},
+              {"supply_plus_V0", opt(c.supply_plus_V0)},
+              {"residual_integral", opt(c.residual_integral)},
+              {"seed", c.seed},
+              {"outcome", c.outcome}};
     }
     case CheckId::lemma1: {
       const Lemma1Check& c = r.lemma1;
-      return {{"V_ce0", c.V_ce0}, {"supply_integral", c.supply_integral}, {"supply_plus_V0", c.supply_plus_V0},
-              {"steps", c.steps}};
+      return {{"V_ce0", opt(c.V_ce0)}, {"supply_integral", opt(c.supply_integral)},
+              {"supply_plus_V0", opt(c.supply_plus_V0)}, {"steps", c.steps}};
     }
     case CheckId::convergence: {
       const ConvergenceCheck& c = r.convergence;
-      return {{"norm_x_T", c.norm_x_T},
-              {"V_T_over_V_0", c.V_T_over_V_0},
-              {"norm_e_c_T", c.norm_e_c_T},
-              {"norm_e_e_T", c.norm_e_e_T},
-              {"norm_e_kin_T", c.norm_e_kin_T},
-              {"lambda_error_T", c.lambda_error_T},
-              {"f_n_T_N", c.f_n_T_N},
+      return {{"norm_x_T", opt(c.norm_x_T)},
+              {"V_T_over_V_0", opt(c.V_T_over_V_0)},
+              {"norm_e_c_T", opt(c.norm_e_c_T)},
+              {"norm_e_e_T", opt(c.norm_e_e_T)},
+              {"norm_e_kin_T", opt(c.norm_e_kin_T)},
+              {"lambda_error_T", opt(c.lambda_error_T)},
+              {"f_n_T_N", opt(c.f_n_T_N)},
               {"in_contact_at_T", c.in_contact_at_T},
-              {"rate_V_per_s", finite_or_null(c.rate_V_per_s)},
-              {"rate_fit_interval", {c.rate_t0, c.rate_t1}}};
+              {"rate_V_per_s", opt(c.rate_V_per_s)},
+              {"rate_fit_interval", c.rate_V_per_s ? json({c.rate_t0, c.rate_t1}) : json(nullptr)}};
     }
     case CheckId::V_nonnegative: {
       const NonnegativeCheck& c = r.V_nonnegative;
       json jumps = json::array();
       for (const VJump& j : c.V_jumps) jumps.push_back({{"t", j.t}, {"kind", event_name(j.kind)}, {"V_jump", j.V_jump}});
-      return {{"min_lambda_min_M", c.min_lambda_min_M}, {"min_V", c.min_V}, {"alpha", c.alpha},
-              {"gains_positive", c.gains_positive}, {"V_jumps", jumps}};
+      return {{"min_lambda_min_M", opt(c.min_lambda_min_M)}, {"min_V", opt(c.min_V)}, {"alpha", c.alpha},
+              {"min_gain", c.min_gain}, {"gains_positive", c.gains_positive}, {"V_jumps", jumps}};
     }
   }
   return json::object();
@@ -104,6 +114,8 @@ json checks_json(const CertificateResult& r) {
                       {"title", title(id)},
                       {"verdict", name(c.verdict)},
                       {"reason", c.reason},
+                      {"quantity", c.quantity},
+                      {"bound", symbol(c.bound)},
                       {"value", finite_or_null(c.value)},
                       {"tolerance", finite_or_null(c.tolerance)},
                       {"details", details_of(r, id)}});
@@ -168,7 +180,7 @@ json certificate_json(const CertificateResult& r) {
   C["seed"] = r.seed;
   C["outcome"] = r.run.outcome();
   C["verdict"] = name(r.verdict());
-  C["set_point"] = {{"lambda_d", r.lambda_d}, {"f_n_d_N", r.f_n_d_N}};
+  C["set_point"] = {{"lambda_d", r.lambda_d}, {"f_n_d_N", opt(r.f_n_d_N)}};
   C["claims"] = claims_json(r);
   C["checks"] = checks_json(r);
   json phases = json::array();

@@ -43,14 +43,23 @@ std::string holds_class(const std::string& h) {
   if (h == "yes") return "pass";
   if (h == "no") return "fail";
   if (h == "partly") return "partly";
-  if (h == "not applicable") return "na";
+  if (h == "not applicable" || h == "not assessed") return "na";
   return {};
 }
 
 std::string verdict_class(const std::string& v) {
   if (v == "pass") return "pass";
   if (v == "fail") return "fail";
-  if (v == "not applicable") return "na";
+  if (v == "not applicable" || v == "not assessed") return "na";
+  return {};
+}
+
+/// The identity interval's three-way verdict as certificate.json states it ("holds",
+/// "fails", "not assessed"): shown as written, never re-derived from holds/assessed.
+std::string interval_class(const std::string& status) {
+  if (status == "holds") return "pass";
+  if (status == "fails") return "fail";
+  if (status == "not assessed") return "na";
   return {};
 }
 
@@ -84,7 +93,7 @@ std::string claims_table(const json& cert) {
 
 std::string checks_table(const json& cert) {
   html::Table t;
-  t.header = {"ID", "Check", "Verdict", "Measured", "Tolerance", "Details"};
+  t.header = {"ID", "Check", "Verdict", "Measured quantity", "Value", "Required", "Details"};
   for (const json& c : array(cert, "checks")) {
     const std::string id = str(c, "id");
     const std::string verdict = str(c, "verdict");
@@ -92,9 +101,11 @@ std::string checks_table(const json& cert) {
     const std::string shown = reason.empty() ? verdict : verdict + " (" + reason + ")";
     const json& d = at(c, "details");
     const bool has_details = (d.is_object() || d.is_array()) ? !d.empty() : !d.is_null();
+    const bool has_bound = at(c, "bound").is_string() && at(c, "tolerance").is_number();
+    const std::string bound = has_bound ? at(c, "bound").get<std::string>() + " " : "";
     t.rows.push_back({html::Cell::raw("<code>" + html::escape(id) + "</code>"), str(c, "title"),
-                      html::Cell(shown, verdict_class(verdict)), html::Cell(str(c, "value"), "num"),
-                      html::Cell(str(c, "tolerance"), "num"),
+                      html::Cell(shown, verdict_class(verdict)), str(c, "quantity"), html::Cell(str(c, "value"), "num"),
+                      html::Cell(bound + str(c, "tolerance"), "num"),
                       html::Cell::raw(has_details ? html::details("show", html::pre(dump(d, 2))) : kDash)});
     t.row_ids.push_back("check-" + html::anchor(id));
   }
@@ -106,9 +117,8 @@ std::string intervals_table(const json& cert) {
   html::Table t;
   t.header = {"t₀ [s]", "t₁ [s]", "Mode", "V̇ = −νᵀKν", "Max ratio", "Dominant residual term"};
   for (const json& iv : array(cert, "identity_intervals")) {
-    const json& h = at(iv, "holds");
-    const std::string word = h.is_boolean() ? (h.get<bool>() ? "holds" : "fails") : kDash;
-    const std::string cls = h.is_boolean() ? (h.get<bool>() ? "pass" : "fail") : "";
+    const std::string word = str(iv, "status");
+    const std::string cls = interval_class(word);
     t.rows.push_back({html::Cell(str(iv, "t0"), "num"), html::Cell(str(iv, "t1"), "num"), str(iv, "mode"),
                       html::Cell(word, cls), html::Cell(str(iv, "max_ratio"), "num"),
                       html::Cell::raw("<code>" + html::escape(str(iv, "dominant")) + "</code>")});
@@ -187,20 +197,22 @@ std::string header(const json& cert) {
   const std::string outcome_cls = outcome == "finished" ? "pass" : outcome.rfind("failed", 0) == 0 ? "fail" : "na";
   out += "<p class=\"verdict-line\">Overall verdict: " + badge(upper(verdict), verdict_class(verdict)) +
          " &nbsp; Run outcome: " + badge(outcome, outcome_cls) + "</p>\n";
-  int yes = 0, no = 0, partly = 0, na = 0;
+  int yes = 0, no = 0, partly = 0, na = 0, unassessed = 0;
   for (const json& c : array(cert, "claims")) {
     const std::string h = str(c, "holds");
     yes += h == "yes";
     no += h == "no";
     partly += h == "partly";
     na += h == "not applicable";
+    unassessed += h == "not assessed";
   }
   const auto phrase = [](int n, const char* one, const char* many) {
     return std::to_string(n) + " " + (n == 1 ? one : many);
   };
   out += "<p>Of the paper's claims checked on this trajectory: " + phrase(yes, "holds", "hold") + ", " +
          phrase(partly, "holds partly", "hold partly") + ", " + phrase(no, "does not hold", "do not hold") + ", " +
-         phrase(na, "is not applicable", "are not applicable") + ".</p>\n";
+         phrase(na, "is not applicable", "are not applicable") +
+         (unassessed ? ", " + phrase(unassessed, "is not assessed", "are not assessed") : std::string()) + ".</p>\n";
   out += "<nav><a href=\"#claims\">Claims</a><a href=\"#checks\">Checks</a><a href=\"#identity\">Identity "
          "intervals</a><a href=\"#figures\">Figures</a><a href=\"#events\">Events</a><a "
          "href=\"#integrator\">Integrator</a><a href=\"#scenario\">Scenario</a></nav>\n</header>\n";
@@ -218,8 +230,8 @@ void write_certificate_report(const std::string& out_dir, const json& certificat
   body += "<section id=\"checks\">\n<h2>2. Checks (MODEL.md §8)</h2>\n" + checks_table(certificate) + "</section>\n";
   body += "<section id=\"identity\">\n<h2>3. Theorem 1's identity V̇ = −νᵀKν, interval by interval</h2>\n";
   body += "<p>Each interval is a maximal stretch of output points on which the identity holds, or fails, to the "
-          "tolerance of the identity check; the dominant term is the residual r<sub>*</sub> of largest magnitude "
-          "there.</p>\n";
+          "tolerance of the identity check, or is not assessed (νᵀKν below the floor: round-off); the dominant term "
+          "is the residual r<sub>*</sub> of largest magnitude where it fails.</p>\n";
   body += intervals_table(certificate) + "</section>\n";
 
   body += "<section id=\"figures\">\n<h2>4. Figures</h2>\n";

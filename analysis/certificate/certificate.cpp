@@ -33,8 +33,10 @@ constexpr CheckInfo kChecks[kCheckCount] = {
     {CheckId::convergence, "convergence", "Convergence of e_c, e_e and λ"},
     {CheckId::V_nonnegative, "V_nonnegative", "V ≥ 0: λ_min(M) > 0, α > 0, gains > 0"},
 };
-constexpr const char* kVerdictNames[] = {"pass", "fail", "not applicable"};
-constexpr const char* kHoldsNames[] = {"yes", "no", "partly", "not applicable"};
+constexpr const char* kVerdictNames[] = {"pass", "fail", "not applicable", "not assessed"};
+constexpr const char* kHoldsNames[] = {"yes", "no", "partly", "not applicable", "not assessed"};
+constexpr const char* kBoundSymbols[] = {"≤", "≥", ">"};
+constexpr const char* kIntervalNames[] = {"holds", "fails", "not assessed"};
 constexpr const char* kResidualNames[kResidualCount] = {"r_est", "r_feas", "r_free", "r_w", "r_model"};
 
 /// s padded with spaces to `width` displayed characters (UTF-8 code points, not bytes).
@@ -71,7 +73,7 @@ void describe(const Model& m_in, const Model& m, CertificateResult& out) {
   out.scenario = m_in.echo;
   out.loop = m.sim.loop;
   out.lambda_d = m.ctrl.lambda_d;
-  out.f_n_d_N = m.ctrl.goal_grad_norm > 0 ? m.ctrl.lambda_d / m.ctrl.goal_grad_norm : 0.0;
+  if (m.ctrl.goal_grad_norm > 0) out.f_n_d_N = m.ctrl.lambda_d / m.ctrl.goal_grad_norm;
   out.method = m.sim.method;
   out.rtol = m.sim.rtol;
   out.atol = m.sim.atol;
@@ -83,6 +85,8 @@ const char* name(CheckId id) { return kChecks[static_cast<int>(id)].name; }
 const char* title(CheckId id) { return kChecks[static_cast<int>(id)].title; }
 const char* name(Verdict v) { return kVerdictNames[static_cast<int>(v)]; }
 const char* name(Holds h) { return kHoldsNames[static_cast<int>(h)]; }
+const char* symbol(Bound b) { return kBoundSymbols[static_cast<int>(b)]; }
+const char* name(IntervalStatus s) { return kIntervalNames[static_cast<int>(s)]; }
 const char* name(Residual r) { return kResidualNames[static_cast<int>(r)]; }
 const char* name(Phase p) { return p == Phase::contact ? "contact" : "free"; }
 const char* label(Phase p) { return p == Phase::contact ? "contact" : "free flight"; }
@@ -125,9 +129,12 @@ CertificateResult certify(const Model& m_in, Integrator& integ) {
   out.phases = cc::phases_of(R.diag);
   out.event_V_jumps = cc::event_V_jumps(R);
 
-  const double floor = ratio_floor(R.diag, co.floor);
-  out.closure = cc::budget_closure(R.diag, co, floor);
-  out.identity = cc::identity(R.diag, co, floor);
+  // checks 1 and 2 judge only the rows at which the loop can be evaluated
+  const std::vector<Diagnostics> D(R.diag.begin(), R.diag.begin() + static_cast<long>(cc::evaluated_rows(R.diag)));
+  const std::string none = cc::nothing_to_judge(R, "run");
+  const double floor = ratio_floor(D, co.floor);
+  out.closure = cc::budget_closure(D, co, floor, none);
+  out.identity = cc::identity(D, co, floor, none);
   out.integral_balance = cc::integral_balance(R, co);
 
   // 4. Lemma 2 under u = −Kν + u_ext, and Lemma 1 on (13) alone
@@ -144,7 +151,10 @@ CertificateResult certify(const Model& m_in, Integrator& integ) {
   out.V_nonnegative = cc::V_nonnegative(m, R, out.event_V_jumps);
   out.claims = cc::claims_of(out, co);
   out.pass = true;
-  for (CheckId id : kCheckIds) out.pass = out.pass && out.check(id).verdict != Verdict::fail;
+  for (CheckId id : kCheckIds) {
+    const Verdict v = out.check(id).verdict;
+    out.pass = out.pass && v != Verdict::fail && v != Verdict::not_assessed;
+  }
   out.features = feature_paths(m, R);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
@@ -177,16 +187,19 @@ std::string CertificateResult::brief() const {
     const std::string t = std::isfinite(c.tolerance) ? fmt(c.tolerance) : "-";
     std::snprintf(line, sizeof line, "  %-17s %-15s value %-10s tol %-8s ", vff::name(id), vff::name(c.verdict),
                   v.c_str(), t.c_str());
-    os << line << c.reason << "\n";
+    // what the value is and how it is compared: the row's verdict is `value bound tol`
+    os << line << "[" << c.quantity << " " << symbol(c.bound) << " tol]" << (c.reason.empty() ? "" : " ") << c.reason
+       << "\n";
   }
   os << "\nTheorem 1's identity at tolerance " << fmt(identity.tolerance) << ":\n";
+  if (identity.intervals.empty()) os << "  not assessed: " << identity.reason << "\n";
   for (const IdentityInterval& iv : identity.intervals) {
     std::string dom;
     for (Residual r : iv.dominant) dom += (dom.empty() ? "" : ", ") + std::string(vff::name(r));
     char line[200];
-    std::snprintf(line, sizeof line, "  [%9.6f, %9.6f] s  %-7s %-11s max |V̇+νᵀKν|/(νᵀKν+floor) %-9s %s\n", iv.t0, iv.t1,
-                  vff::name(iv.mode), !iv.assessed ? "below floor" : iv.holds ? "holds" : "fails",
-                  fmt(iv.max_ratio).c_str(), dom.c_str());
+    if (iv.status() == IntervalStatus::not_assessed) dom = "(νᵀKν below floor)";
+    std::snprintf(line, sizeof line, "  [%9.6f, %9.6f] s  %-7s %-12s max |V̇+νᵀKν|/(νᵀKν+floor) %-9s %s\n", iv.t0,
+                  iv.t1, vff::name(iv.mode), vff::name(iv.status()), fmt(iv.max_ratio).c_str(), dom.c_str());
     os << line;
   }
   return os.str();

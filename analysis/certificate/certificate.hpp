@@ -12,6 +12,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -33,13 +34,20 @@ const char* name(CheckId id);
 /// The check's one-line title (certificate.json "title").
 const char* title(CheckId id);
 
-enum class Verdict { pass, fail, not_applicable };
-/// "pass", "fail", "not applicable".
+/// not_assessed: the check has nothing to judge (no output row at which the loop can be
+/// evaluated: the run failed at t0); its reason says why.
+enum class Verdict { pass, fail, not_applicable, not_assessed };
+/// "pass", "fail", "not applicable", "not assessed".
 const char* name(Verdict v);
 
+/// How a check compares its value with its tolerance: value ≤ tol, value ≥ tol, value > tol.
+enum class Bound { at_most, at_least, above };
+/// "≤", "≥", ">".
+const char* symbol(Bound b);
+
 /// Whether a claim of the paper holds on the trajectory.
-enum class Holds { yes, no, partly, not_applicable };
-/// "yes", "no", "partly", "not applicable".
+enum class Holds { yes, no, partly, not_applicable, not_assessed };
+/// "yes", "no", "partly", "not applicable", "not assessed".
 const char* name(Holds h);
 
 /// The residual terms of the budget V̇ = −νᵀKν + Σ r (MODEL.md §8).
@@ -55,20 +63,30 @@ const char* name(Phase p);
 /// "free flight" or "contact" (the keys of dominant_residuals_where_failing).
 const char* label(Phase p);
 
-/// What every check has. value, tolerance: NaN or ±inf when there is none (JSON null).
+/// What every check has. `value` is the quantity that decides the verdict (for a check with
+/// several conditions: the one that fails, else the check's headline condition), compared as
+/// `value bound tolerance`. value, tolerance: NaN when there is none (JSON null): a check
+/// decided by the run's outcome alone, or not assessed.
 struct CheckResult {
   CheckId id{};
   Verdict verdict = Verdict::fail;
-  std::string reason;  ///< why it fails or is not applicable ("" when it passes)
-  double value = 0;
-  double tolerance = 0;
+  std::string reason;    ///< why it fails, is not applicable or not assessed ("" when it passes)
+  std::string quantity;  ///< what `value` is, e.g. "∫uᵀν + V(0)"
+  Bound bound = Bound::at_most;
+  double value = std::numeric_limits<double>::quiet_NaN();
+  double tolerance = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Check 1: max closure_ratio() over the rows.
 struct ClosureCheck : CheckResult {
-  double worst_time_s = 0;  ///< t of the largest ratio [s]
-  double floor = 0;         ///< absolute floor of the ratio [1/s]
+  std::optional<double> worst_time_s;  ///< t of the largest ratio [s]; none without rows
+  std::optional<double> floor;         ///< absolute floor of the ratio [1/s]; none without rows
 };
+
+/// The identity on one interval.
+enum class IntervalStatus { holds, fails, not_assessed };
+/// "holds", "fails", "not assessed" (certificate.json identity_intervals[].status).
+const char* name(IntervalStatus s);
 
 /// A maximal run of output rows with one identity status in one phase.
 struct IdentityInterval {
@@ -76,6 +94,8 @@ struct IdentityInterval {
   Phase mode = Phase::free;
   bool holds = false;     ///< ratio ≤ tolerance on every row
   bool assessed = false;  ///< νᵀKν ≥ floor (below it the rows are round-off and not assessed)
+  /// The three-way verdict the CLI and report.html show: holds, fails or not assessed.
+  IntervalStatus status() const { return !assessed ? IntervalStatus::not_assessed : holds ? IntervalStatus::holds : IntervalStatus::fails; }
   double max_ratio = 0;   ///< max identity_ratio() over the interval [1]
   /// Where it fails: the largest |r| over the interval and every other within a factor 10,
   /// largest first (ties by name); empty where it holds or is not assessed.
@@ -84,48 +104,52 @@ struct IdentityInterval {
 
 /// Check 2: Theorem 1's identity, at the tolerance and again at the looser one.
 struct IdentityCheck : CheckResult {
-  double holds_fraction = 1;  ///< share of the assessed horizon where it holds
-  double floor = 0;           ///< absolute floor [1/s]
+  std::optional<double> holds_fraction;  ///< share of the assessed horizon where it holds; none if nothing assessed
+  std::optional<double> floor;  ///< absolute floor [1/s]; none without rows
   std::vector<IdentityInterval> intervals;
   /// Residuals dominant where it fails, by phase, sorted by name.
   std::vector<Residual> dominant_failing_free, dominant_failing_contact;
-  double contact_max_ratio = 0;              ///< max identity ratio in contact (νᵀKν > floor)
-  double contact_max_r_feas_over_nuKnu = 0;  ///< max |r_feas|/νᵀKν in contact
+  std::optional<double> contact_max_ratio;              ///< max identity ratio in contact (νᵀKν > floor); none: no such row
+  std::optional<double> contact_max_r_feas_over_nuKnu;  ///< max |r_feas|/νᵀKν in contact; none: no such row
   std::optional<Residual> contact_dominant;  ///< largest |r|/νᵀKν in contact; none if all zero
   double loose_tolerance = 0;
   Verdict loose_verdict = Verdict::fail;
-  double loose_holds_fraction = 1;
+  std::optional<double> loose_holds_fraction;
   std::vector<IdentityInterval> loose_intervals;
 };
 
 /// Check 3: V(t) − V(0) − Σ jumps against the quadratures.
 struct BalanceCheck : CheckResult {
-  double max_abs_error = 0;  ///< [1]
-  double scale = 0;          ///< V(0) + ∫νᵀKν [1]
+  std::optional<double> max_abs_error;  ///< [1]; none without an evaluated row
+  std::optional<double> scale;          ///< V(0) + ∫νᵀKν [1]
 };
 
 /// Check 4: Lemma 2 under u = −Kν + u_ext (the excited run).
+/// The numbers are at the last output row of the excited run at which the loop can be
+/// evaluated (T itself unless the run failed); none without such a row.
 struct Lemma2Check : CheckResult {
-  double storage_balance_max_abs = 0, supply_integral = 0, V0 = 0, VT = 0, supply_plus_V0 = 0;
-  double residual_integral = 0;  ///< V(T) − V(0) − ∫uᵀν
+  std::optional<double> storage_balance_max_abs, storage_balance_rel, supply_integral, V0, VT, supply_plus_V0;
+  std::optional<double> residual_integral;  ///< V(T) − V(0) − ∫uᵀν
+  double t_end = 0;                         ///< t of that row [s]
   unsigned long long seed = 0;   ///< of the excitation
   std::string outcome;           ///< of the excited run
 };
 
 /// Check 4': Lemma 1 on (13) alone.
 struct Lemma1Check : CheckResult {
-  double V_ce0 = 0, supply_integral = 0, supply_plus_V0 = 0;
+  std::optional<double> V_ce0, supply_integral, supply_plus_V0;  ///< none without an output row
   long steps = 0;  ///< integrator steps of the (13) run
 };
 
 /// Check 5: the errors at T.
+/// The errors at T are none where the loop cannot be evaluated at the final state.
 struct ConvergenceCheck : CheckResult {
-  double norm_x_T = 0, V_T_over_V_0 = 0, norm_e_c_T = 0, norm_e_e_T = 0, norm_e_kin_T = 0;
-  double lambda_error_T = 0;  ///< λ(T) − λ_d
-  double f_n_T_N = 0;         ///< [N]
+  std::optional<double> norm_x_T, V_T_over_V_0, norm_e_c_T, norm_e_e_T, norm_e_kin_T;
+  std::optional<double> lambda_error_T;  ///< λ(T) − λ_d
+  std::optional<double> f_n_T_N;         ///< [N]
   bool in_contact_at_T = false;
-  double rate_V_per_s = 0;    ///< fitted exponential rate of V in the last contact phase; NaN: none
-  double rate_t0 = 0, rate_t1 = 0;  ///< the fit's interval [s]
+  std::optional<double> rate_V_per_s;    ///< fitted exponential rate of V in the last contact phase
+  double rate_t0 = 0, rate_t1 = 0;       ///< the fit's interval [s] (only with a rate)
 };
 
 /// A jump of V at an event (rows before and after it at the same t).
@@ -136,8 +160,12 @@ struct VJump {
 };
 
 /// Check 6: V ≥ 0.
+/// Check 6: V ≥ 0. The minima are over the rows at which the loop can be evaluated (none
+/// without one). V_jumps: every event whose two sides were evaluated, zero jumps included.
 struct NonnegativeCheck : CheckResult {
-  double min_lambda_min_M = 0, min_V = 0, alpha = 0;
+  std::optional<double> min_lambda_min_M, min_V;
+  double alpha = 0;
+  double min_gain = 0;  ///< smallest of α, k_F and the entries of K_s, K_c, K_e
   bool gains_positive = false;
   std::vector<VJump> V_jumps;
 };
@@ -171,7 +199,7 @@ struct CertificateResult {
   LoopKind loop = LoopKind::B;
   unsigned long long seed = 0;  ///< of the excitation
   double lambda_d = 0;          ///< set point λ_d
-  double f_n_d_N = 0;           ///< λ_d / |∇φ| at the goal [N]
+  std::optional<double> f_n_d_N;  ///< λ_d / |∇φ| at the goal [N]; none where |∇φ| = 0
   Method method = Method::bdf;  ///< integrator settings of the run
   double rtol = 0, atol = 0;
 
@@ -189,7 +217,7 @@ struct CertificateResult {
   FeaturePaths features;
   double wall_time_s = 0;
 
-  bool pass = false;        ///< every applicable check passed
+  bool pass = false;        ///< every applicable check passed (none fails or is not assessed)
   bool failed_run = false;  ///< the certified run ended in a failure event
 
   /// The check with this id.

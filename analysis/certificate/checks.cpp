@@ -22,48 +22,79 @@ double residual(const Diagnostics& d, int k) {
 
 Phase phase_of(int mode) { return mode == Mode::contact ? Phase::contact : Phase::free; }
 
-void judge(CheckResult& c, CheckId id, bool ok, double value, double tol, std::string reason) {
+/// The verdict of `value bound tol` (false for a NaN value).
+bool within(double value, Bound b, double tol) {
+  switch (b) {
+    case Bound::at_most: return value <= tol;
+    case Bound::at_least: return value >= tol;
+    case Bound::above: return value > tol;
+  }
+  return false;
+}
+
+/// Set c to the verdict of `quantity = value bound tol`; reason only when it fails.
+void judge(CheckResult& c, CheckId id, const std::string& quantity, double value, Bound b, double tol,
+           std::string reason) {
   c.id = id;
-  c.verdict = ok ? Verdict::pass : Verdict::fail;
+  c.quantity = quantity;
+  c.bound = b;
   c.value = value;
   c.tolerance = tol;
+  c.verdict = within(value, b, tol) ? Verdict::pass : Verdict::fail;
+  c.reason = c.verdict == Verdict::pass ? "" : std::move(reason);
+}
+
+/// Set c to a verdict that no number decides (fail by the run's outcome, or not assessed).
+void decide(CheckResult& c, CheckId id, const std::string& quantity, Bound b, double tol, Verdict v,
+            std::string reason) {
+  c.id = id;
+  c.quantity = quantity;
+  c.bound = b;
+  c.value = std::numeric_limits<double>::quiet_NaN();
+  c.tolerance = tol;
+  c.verdict = v;
   c.reason = std::move(reason);
 }
 
 /// Σ of V jumps up to each row: rows i−1, i with the same t are the two sides of an event.
-std::vector<double> jump_sums(const std::vector<Diagnostics>& D) {
-  std::vector<double> J(D.size(), 0.0);
-  for (size_t i = 1; i < D.size(); ++i) J[i] = J[i - 1] + (D[i].t == D[i - 1].t ? D[i].V - D[i - 1].V : 0.0);
+std::vector<double> jump_sums(const std::vector<Diagnostics>& D, size_t n) {
+  std::vector<double> J(n, 0.0);
+  for (size_t i = 1; i < n; ++i) J[i] = J[i - 1] + (D[i].t == D[i - 1].t ? D[i].V - D[i - 1].V : 0.0);
   return J;
 }
 
 struct Balance {
+  size_t rows = 0;  ///< rows compared (the evaluated ones); 0: nothing to compare
   double max_abs = 0, scale = 0;
   double rel() const { return scale > 0 ? max_abs / scale : max_abs; }
 };
 
-/// V(t) − V(0) − Σ jumps against ∫(−νᵀKν + Σ r + u_extᵀν): checks the integration (checks 3, 4).
+/// V(t) − V(0) − Σ jumps against ∫(−νᵀKν + Σ r + u_extᵀν) over the rows at which the loop
+/// can be evaluated: checks the integration (checks 3, 4).
 Balance balance_of(const SimulationResult& r) {
   Balance b;
   const auto& D = r.diag;
   const Trajectory& tr = r.run.traj;
-  if (D.empty() || tr.nq < ClosedLoop::kQuadratures) return b;
-  const std::vector<double> J = jump_sums(D);
-  for (size_t i = 0; i < D.size(); ++i) {
+  const size_t n = evaluated_rows(D);
+  if (n == 0 || tr.nq < ClosedLoop::kQuadratures) return b;
+  const std::vector<double> J = jump_sums(D, n);
+  for (size_t i = 0; i < n; ++i) {
     const double* Q = tr.quad(i);
     const double rhs = -Q[0] + Q[1] + Q[2] + Q[3] + Q[4] + Q[5] + Q[6];
     b.max_abs = std::max(b.max_abs, std::abs((D[i].V - D[0].V - J[i]) - rhs));
   }
-  b.scale = D[0].V + tr.quad(D.size() - 1)[0];
+  b.rows = n;
+  b.scale = D[0].V + tr.quad(n - 1)[0];
   return b;
 }
 
-double min_mass_eigenvalue(const Model& m, const std::vector<Diagnostics>& D) {
-  double lo = 1e300;
-  for (const auto& d : D) {
-    if (d.q.size() == 0) continue;
-    Eigen::SelfAdjointEigenSolver<MatNd> es(mass_matrix<double>(m.plant.robot, d.q), Eigen::EigenvaluesOnly);
-    lo = std::min(lo, es.eigenvalues()(0));
+/// min λ_min(M(q)) over the rows D (which the caller restricts to evaluated ones).
+std::optional<double> min_mass_eigenvalue(const Model& m, const std::vector<Diagnostics>& D, size_t n) {
+  std::optional<double> lo;
+  for (size_t i = 0; i < n; ++i) {
+    Eigen::SelfAdjointEigenSolver<MatNd> es(mass_matrix<double>(m.plant.robot, D[i].q), Eigen::EigenvaluesOnly);
+    const double v = es.eigenvalues()(0);
+    lo = lo ? std::min(*lo, v) : v;
   }
   return lo;
 }
@@ -71,10 +102,10 @@ double min_mass_eigenvalue(const Model& m, const std::vector<Diagnostics>& D) {
 /// Exponential rate of V over the last contact phase: −slope of the least-squares line
 /// through log V(t), using the samples where V is above 1e-12 of its phase maximum
 /// (below that, round-off sets V).
-double fitted_rate(const std::vector<Diagnostics>& D, double* t0_out, double* t1_out) {
-  long end = static_cast<long>(D.size()) - 1;
+std::optional<double> fitted_rate(const std::vector<Diagnostics>& D, size_t rows, double* t0_out, double* t1_out) {
+  long end = static_cast<long>(rows) - 1;
   while (end >= 0 && D[end].mode != Mode::contact) --end;
-  if (end < 0) return std::numeric_limits<double>::quiet_NaN();
+  if (end < 0) return std::nullopt;
   long start = end;
   while (start > 0 && D[start - 1].mode == Mode::contact) --start;
   // skip the first 10 % of the phase (the impact transient)
@@ -91,7 +122,7 @@ double fitted_rate(const std::vector<Diagnostics>& D, double* t0_out, double* t1
     *t1_out = x;
     if (n == 1) *t0_out = x;
   }
-  if (n < 3) return std::numeric_limits<double>::quiet_NaN();
+  if (n < 3) return std::nullopt;
   const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
   return -slope;
 }
@@ -118,7 +149,7 @@ std::vector<Residual> dominant_of(const std::vector<Diagnostics>& D, size_t star
 /// The identity's intervals at one tolerance. A row is assessed only where νᵀKν ≥ floor:
 /// below it V̇ and νᵀKν are round-off.
 std::vector<IdentityInterval> identity_at(const std::vector<Diagnostics>& D, double tol, double floor,
-                                          double& holds_fraction, double& worst) {
+                                          std::optional<double>& holds_fraction, double& worst) {
   std::vector<IdentityInterval> intervals;
   double t_hold = 0, t_assessed = 0;
   worst = 0;
@@ -144,7 +175,8 @@ std::vector<IdentityInterval> identity_at(const std::vector<Diagnostics>& D, dou
     intervals.push_back(std::move(iv));
     start = i;
   }
-  holds_fraction = t_assessed > 0 ? t_hold / t_assessed : 1.0;
+  holds_fraction.reset();
+  if (t_assessed > 0) holds_fraction = t_hold / t_assessed;
   return intervals;
 }
 
@@ -153,8 +185,8 @@ void contact_levels(const std::vector<Diagnostics>& D, double floor, IdentityChe
   double dom_mag[kResidualCount] = {0, 0, 0, 0, 0};
   for (const auto& d : D) {
     if (d.mode != Mode::contact || !(d.nuKnu > floor)) continue;
-    c.contact_max_ratio = std::max(c.contact_max_ratio, identity_ratio(d, floor));
-    c.contact_max_r_feas_over_nuKnu = std::max(c.contact_max_r_feas_over_nuKnu, std::abs(d.r_feas) / d.nuKnu);
+    c.contact_max_ratio = std::max(c.contact_max_ratio.value_or(0.0), identity_ratio(d, floor));
+    c.contact_max_r_feas_over_nuKnu = std::max(c.contact_max_r_feas_over_nuKnu.value_or(0.0), std::abs(d.r_feas) / d.nuKnu);
     for (int r = 0; r < kResidualCount; ++r) dom_mag[r] = std::max(dom_mag[r], std::abs(residual(d, r)) / d.nuKnu);
   }
   int dom = 0;
@@ -184,46 +216,79 @@ std::string fmt(double v) {
   return b;
 }
 
-ClosureCheck budget_closure(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor) {
+size_t evaluated_rows(const std::vector<Diagnostics>& D) {
+  size_t n = 0;
+  while (n < D.size() && D[n].evaluated) ++n;
+  return n;
+}
+
+std::string failure_text(const SimulationResult& R, const char* which) {
+  std::string ev = R.run.failure ? event_name(*R.run.failure) : "an unknown failure";
+  return std::string("the ") + which + " failed at t = " + fmt(R.run.t_final) + " s with " + ev;
+}
+
+std::string nothing_to_judge(const SimulationResult& R, const char* which) {
+  return failure_text(R, which) + ": no output row at which the loop can be evaluated";
+}
+
+ClosureCheck budget_closure(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor,
+                            const std::string& none) {
   ClosureCheck c;
+  const char* quantity = "max |V̇ − budget| / max(νᵀKν, floor)";
+  if (D.empty()) {
+    decide(c, CheckId::budget_closure, quantity, Bound::at_most, co.closure_tol, Verdict::not_assessed, none);
+    return c;
+  }
+  c.floor = floor;
   double closure = 0;
+  c.worst_time_s = D.front().t;
   for (const auto& d : D) {
     const double e = closure_ratio(d, floor);
-    if (e > closure) {
+    if (!(e <= closure)) {  // a NaN ratio is the worst
       closure = e;
       c.worst_time_s = d.t;
     }
   }
-  const bool ok = closure <= co.closure_tol;
-  judge(c, CheckId::budget_closure, ok, closure, co.closure_tol,
-        ok ? "" : "V̇ differs from −νᵀKν + Σr: the controller does not implement (18)/(33) as the budget assumes, or the model is inconsistent");
-  c.floor = floor;
+  judge(c, CheckId::budget_closure, quantity, closure, Bound::at_most, co.closure_tol,
+        "V̇ differs from −νᵀKν + Σr: the controller does not implement (18)/(33) as the budget assumes, or the model is inconsistent");
   return c;
 }
 
-IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor) {
+IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor,
+                       const std::string& none) {
   IdentityCheck c;
+  c.loose_tolerance = co.identity_tol_loose;
+  const char* quantity = "max |V̇ + νᵀKν| / (νᵀKν + floor)";
+  if (D.empty()) {
+    decide(c, CheckId::identity, quantity, Bound::at_most, co.identity_tol, Verdict::not_assessed, none);
+    c.loose_verdict = Verdict::not_assessed;
+    return c;
+  }
+  c.floor = floor;
   double worst = 0, worst_loose = 0;
   c.intervals = identity_at(D, co.identity_tol, floor, c.holds_fraction, worst);
   c.loose_intervals = identity_at(D, co.identity_tol_loose, floor, c.loose_holds_fraction, worst_loose);
-  c.loose_tolerance = co.identity_tol_loose;
   c.loose_verdict = worst_loose <= co.identity_tol_loose ? Verdict::pass : Verdict::fail;
-  c.floor = floor;
   contact_levels(D, floor, c);
   c.dominant_failing_free = dominant_failing(c.intervals, Phase::free);
   c.dominant_failing_contact = dominant_failing(c.intervals, Phase::contact);
-  const bool ok = worst <= co.identity_tol;
-  judge(c, CheckId::identity, ok, worst, co.identity_tol,
-        ok ? "" : "fails on " + fmt(100 * (1 - c.holds_fraction)) + " % of the assessed horizon (rows with νᵀKν ≥ floor)");
+  const std::string failing_share = c.holds_fraction ? fmt(100 * (1 - *c.holds_fraction)) + " %" : "part";
+  judge(c, CheckId::identity, quantity, worst, Bound::at_most, co.identity_tol,
+        "fails on " + failing_share + " of the assessed horizon (rows with νᵀKν ≥ floor)");
   return c;
 }
 
 BalanceCheck integral_balance(const SimulationResult& R, const CertificateOptions& co) {
   BalanceCheck c;
   const Balance ib = balance_of(R);
-  const bool ok = ib.rel() <= co.integral_tol;
-  judge(c, CheckId::integral_balance, ok, ib.rel(), co.integral_tol,
-        ok ? "" : "the integration is not accurate enough for the budget");
+  const char* quantity = "max balance error / (V(0) + ∫νᵀKν)";
+  if (ib.rows == 0) {
+    decide(c, CheckId::integral_balance, quantity, Bound::at_most, co.integral_tol, Verdict::not_assessed,
+           nothing_to_judge(R, "run"));
+    return c;
+  }
+  judge(c, CheckId::integral_balance, quantity, ib.rel(), Bound::at_most, co.integral_tol,
+        "the integration is not accurate enough for the budget");
   c.max_abs_error = ib.max_abs;
   c.scale = ib.scale;
   return c;
@@ -231,22 +296,37 @@ BalanceCheck integral_balance(const SimulationResult& R, const CertificateOption
 
 Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co) {
   Lemma2Check c;
-  const Balance sb = balance_of(X);
-  c.supply_integral = X.diag.empty() ? 0 : X.run.traj.quad(X.diag.size() - 1)[7];
-  c.V0 = X.diag.empty() ? 0 : X.diag.front().V;
-  c.VT = X.diag.empty() ? 0 : X.diag.back().V;
-  const bool ineq = c.supply_integral >= -c.V0;
-  const bool ok = !X.failed() && sb.rel() <= co.integral_tol && ineq;
-  std::string reason;
-  if (X.failed()) reason = "the excited run ended in " + X.outcome();
-  else if (!ineq) reason = "∫uᵀν < −V(0)";
-  else if (sb.rel() > co.integral_tol) reason = "storage balance error above tolerance";
-  judge(c, CheckId::lemma2, ok, sb.rel(), co.integral_tol, reason);
-  c.storage_balance_max_abs = sb.max_abs;
-  c.supply_plus_V0 = c.supply_integral + c.V0;
-  c.residual_integral = X.diag.empty() ? 0.0 : c.VT - c.V0 - c.supply_integral;
   c.seed = seed;
   c.outcome = X.outcome();
+  const Balance sb = balance_of(X);
+  const char* inequality = "∫uᵀν + V(0)";
+  if (sb.rows == 0) {
+    decide(c, CheckId::lemma2, inequality, Bound::at_least, 0.0, Verdict::not_assessed,
+           nothing_to_judge(X, "excited run"));
+    return c;
+  }
+  const size_t last = sb.rows - 1;
+  c.t_end = X.diag[last].t;
+  c.supply_integral = X.run.traj.quad(last)[7];
+  c.V0 = X.diag.front().V;
+  c.VT = X.diag[last].V;
+  c.supply_plus_V0 = *c.supply_integral + *c.V0;
+  c.residual_integral = *c.VT - *c.V0 - *c.supply_integral;
+  c.storage_balance_max_abs = sb.max_abs;
+  c.storage_balance_rel = sb.rel();
+  const bool balance_ok = sb.rel() <= co.integral_tol;
+  const std::string balance_text = "storage balance error " + fmt(sb.rel()) + " > tol " + fmt(co.integral_tol);
+  if (X.failed()) {
+    // decided by the outcome: the inequality is not shown on [0, T]
+    decide(c, CheckId::lemma2, inequality, Bound::at_least, 0.0, Verdict::fail,
+           "the excited run ended in " + X.outcome() + " at t = " + fmt(X.run.t_final) + " s");
+  } else if (*c.supply_plus_V0 >= 0 && !balance_ok) {
+    judge(c, CheckId::lemma2, "storage balance error / (V(0) + ∫νᵀKν)", sb.rel(), Bound::at_most, co.integral_tol,
+          balance_text);
+  } else {
+    judge(c, CheckId::lemma2, inequality, *c.supply_plus_V0, Bound::at_least, 0.0,
+          "∫uᵀν < −V(0)" + (balance_ok ? std::string() : "; " + balance_text));
+  }
   return c;
 }
 
@@ -258,19 +338,31 @@ Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOption
   IntegratorOptions o = integrator_options(m);
   Integrator local;
   const RunResult r1 = local.run(vs, x0, 0, o);
+  const char* quantity = "storage balance error / (V_ce(0) + |∫u_ceᵀν_ce|)";
+  c.steps = r1.stats.steps;
+  if (r1.traj.rows() == 0) {
+    decide(c, CheckId::lemma1, quantity, Bound::at_most, co.integral_tol, Verdict::not_assessed,
+           "the run of (13) alone wrote no output row");
+    return c;
+  }
   double worst = 0;
   const double V0 = VisualSubsystem::storage(x0.data());
   for (size_t i = 0; i < r1.traj.rows(); ++i)
     worst = std::max(worst, std::abs(VisualSubsystem::storage(r1.traj.state(i)) - V0 - r1.traj.quad(i)[0]));
-  const double S = r1.traj.rows() ? r1.traj.quad(r1.traj.rows() - 1)[0] : 0.0;
+  const double S = r1.traj.quad(r1.traj.rows() - 1)[0];
   const double scale = V0 + std::abs(S);
-  const bool ok = r1.outcome == RunOutcome::finished && worst <= co.integral_tol * scale && S >= -V0;
-  judge(c, CheckId::lemma1, ok, scale > 0 ? worst / scale : worst, co.integral_tol,
-        ok ? "" : "storage balance or inequality violated");
   c.V_ce0 = V0;
   c.supply_integral = S;
   c.supply_plus_V0 = S + V0;
-  c.steps = r1.stats.steps;
+  if (r1.outcome != RunOutcome::finished) {
+    decide(c, CheckId::lemma1, quantity, Bound::at_most, co.integral_tol, Verdict::fail,
+           "the run of (13) alone ended in " + outcome_label(r1));
+  } else if (S >= -V0) {
+    judge(c, CheckId::lemma1, quantity, scale > 0 ? worst / scale : worst, Bound::at_most, co.integral_tol,
+          "storage balance violated");
+  } else {
+    judge(c, CheckId::lemma1, "∫u_ceᵀν_ce + V_ce(0)", S + V0, Bound::at_least, 0.0, "∫u_ceᵀν_ce < −V_ce(0)");
+  }
   return c;
 }
 
@@ -279,39 +371,61 @@ ConvergenceCheck convergence(const Model& m, const SimulationResult& R) {
   const CertificateOptions& co = m.cert;
   const auto& D = R.diag;
   const Diagnostics& f = R.final;
-  const double lam_err = std::abs(f.lambda - m.ctrl.lambda_d);
+  const char* quantity = "max(|e_c(T)|, |e_e(T)|, |λ(T) − λ_d|)";
   c.in_contact_at_T = f.mode == Mode::contact;
-  c.rate_V_per_s = fitted_rate(D, &c.rate_t0, &c.rate_t1);
-  const bool ok = !R.failed() && f.e_c.norm() <= co.convergence_tol && f.e_e.norm() <= co.convergence_tol &&
-                  c.in_contact_at_T && lam_err <= co.convergence_tol;
-  std::string reason;
-  if (R.failed()) reason = "the run ended in " + R.outcome() + " at t = " + fmt(R.run.t_final) + " s";
-  else if (!c.in_contact_at_T) reason = "not in contact at T";
-  else if (!ok) reason = "errors at T above tolerance";
-  const double value = std::max({f.e_c.norm(), f.e_e.norm(), c.in_contact_at_T ? lam_err : INFINITY});
-  judge(c, CheckId::convergence, ok, value, co.convergence_tol, reason);
-  c.norm_x_T = std::sqrt(f.s.squaredNorm() + f.F_e * f.F_e + f.e_c.squaredNorm() + f.e_e.squaredNorm());
-  c.V_T_over_V_0 = D.empty() || D.front().V == 0 ? 0.0 : f.V / D.front().V;
-  c.norm_e_c_T = f.e_c.norm();
-  c.norm_e_e_T = f.e_e.norm();
-  c.norm_e_kin_T = f.e_kin.norm();
-  c.lambda_error_T = f.lambda - m.ctrl.lambda_d;
-  c.f_n_T_N = f.f_n;
+  const size_t n = evaluated_rows(D);
+  double t0 = 0, t1 = 0;
+  c.rate_V_per_s = fitted_rate(D, n, &t0, &t1);
+  if (c.rate_V_per_s) {
+    c.rate_t0 = t0;
+    c.rate_t1 = t1;
+  }
+  if (f.evaluated) {
+    c.norm_x_T = std::sqrt(f.s.squaredNorm() + f.F_e * f.F_e + f.e_c.squaredNorm() + f.e_e.squaredNorm());
+    if (n > 0 && D.front().V != 0) c.V_T_over_V_0 = f.V / D.front().V;
+    c.norm_e_c_T = f.e_c.norm();
+    c.norm_e_e_T = f.e_e.norm();
+    c.norm_e_kin_T = f.e_kin.norm();
+    c.lambda_error_T = f.lambda - m.ctrl.lambda_d;
+    c.f_n_T_N = f.f_n;
+  }
+  if (R.failed()) {
+    decide(c, CheckId::convergence, quantity, Bound::at_most, co.convergence_tol, Verdict::fail,
+           "the run ended in " + R.outcome() + " at t = " + fmt(R.run.t_final) + " s");
+  } else if (!f.evaluated) {
+    decide(c, CheckId::convergence, quantity, Bound::at_most, co.convergence_tol, Verdict::not_assessed,
+           "the loop cannot be evaluated at the final state");
+  } else if (!c.in_contact_at_T) {
+    decide(c, CheckId::convergence, quantity, Bound::at_most, co.convergence_tol, Verdict::fail,
+           "not in contact at T");
+  } else {
+    judge(c, CheckId::convergence, quantity, std::max({*c.norm_e_c_T, *c.norm_e_e_T, std::abs(*c.lambda_error_T)}),
+          Bound::at_most, co.convergence_tol, "errors at T above tolerance");
+  }
   return c;
 }
 
 NonnegativeCheck V_nonnegative(const Model& m, const SimulationResult& R,
                                const std::vector<std::optional<double>>& jumps) {
   NonnegativeCheck c;
-  c.min_lambda_min_M = min_mass_eigenvalue(m, R.diag);
-  c.min_V = 1e300;
-  for (const auto& d : R.diag) c.min_V = std::min(c.min_V, d.V);
+  const size_t n = evaluated_rows(R.diag);
+  c.min_lambda_min_M = min_mass_eigenvalue(m, R.diag, n);
+  for (size_t i = 0; i < n; ++i) c.min_V = c.min_V ? std::min(*c.min_V, R.diag[i].V) : R.diag[i].V;
   const Gains& G = m.ctrl.gains;
   c.alpha = G.alpha;
-  c.gains_positive = G.alpha > 0 && G.k_F > 0 && (G.K_s.array() > 0).all() && (G.K_c.array() > 0).all() &&
-                     (G.K_e.array() > 0).all();
-  const bool ok = c.min_lambda_min_M > 0 && c.min_V >= 0 && c.gains_positive;
-  judge(c, CheckId::V_nonnegative, ok, c.min_lambda_min_M, 0.0, ok ? "" : "V is not positive definite along this run");
+  c.min_gain = std::min({G.alpha, G.k_F, G.K_s.minCoeff(), G.K_c.minCoeff(), G.K_e.minCoeff()});
+  c.gains_positive = c.min_gain > 0;
+  const char* why = "V is not positive definite along this run";
+  if (!c.gains_positive) {
+    judge(c, CheckId::V_nonnegative, "smallest gain (α, k_F, K_s, K_c, K_e)", c.min_gain, Bound::above, 0.0, why);
+  } else if (n == 0) {
+    decide(c, CheckId::V_nonnegative, "min λ_min(M)", Bound::above, 0.0, Verdict::not_assessed,
+           nothing_to_judge(R, "run"));
+  } else if (*c.min_lambda_min_M > 0 && *c.min_V < 0) {
+    judge(c, CheckId::V_nonnegative, "min V", *c.min_V, Bound::at_least, 0.0, why);
+  } else {
+    judge(c, CheckId::V_nonnegative, "min λ_min(M)", *c.min_lambda_min_M, Bound::above, 0.0, why);
+  }
   for (size_t k = 0; k < R.run.events.size() && k < jumps.size(); ++k)
     if (jumps[k]) c.V_jumps.push_back({R.run.events[k].t, R.run.events[k].kind, *jumps[k]});
   return c;
@@ -324,7 +438,7 @@ std::vector<std::optional<double>> event_V_jumps(const SimulationResult& R) {
     std::optional<double> jump;
     for (size_t i = 1; i < D.size(); ++i)
       if (D[i].t == e.t && D[i - 1].t == e.t) {
-        jump = D[i].V - D[i - 1].V;
+        if (D[i].evaluated && D[i - 1].evaluated) jump = D[i].V - D[i - 1].V;
         break;
       }
     out.push_back(jump);

@@ -11,10 +11,21 @@ namespace vff::certificate_checks {
 /// printf("%.3g"): the number format of the certificate's texts.
 std::string fmt(double v);
 
-/// Check 1 on the rows D with the absolute floor of ratio_floor().
-ClosureCheck budget_closure(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor);
-/// Check 2 on the rows D with the absolute floor of ratio_floor().
-IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor);
+/// The number of leading rows of D at which the loop can be evaluated (Diagnostics::evaluated;
+/// a failed run's last state is not). Every check judges only these rows.
+size_t evaluated_rows(const std::vector<Diagnostics>& D);
+/// "the <which> failed at t = … s with <event>".
+std::string failure_text(const SimulationResult& R, const char* which);
+/// failure_text() + ": no output row at which the loop can be evaluated" (a not-assessed reason).
+std::string nothing_to_judge(const SimulationResult& R, const char* which);
+
+/// Check 1 on the evaluated rows D with the absolute floor of ratio_floor(); not assessed,
+/// with the reason `none`, when D is empty.
+ClosureCheck budget_closure(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor,
+                            const std::string& none);
+/// Check 2 on the evaluated rows D with the absolute floor of ratio_floor(); as check 1 when empty.
+IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptions& co, double floor,
+                       const std::string& none);
 /// Check 3 on the certified run (needs its quadratures).
 BalanceCheck integral_balance(const SimulationResult& R, const CertificateOptions& co);
 /// Check 4 on the excited run X (with quadratures), excited with the seed given.

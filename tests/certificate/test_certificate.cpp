@@ -72,7 +72,8 @@ TEST_CASE("certificate: the physical loop on the paper scenario", "[certificate]
   CHECK(contains(contact, Residual::r_feas));
   const IdentityCheck& det = c.identity;
   CHECK(det.contact_dominant == Residual::r_feas);
-  const double level = det.contact_max_r_feas_over_nuKnu;
+  REQUIRE(det.contact_max_r_feas_over_nuKnu.has_value());
+  const double level = *det.contact_max_r_feas_over_nuKnu;
   CHECK(level > kContactLevelLo);
   CHECK(level < kContactLevelHi);
   CHECK(det.loose_verdict == Verdict::fail);  // free flight fails even at the loose level

@@ -150,12 +150,15 @@ inline json synthetic_certificate() {
   c["phases"] = json::array({{{"t0", 0.0}, {"t1", kImpact}, {"mode", "free"}},
                              {{"t0", kImpact}, {"t1", kTEnd}, {"mode", "contact"}}});
   c["identity_intervals"] = json::array(
-      {{{"t0", 0.0}, {"t1", kImpact}, {"mode", "free"}, {"holds", false}, {"max_ratio", 1.7e3},
-        {"dominant", "r_free"}},
-       {{"t0", kImpact}, {"t1", 1.2}, {"mode", "contact"}, {"holds", false}, {"max_ratio", 240.0},
-        {"dominant", "r_feas"}},
-       {{"t0", 1.2}, {"t1", kTEnd}, {"mode", "contact"}, {"holds", true}, {"max_ratio", 0.4},
-        {"dominant", "r_feas"}}});
+      {{{"t0", 0.0}, {"t1", kImpact}, {"mode", "free"}, {"holds", false}, {"assessed", true}, {"status", "fails"},
+        {"max_ratio", 1.7e3}, {"dominant", "r_free"}},
+       {{"t0", kImpact}, {"t1", 1.2}, {"mode", "contact"}, {"holds", false}, {"assessed", true}, {"status", "fails"},
+        {"max_ratio", 240.0}, {"dominant", "r_feas"}},
+       {{"t0", 1.2}, {"t1", 2.4}, {"mode", "contact"}, {"holds", true}, {"assessed", true}, {"status", "holds"},
+        {"max_ratio", 0.4}, {"dominant", "r_feas"}},
+       // below the floor: neither holds nor fails (holds is false, as vff writes it)
+       {{"t0", 2.4}, {"t1", kTEnd}, {"mode", "contact"}, {"holds", false}, {"assessed", false},
+        {"status", "not assessed"}, {"max_ratio", 5e-4}, {"dominant", ""}}});
   c["events"] = json::array({{{"t", kImpact},
                               {"kind", "impact"},
                               {"terminal", false},

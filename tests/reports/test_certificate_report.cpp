@@ -107,3 +107,43 @@ TEST_CASE("certificate report: absent keys, wrong types, nulls and short columns
   REQUIRE_NOTHROW(write_certificate_report(dir2.string(), json(), json()));
   CHECK(svg_elements(read_file(dir2 / "report.html")).size() == static_cast<std::size_t>(kCertificateFigureCount));
 }
+
+TEST_CASE("certificate report: identity intervals show the certificate's status, holds / fails / not assessed",
+          "[report]") {
+  // An interval below the floor has holds = false and assessed = false; the page showed it as
+  // "fails" (it re-derived the verdict from holds). It must show the status vff wrote.
+  const fs::path dir = fresh_dir("report_certificate_status");
+  const json cert = synthetic_certificate();
+  write_certificate_report(dir.string(), cert, synthetic_series());
+  const std::string page = read_file(dir / "report.html");
+  const auto from = page.find("id=\"identity\""), to = page.find("id=\"figures\"");
+  REQUIRE(from != std::string::npos);
+  REQUIRE(to != std::string::npos);
+  const std::string section = page.substr(from, to - from);
+  const auto count = [&](const std::string& needle) {
+    std::size_t n = 0;
+    for (auto at = section.find(needle); at != std::string::npos; at = section.find(needle, at + 1)) ++n;
+    return n;
+  };
+  std::size_t fails = 0, holds = 0, unassessed = 0;
+  for (const json& iv : cert["identity_intervals"]) {
+    const std::string s = iv["status"].get<std::string>();
+    fails += s == "fails";
+    holds += s == "holds";
+    unassessed += s == "not assessed";
+  }
+  REQUIRE(unassessed == 1);
+  CHECK(count("<td class=\"fail\">fails</td>") == fails);
+  CHECK(count("<td class=\"pass\">holds</td>") == holds);
+  CHECK(count("<td class=\"na\">not assessed</td>") == unassessed);
+
+  // A document without a status shows a dash, not a verdict guessed from holds.
+  json old = cert;
+  for (json& iv : old["identity_intervals"]) iv.erase("status");
+  const fs::path dir2 = fresh_dir("report_certificate_status_absent");
+  write_certificate_report(dir2.string(), old, synthetic_series());
+  const std::string page2 = read_file(dir2 / "report.html");
+  const std::string section2 = page2.substr(page2.find("id=\"identity\""), page2.find("id=\"figures\"") - page2.find("id=\"identity\""));
+  CHECK(section2.find(">fails</td>") == std::string::npos);
+  CHECK(section2.find(">holds</td>") == std::string::npos);
+}
