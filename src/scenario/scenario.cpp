@@ -9,6 +9,7 @@
 // reproduces it exactly.
 #include "scenario/scenario.hpp"
 
+#include <cstdio>
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -195,10 +196,31 @@ std::string normalise_line_ends(const std::string& text) {
   return out;
 }
 
+/// YAML's character set (YAML 1.2 §5.1) has no C0 control but tab and line ends, and no DEL;
+/// yaml-cpp 0.7 loops without end on some inputs with a NUL byte. Refuse them first.
+void check_characters(const std::string& yaml, const std::string& source_name) {
+  std::size_t line = 1, column = 1;
+  for (unsigned char c : yaml) {
+    if ((c < 0x20 && c != '\t' && c != '\n') || c == 0x7f) {
+      char code[8];
+      std::snprintf(code, sizeof code, "0x%02x", c);
+      throw ScenarioError(source_name + ": line " + std::to_string(line) + ", column " + std::to_string(column) +
+                          ": control character " + code + " is not allowed in YAML (a binary file?)");
+    }
+    if (c == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+}
+
 }  // namespace
 
 Model load_scenario_string(const std::string& raw, const std::string& source_name, Warnings* warnings) {
   const std::string yaml = normalise_line_ends(raw);
+  check_characters(yaml, source_name);
   std::vector<YAML::Node> docs;
   try {
     docs = YAML::LoadAll(yaml);

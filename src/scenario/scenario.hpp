@@ -30,8 +30,25 @@ inline constexpr double kMaxOutputRows = 1e6;
 inline constexpr double kMaxGain = 1e6;
 
 /// Bad user input in a scenario file (error tier 1 of STYLE.md); what() is one line.
+/// A scenario that cannot be loaded; what() is one line (a control character in the message,
+/// e.g. from an offending value or from yaml-cpp, is written as \xNN).
 struct ScenarioError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit ScenarioError(const std::string& message) : std::runtime_error(one_line(message)) {}
+  static std::string one_line(const std::string& m) {
+    std::string out;
+    out.reserve(m.size());
+    for (unsigned char c : m) {
+      if (c < 0x20 || c == 0x7f) {
+        static const char* hex = "0123456789abcdef";
+        out += "\\x";
+        out += hex[c >> 4];
+        out += hex[c & 15];
+      } else {
+        out += static_cast<char>(c);
+      }
+    }
+    return out;
+  }
 };
 
 /// One-line warnings of a load ("<file>: warning: ..."): a valid scenario that is probably

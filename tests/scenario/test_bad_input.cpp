@@ -125,3 +125,27 @@ TEST_CASE("bad input: a scenario file larger than the limit is refused after rea
   CHECK(ok.error.empty());
   CHECK(ok.warnings.empty());
 }
+
+TEST_CASE("bad input: control characters are refused before yaml-cpp reads them, and every message is one line",
+          "[scenario][bad_input][fuzz]") {
+  // Found by tests/fuzz (tests/fuzz/crashes): yaml-cpp 0.7 looped without end on a NUL byte
+  // inside a comment, and offending values or yaml-cpp's own messages carried line breaks.
+  const std::string nul = std::string("name: x\n# a comment with a NUL \0 inside\n", 40);
+  try {
+    vff::load_scenario_string(nul, "nul.yaml");
+    FAIL("a NUL byte was accepted");
+  } catch (const vff::ScenarioError& e) {
+    CHECK(std::string(e.what()) == "nul.yaml: line 2, column 24: control character 0x00 is not allowed in YAML (a binary file?)");
+  }
+  for (const std::string& text : {std::string("a: \"\\\n\"\n"), std::string("robot:\n  gravity: |\n    1\n    2\n")}) {
+    INFO(text);
+    try {
+      vff::load_scenario_string(text, "lines.yaml");
+      FAIL("accepted");
+    } catch (const vff::ScenarioError& e) {
+      const std::string m = e.what();
+      CHECK(m.find('\n') == std::string::npos);
+      CHECK(m.rfind("lines.yaml: ", 0) == 0);
+    }
+  }
+}
