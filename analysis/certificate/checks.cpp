@@ -272,6 +272,13 @@ IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptio
   contact_levels(D, floor, c);
   c.dominant_failing_free = dominant_failing(c.intervals, Phase::free);
   c.dominant_failing_contact = dominant_failing(c.intervals, Phase::contact);
+  const bool any_assessed = std::any_of(c.intervals.begin(), c.intervals.end(),
+                                        [](const IdentityInterval& iv) { return iv.assessed; });
+  if (!any_assessed) {
+    decide(c, CheckId::identity, quantity, Bound::at_most, co.identity_tol, Verdict::not_assessed,
+           "νᵀKν is below the floor at every output row");
+    return c;
+  }
   const std::string failing_share = c.holds_fraction ? fmt(100 * (1 - *c.holds_fraction)) + " %" : "part";
   judge(c, CheckId::identity, quantity, worst, Bound::at_most, co.identity_tol,
         "fails on " + failing_share + " of the assessed horizon (rows with νᵀKν ≥ floor)");

@@ -116,11 +116,12 @@ std::vector<Claim> claims_of(const CertificateResult& c, const CertificateOption
   const ConvergenceCheck& cv = c.convergence;
   const SimulationResult& R = c.run;
   const bool ended = !R.failed();
-  auto conv_claim = [&](const std::string& what, const std::optional<double>& v, bool extra_ok, const std::string& unit) {
+  auto conv_claim = [&](const std::string& what, const std::optional<double>& v, bool extra_ok, const std::string& unit,
+                        const char* symbol = "|·(T)|") {
     const bool ok = ended && v && *v <= co.convergence_tol && extra_ok;
     const std::string text = !ended ? "the run ended in " + R.outcome() + " at t = " + fmt(R.run.t_final) + " s"
                              : !v   ? "not evaluated at T: " + cv.reason
-                                    : "|·(T)| = " + fmt(*v) + unit + " at T = " + fmt(R.run.t_final) + " s";
+                                    : symbol + (" = " + fmt(*v)) + unit + " at T = " + fmt(R.run.t_final) + " s";
     claims.push_back({what, ended && !v ? Holds::not_assessed : yes_no(ok), text, {CheckId::convergence}});
   };
   const bool model_a = c.loop == LoopKind::A;
@@ -128,7 +129,8 @@ std::vector<Claim> claims_of(const CertificateResult& c, const CertificateOption
   conv_claim(model_a ? "e_c → 0 (state of (27))" : "e_c → 0", cv.norm_e_c_T, true, "");
   if (model_a)
     conv_claim("the arm's pose error e_kin → 0", cv.norm_e_kin_T, true,
-               ", e_kin = e(g_d⁻¹ g_ho(q)), the arm's own pose error; (27)'s |e_c(T)| = " + opt(cv.norm_e_c_T));
+               " (the arm's own pose error e(g_d⁻¹ g_ho(q(T))); (27)'s |e_c(T)| = " + opt(cv.norm_e_c_T) + ")",
+               "|e_kin(T)|");
   conv_claim("e_e → 0", cv.norm_e_e_T, true, "");
   const std::optional<double> lam = cv.lambda_error_T ? std::optional<double>(std::abs(*cv.lambda_error_T)) : std::nullopt;
   conv_claim("λ → λ_d", lam, cv.in_contact_at_T, " (f_n(T) = " + opt(cv.f_n_T_N) + " N)");

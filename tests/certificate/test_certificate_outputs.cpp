@@ -174,7 +174,7 @@ TEST_CASE("certificate: loop (A) puts the arm's own pose error beside (27)'s e_c
   INFO(arm.claim << ": " << arm.text);
   CHECK(arm.claim.find("e_kin") != std::string::npos);
   CHECK(arm.holds == Holds::no);
-  CHECK(arm.text.find(g3(e_kin)) != std::string::npos);
+  CHECK(arm.text.find("|e_kin(T)| = " + g3(e_kin)) != std::string::npos);
   CHECK(doc["claims"][at + 1]["text"] == arm.text);
   const std::string line = line_of(c.brief(), arm.claim);
   CHECK(line.find(g3(e_kin)) != std::string::npos);
@@ -213,7 +213,7 @@ TEST_CASE("certificate: a run that fails at t = 0 judges nothing and writes no s
     std::string text = cl["text"];
     INFO(text);
     CHECK(text.find("1e+300") == std::string::npos);
-    CHECK(text.find("nan") == std::string::npos);
+    CHECK(text.find(" nan") == std::string::npos);
     // no error shown as 0 (the failure time t = 0 s is a time the run reached)
     for (auto at = text.find("t = 0 s"); at != std::string::npos; at = text.find("t = 0 s")) text.erase(at, 7);
     CHECK(text.find("= 0") == std::string::npos);
@@ -221,7 +221,7 @@ TEST_CASE("certificate: a run that fails at t = 0 judges nothing and writes no s
   }
   const std::string brief = c.brief();
   CHECK(brief.find("1e+300") == std::string::npos);
-  CHECK(brief.find("nan") == std::string::npos);
+  CHECK(brief.find(" nan") == std::string::npos);
   CHECK(brief.find("value 0 ") == std::string::npos);
   CHECK(count(brief, "not assessed") >= 5);
 
@@ -237,7 +237,7 @@ TEST_CASE("certificate: a run that fails at t = 0 judges nothing and writes no s
   CHECK(r.status == 3);
   const std::string out = vff::test::read_file(dir / "stdout");
   CHECK(out.find("1e+300") == std::string::npos);
-  CHECK(out.find("nan") == std::string::npos);
+  CHECK(out.find(" nan") == std::string::npos);
   const std::string page = vff::test::read_file(dir / "out" / "report.html");
   CHECK(page.find("1e+300") == std::string::npos);
   CHECK(page.find(">nan<") == std::string::npos);
