@@ -75,7 +75,7 @@ TEST_CASE("vff roa sweep: resuming with another scenario or option is refused, n
   nlohmann::json e = vff::load_scenario(kPaper).echo;
   e["simulation"]["rtol"] = 1e-7;
   const fs::path other = d / "other.yaml";
-  std::ofstream(other) << e.dump();
+  std::ofstream(other) << e.dump() << "\n";  // a file ends with a newline (else: a warning)
   const std::string same_grid = " --progress off --c-star 0.05 --threads 1 --out " + out.string();
   check_refused(run_vff("roa sweep " + other.string() + kAxes + same_grid, d),
                 "cannot resume: made by another sweep: scenario key simulation.rtol differs");
