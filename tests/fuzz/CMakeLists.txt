@@ -29,6 +29,7 @@ set(VFF_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined 
 # The loader and what it builds a Model with.
 add_library(vff_fuzz_scenario_lib STATIC
   ${VFF_ROOT}/src/scenario/reader.cpp
+  ${VFF_ROOT}/src/scenario/tree.cpp
   ${VFF_ROOT}/src/scenario/number.cpp
   ${VFF_ROOT}/src/scenario/read_plant.cpp
   ${VFF_ROOT}/src/scenario/read_controller.cpp
@@ -43,6 +44,7 @@ add_library(vff_fuzz_scenario_lib STATIC
 # The samples.csv codec and the sweep engine (no closed loop: the harness's runner is trivial).
 add_library(vff_fuzz_samples_lib STATIC
   ${VFF_ROOT}/src/scenario/number.cpp
+  ${VFF_ROOT}/src/sim/event.cpp
   ${VFF_ROOT}/analysis/roa/grid.cpp
   ${VFF_ROOT}/analysis/roa/label.cpp
   ${VFF_ROOT}/analysis/roa/samples.cpp
