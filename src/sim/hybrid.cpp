@@ -290,13 +290,17 @@ template <class Impl> class RunLoop {
   /// HybridSystem::check_state at a (re)start; true if a violated condition ends the run.
   bool start_invalid(const double* y, int mode, bool at_start) {
     if (!sys_.check_state(t_, y, mode, at_start, res_.events)) return false;
+    fail_by_terminal_event();
+    return true;
+  }
+  /// The run has failed by the system's own terminal event: the first one is its failure.
+  void fail_by_terminal_event() {
     res_.outcome = RunOutcome::failed;
     for (const auto& ev : res_.events)
       if (ev.terminal) {
         res_.failure = ev.kind;
         break;
       }
-    return true;
   }
 
   void record(double t, const double* xs, int mode) {
@@ -419,12 +423,7 @@ template <class Impl> class RunLoop {
     if (ns_ > 0 && !terminal)
       apply_saltation(sys_, o_, t_, x_minus, mode_minus, found.data(), f_minus, y, mode, S_, res_);
     if (terminal) {
-      res_.outcome = RunOutcome::failed;
-      for (const auto& ev : res_.events)
-        if (ev.terminal) {
-          res_.failure = ev.kind;
-          break;
-        }
+      fail_by_terminal_event();
       return false;
     }
     m_.accumulate(res_.stats);
