@@ -20,10 +20,13 @@
 
 #include "roa/geometry.hpp"
 #include "roa/sweep.hpp"
+#include "support/temp_dir.hpp"
 #include "sim/hybrid.hpp"
 
 using namespace vff;
 using namespace vff::roa;
+using vff::test::slurp;
+using vff::test::TempDir;
 namespace fs = std::filesystem;
 
 namespace {
@@ -36,27 +39,6 @@ constexpr double kSpacingSlack = 1e-9;   ///< "within one spacing" when the dist
 /// flushed write per row, the final sort. Measured ~3–6 µs; the bound leaves room for a busy machine.
 constexpr double kOverheadBudget = 100e-6;
 
-/// A fresh directory under the system temp dir, removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    path = fs::temp_directory_path() / ("vff_roa_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& f) const { return (path / f).string(); }
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 size_t count_lines(const std::string& text) { return static_cast<size_t>(std::count(text.begin(), text.end(), '\n')); }
 
@@ -166,7 +148,7 @@ std::vector<Axis> square_axes(int n) { return {parse_axis("x:-1.2:1.2:" + std::t
 // ---- the cubic through CVODES and the engine ---------------------------------------------
 
 TEST_CASE("roa: the cubic x' = -x + x^3: the converged interval is (-1, 1) within one grid spacing", "[roa][cubic]") {
-  TempDir dir("cubic1d");
+  TempDir dir("vff_roa_", "cubic1d");
   const std::vector<Axis> axes = {parse_axis("x0:-2:2:81")};
   CubicRunner cubic(2);
   SweepOptions o = options(axes, dir / "samples.csv", 2);
@@ -204,7 +186,7 @@ TEST_CASE("roa: the cubic x' = -x + x^3: the converged interval is (-1, 1) withi
 }
 
 TEST_CASE("roa: samples.csv is byte-identical for 1 and 2 threads (CVODES cubic, reused workspaces)", "[roa][determinism]") {
-  TempDir dir("threads");
+  TempDir dir("vff_roa_", "threads");
   const std::vector<Axis> axes = {parse_axis("x0:-1.5:1.5:15"), parse_axis("y0:-1.5:1.5:13")};
   CubicRunner one(1), two(2);
   SweepOptions o1 = options(axes, dir / "one.csv", 1), o2 = options(axes, dir / "two.csv", 2);
@@ -228,7 +210,7 @@ TEST_CASE("roa: samples.csv is byte-identical for 1 and 2 threads (CVODES cubic,
 }
 
 TEST_CASE("roa: scrambled completion order still writes the file sorted, and values read back exactly", "[roa][determinism]") {
-  TempDir dir("scrambled");
+  TempDir dir("vff_roa_", "scrambled");
   const std::vector<Axis> axes = square_axes(9);
   auto jittery = [](const std::vector<double>& x, int) {
     // later samples finish first on some threads: completion order is far from index order
@@ -257,7 +239,7 @@ TEST_CASE("roa: scrambled completion order still writes the file sorted, and val
 // ---- interruption and resume -----------------------------------------------------------
 
 TEST_CASE("roa: a stopped sweep resumes without recomputing and equals an uninterrupted run", "[roa][resume]") {
-  TempDir dir("stop");
+  TempDir dir("vff_roa_", "stop");
   const std::vector<Axis> axes = square_axes(21);
   const std::int64_t total = 21 * 21;
   run_sweep(options(axes, dir / "ref.csv", 1), [](const std::vector<double>& x, int) { return synthetic(x); });
@@ -296,7 +278,7 @@ TEST_CASE("roa: a stopped sweep resumes without recomputing and equals an uninte
 }
 
 TEST_CASE("roa: a torn last line is dropped and its sample recomputed", "[roa][resume]") {
-  TempDir dir("torn");
+  TempDir dir("vff_roa_", "torn");
   const std::vector<Axis> axes = square_axes(11);
   auto fn = [](const std::vector<double>& x, int) { return synthetic(x); };
   run_sweep(options(axes, dir / "ref.csv", 2), fn);
@@ -320,7 +302,7 @@ TEST_CASE("roa: a torn last line is dropped and its sample recomputed", "[roa][r
 }
 
 TEST_CASE("roa: a sweep killed by SIGKILL resumes to the bytes of an uninterrupted run", "[roa][resume][sigkill]") {
-  TempDir dir("sigkill");
+  TempDir dir("vff_roa_", "sigkill");
   const std::vector<Axis> axes = square_axes(41);  // 1681 samples, ~1 ms each on 2 threads: ~1 s
   const std::int64_t total = 41 * 41;
   run_sweep(options(axes, dir / "ref.csv", 2), [](const std::vector<double>& x, int) { return synthetic(x); });
@@ -357,7 +339,7 @@ TEST_CASE("roa: a sweep killed by SIGKILL resumes to the bytes of an uninterrupt
 }
 
 TEST_CASE("roa: resume refuses the file of another sweep, resume = false starts afresh", "[roa][resume]") {
-  TempDir dir("mismatch");
+  TempDir dir("vff_roa_", "mismatch");
   auto fn = [](const std::vector<double>& x, int) { return synthetic(x); };
   run_sweep(options(square_axes(5), dir / "samples.csv", 1), fn);
   // other axis names: header differs
@@ -377,7 +359,7 @@ TEST_CASE("roa: resume refuses the file of another sweep, resume = false starts 
 }
 
 TEST_CASE("roa: a runner that throws labels its sample failed:exception and the sweep goes on", "[roa][runner]") {
-  TempDir dir("throws");
+  TempDir dir("vff_roa_", "throws");
   const SweepResult r = run_sweep(options({parse_axis("x:0:1:11")}, dir / "samples.csv", 2), [](const std::vector<double>& x, int) {
     if (x[0] > 0.45 && x[0] < 0.55) throw std::runtime_error("bad sample, with \"quotes\"");
     return synthetic(x);
@@ -391,7 +373,7 @@ TEST_CASE("roa: a runner that throws labels its sample failed:exception and the 
 }
 
 TEST_CASE("roa: a second sweep on a file in use fails at once", "[roa][resume][lock]") {
-  TempDir dir("lock");
+  TempDir dir("vff_roa_", "lock");
   const std::vector<Axis> axes = square_axes(21);
   std::atomic<bool> stop{false};
   SweepOptions o = options(axes, dir / "samples.csv", 1);
@@ -415,7 +397,7 @@ TEST_CASE("roa: a second sweep on a file in use fails at once", "[roa][resume][l
 // ---- shards ------------------------------------------------------------------------------
 
 TEST_CASE("roa: shards 0/3, 1/3, 2/3 merged equal one run", "[roa][shard][merge]") {
-  TempDir dir("shards");
+  TempDir dir("vff_roa_", "shards");
   const std::vector<Axis> axes = square_axes(17);
   auto fn = [](const std::vector<double>& x, int) { return synthetic(x); };
   run_sweep(options(axes, dir / "one.csv", 2), fn);
@@ -449,7 +431,7 @@ TEST_CASE("roa: shards 0/3, 1/3, 2/3 merged equal one run", "[roa][shard][merge]
 }
 
 TEST_CASE("roa: merge refuses inputs of different sweeps", "[roa][merge]") {
-  TempDir dir("merge_bad");
+  TempDir dir("vff_roa_", "merge_bad");
   const std::vector<Axis> axes = square_axes(5);
   run_sweep(options(axes, dir / "a.csv", 1), [](const std::vector<double>& x, int) { return synthetic(x); });
   run_sweep(options(axes, dir / "b.csv", 1), [](const std::vector<double>& x, int) {
@@ -466,7 +448,7 @@ TEST_CASE("roa: merge refuses inputs of different sweeps", "[roa][merge]") {
 // ---- throughput --------------------------------------------------------------------------
 
 TEST_CASE("roa: engine overhead per sample", "[roa][overhead]") {
-  TempDir dir("overhead");
+  TempDir dir("vff_roa_", "overhead");
   const std::vector<Axis> axes = {parse_axis("x:0:1:200"), parse_axis("y:0:1:100")};
   SampleResult fixed;
   fixed.label = "converged";

@@ -10,35 +10,18 @@
 
 #include "roa/samples.hpp"
 #include "roa/sweep.hpp"
+#include "support/temp_dir.hpp"
 #include "roa/sweep_dir.hpp"
 #include "scenario/scenario.hpp"
 
 using namespace vff;
 using namespace vff::roa;
+using vff::test::slurp;
+using vff::test::TempDir;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    path = fs::temp_directory_path() / ("vff_roa_dir_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& f) const { return (path / f).string(); }
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void spit(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
@@ -84,7 +67,7 @@ SweepOrigin paper_origin(const Shard& shard = {}) {
 }  // namespace
 
 TEST_CASE("roa: a samples.csv holding a sample twice is refused, naming the file and both lines", "[roa][duplicate]") {
-  TempDir dir("dup");
+  TempDir dir("vff_roa_dir_", "dup");
   const std::string csv = with_duplicate(dir);
   // header is line 1, samples 0..8 lines 2..10, the copy of sample 1 line 11
   const std::string expected = csv + ": line 11: sample 1 again (first on line 3)";
@@ -133,7 +116,7 @@ TEST_CASE("roa: a sweep's origin hash: shards share it, each part of a sample ch
 }
 
 TEST_CASE("roa: a sweep's origin reads back as written, an edited record is refused", "[roa][origin]") {
-  TempDir dir("origin");
+  TempDir dir("vff_roa_dir_", "origin");
   const std::string csv = dir / "samples.csv";
   CHECK(origin_path_for(csv) == dir / "samples_origin.json");
   CHECK_FALSE(read_origin(csv).has_value());
@@ -155,7 +138,7 @@ TEST_CASE("roa: a sweep's origin reads back as written, an edited record is refu
 }
 
 TEST_CASE("roa: a sweep directory's lock: the second holder refuses at once, naming the first", "[roa][lock]") {
-  TempDir dir("dirlock");
+  TempDir dir("vff_roa_dir_", "dirlock");
   {
     const DirectoryLock first(dir.path.string(), "vff roa sweep");
     CHECK(fs::exists(DirectoryLock::path_for(dir.path.string())));
