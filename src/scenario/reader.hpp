@@ -52,6 +52,16 @@ struct TreeError {
 /// `path` is the key of `root` ("" for a whole document). Checked before any other walk.
 TreeError tree_error(const YAML::Node& root, const std::string& path);
 
+/// The events yaml-cpp's parser may emit for one scenario text: a document of at most
+/// kMaxTreeNodes nodes emits at most two per node (a collection's start and end).
+constexpr std::size_t kMaxParseEvents = 2 * kMaxTreeNodes + 4;
+
+/// Where yaml-cpp's parser, reading `yaml`, emits its (kMaxParseEvents + 1)-th event, if it
+/// does: yaml-cpp 0.7 emits events without end on some malformed texts (tests/fuzz/crashes),
+/// and `YAML::LoadAll` would allocate nodes until memory runs out. A parse error is thrown
+/// as `YAML::Exception`, as `YAML::LoadAll` would throw it. Run before `YAML::LoadAll`.
+std::optional<YAML::Mark> parse_event_overflow(const std::string& yaml);
+
 // ---------------------------------------------------------------------------------------
 // Text helpers
 

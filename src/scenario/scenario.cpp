@@ -223,6 +223,11 @@ Model load_scenario_string(const std::string& raw, const std::string& source_nam
   check_characters(yaml, source_name);
   std::vector<YAML::Node> docs;
   try {
+    if (const std::optional<YAML::Mark> m = scenario::parse_event_overflow(yaml))
+      throw ScenarioError(source_name + ": line " + std::to_string(m->line + 1) + ", column " +
+                          std::to_string(m->column + 1) + ": the YAML parser emits more than " +
+                          std::to_string(scenario::kMaxParseEvents) + " events here, more than a scenario of " +
+                          std::to_string(scenario::kMaxTreeNodes) + " nodes holds (malformed YAML?)");
     docs = YAML::LoadAll(yaml);
   } catch (const YAML::Exception& ex) {
     if (ex.mark.is_null()) throw ScenarioError(source_name + ": " + ex.msg);

@@ -6,6 +6,9 @@
 // printer, the section readers, the override's conversion to JSON) would follow it without
 // end; this walk visits the tree once, as those walks would, with a bound on its depth and
 // on the nodes it expands, and names the first key that breaks either.
+#include <yaml-cpp/eventhandler.h>
+
+#include <sstream>
 #include <vector>
 
 #include "scenario/reader.hpp"
@@ -49,7 +52,49 @@ struct Walk {
   }
 };
 
+/// Counts the parser's events and stops it (by throwing) at one more than the limit.
+class EventCounter final : public YAML::EventHandler {
+ public:
+  struct Overflow {
+    YAML::Mark mark;
+  };
+  void OnDocumentStart(const YAML::Mark& m) override { count(m); }
+  void OnDocumentEnd() override { count(last_); }
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { count(m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { count(m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override { count(m); }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    count(m);
+  }
+  void OnSequenceEnd() override { count(last_); }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    count(m);
+  }
+  void OnMapEnd() override { count(last_); }
+
+ private:
+  void count(const YAML::Mark& m) {
+    last_ = m;
+    if (++events_ > kMaxParseEvents) throw Overflow{m};
+  }
+  std::size_t events_ = 0;
+  YAML::Mark last_ = YAML::Mark::null_mark();
+};
+
 }  // namespace
+
+std::optional<YAML::Mark> parse_event_overflow(const std::string& yaml) {
+  std::istringstream in(yaml);
+  YAML::Parser parser(in);
+  EventCounter counter;
+  try {
+    while (parser.HandleNextDocument(counter)) {
+    }
+  } catch (const EventCounter::Overflow& o) {
+    return o.mark;
+  }
+  return std::nullopt;
+}
 
 TreeError tree_error(const YAML::Node& root, const std::string& path) {
   Walk w;
