@@ -5,7 +5,7 @@
 // i that is shallowest at the start (feature_behind_camera); g = (p, R_c exp(hat(w))) with
 // x = (p, w) ∈ R⁶ around the candidate's rotation R_c. Gradients are exact, by forward-mode
 // AD (Eigen::AutoDiffScalar, 6 directions) through estimate_error and the exact derivative
-// of the least-squares solve (control/lsq.hpp); the Hessian is Ipopt's limited-memory
+// of the least-squares solve (linalg/lsq.hpp); the Hessian is Ipopt's limited-memory
 // approximation. The margin makes the returned point violate strictly; it is re-evaluated
 // in double and kept only if it does (`verified`).
 //

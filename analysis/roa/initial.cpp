@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "control/gain_layout.hpp"
-#include "control/lsq.hpp"
+#include "linalg/lsq.hpp"
 
 namespace vff::roa {
 

@@ -8,9 +8,12 @@
 #include <string>
 
 #include "contact/surface.hpp"
-#include "control/lsq.hpp"
+#include "linalg/lsq.hpp"
+#include "vision/camera.hpp"
 
 namespace vff {
+
+static_assert(kMaxImage <= kLsqMaxRows && kMaxDof <= kLsqMaxCols, "the image Jacobian and J_b must fit linalg/lsq.hpp");
 
 /// Gains of (33) and α of (19): all strictly positive. Templated on the scalar so that
 /// the gain tuning (MODEL.md §10) can carry d/dk through the loop as AD parameters.

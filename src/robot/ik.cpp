@@ -1,6 +1,6 @@
 // Levenberg–Marquardt inverse kinematics (see ik.hpp).
 //
-// The least-squares step uses control/lsq.hpp's lsq_solve (column-pivoted QR with the
+// The least-squares step uses linalg/lsq.hpp's lsq_solve (column-pivoted QR with the
 // rank threshold of MODEL.md §1), the same solve the controller uses: the goal
 // configuration, and so derived.q_goal in every echo, is reproduced to the last bit.
 #include "robot/ik.hpp"
@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "control/lsq.hpp"
+#include "linalg/lsq.hpp"
 
 namespace vff {
+
+static_assert(6 + kMaxDof <= kLsqMaxRows && kMaxDof <= kLsqMaxCols, "the IK step must fit linalg/lsq.hpp");
 
 namespace {
 constexpr double kIkStopResidual = 1e-14;  ///< the iteration stops below this residual

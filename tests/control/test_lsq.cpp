@@ -1,4 +1,4 @@
-// Least squares of src/control/lsq.hpp: values against an SVD pseudo-inverse, the AD
+// Least squares of src/linalg/lsq.hpp: values against an SVD pseudo-inverse, the AD
 // overload's derivative dx = A†(db − dA x) + (AᵀA)⁻¹ dAᵀ r against finite differences of the
 // double solve (with a residual large enough that the (AᵀA)⁻¹ dAᵀ r term is visible), and the
 // rank report (MODEL.md §1: rank drop reported, the paper's image Jacobian not truncated).
@@ -9,7 +9,8 @@
 #include <Eigen/SVD>
 #include <random>
 
-#include "control/lsq.hpp"
+#include "linalg/lsq.hpp"
+#include "vision/camera.hpp"
 #include "support/fd.hpp"
 #include "support/matchers.hpp"
 

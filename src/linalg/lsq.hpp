@@ -13,12 +13,14 @@
 #include <limits>
 #include <type_traits>
 
-#include "vision/camera.hpp"
-
 namespace vff {
 
-constexpr int kLsqMaxRows = kMaxImage;
-constexpr int kLsqMaxCols = kMaxDof;
+/// The largest least-squares problems, so that no buffer is heap-allocated: the image
+/// Jacobian of kMaxFeatures = 16 points (32 rows, vision/camera.hpp) over 6 pose
+/// coordinates, and the body Jacobian of kMaxDof = 7 joints (robot/chain.hpp); the
+/// controller and the inverse kinematics check their sizes against these (static_assert).
+constexpr int kLsqMaxRows = 32;
+constexpr int kLsqMaxCols = 7;
 template <class S> using LsqMat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, 0, kLsqMaxRows, kLsqMaxCols>;
 template <class S> using LsqVecR = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kLsqMaxRows, 1>;
 template <class S> using LsqVecC = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kLsqMaxCols, 1>;
