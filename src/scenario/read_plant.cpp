@@ -2,6 +2,10 @@
 #include "scenario/sections.hpp"
 
 namespace vff::scenario {
+namespace {
+constexpr int kPlanarDirections = 3;   ///< x, y and θ_z of a planar arm's hand
+constexpr int kSpatialDirections = 6;  ///< a twist
+}  // namespace
 
 RobotRead read_robot(const Reader& r, const Section& top) {
   const std::vector<std::string> robot_keys{"kind", "lengths", "masses", "joints", "tip", "base", "gravity",
@@ -30,6 +34,16 @@ RobotRead read_robot(const Reader& r, const Section& top) {
     robot.joints = arm.joints;
     robot.tip = arm.tip;
   }
+  // The controller (18) applies J_b's left inverse (J_b† = (J_bᵀJ_b)⁻¹J_bᵀ, MODEL.md §6): an arm
+  // with more joints than its hand has directions of motion is singular everywhere.
+  const int n = robot.dof();
+  if (out.planar && n > kPlanarDirections)
+    r.fail(rs.at("lengths"), "a planar arm's hand moves in 3 directions (x, y, theta_z): more than 3 links are "
+                             "redundant, J_b has no left inverse and the controller (18) needs one, got " +
+                                 std::to_string(n) + " links");
+  if (!out.planar && n > kSpatialDirections)
+    r.fail(rs.at("joints"), "more than 6 joints are redundant: J_b has no left inverse and the controller (18) needs "
+                            "one, got " + std::to_string(n) + " joints");
   const Section bs = r.child(rs, "base", {"p", "xi_theta", "quat"});
   const Vec3d base_p = r.vec3(bs, "p", Vec3d::Zero());
   const Rotation base_rot = r.rotation(bs, "xi_theta", "quat", Vec3d::Zero());
