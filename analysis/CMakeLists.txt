@@ -13,6 +13,8 @@ target_link_libraries(vff_geometry PUBLIC vff::core PRIVATE vff_warnings CGAL::C
 
 add_library(vff_analysis STATIC
   common/ipopt_status.cpp
+  common/study.cpp
+  certificate/options.cpp
   certificate/certificate.cpp
   certificate/checks.cpp
   certificate/claims.cpp
@@ -33,6 +35,7 @@ add_library(vff_analysis STATIC
   roa/sweep.cpp
   roa/region_sweep.cpp
   roa/sweep_dir.cpp
+  tune/spec.cpp
   tune/tuned_loop.cpp
   tune/problem.cpp
   tune/evaluate.cpp

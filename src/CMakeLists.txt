@@ -21,7 +21,6 @@ add_library(vff_core STATIC
   scenario/read_plant.cpp
   scenario/read_controller.cpp
   scenario/read_run.cpp
-  scenario/read_tuning.cpp
   scenario/scenario.cpp
   scenario/echo.cpp
   scenario/override.cpp)

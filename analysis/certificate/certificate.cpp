@@ -9,6 +9,7 @@
 #include "certificate/checks.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/metrics.hpp"
+#include "common/study.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff {
@@ -107,21 +108,20 @@ void apply_excitation_spec(Model& m, const std::string& spec) {
   }
   const std::string source = m.source;
   try {
-    m = load_scenario_string(e.dump(), source + " with --excite " + spec);
+    m = reload_study(e, source + " with --excite " + spec).model;
   } catch (const ScenarioError& x) {
     throw std::invalid_argument(x.what());
   }
   m.source = source;
 }
 
-CertificateResult certify(const Model& m_in, Integrator& integ) {
+CertificateResult certify(const Model& m_in, const CertificateOptions& co, Integrator& integ) {
   namespace cc = certificate_checks;
   const auto wall0 = std::chrono::steady_clock::now();
   CertificateResult out;
   Model m = m_in;
   m.ctrl.excitation.enabled = false;  // the certified run is the closed loop itself
   m.ctrl.excitation.build(m.plant.robot.dof());
-  const CertificateOptions& co = m.cert;
   describe(m_in, m, out);
   out.run = simulate(m, integ, true, true);
   const SimulationResult& R = out.run;
@@ -147,7 +147,7 @@ CertificateResult certify(const Model& m_in, Integrator& integ) {
   out.lemma2 = cc::lemma2(out.excited, out.seed, co);
   out.lemma1 = cc::lemma1(m, mx.ctrl.excitation, co);
 
-  out.convergence = cc::convergence(m, R);
+  out.convergence = cc::convergence(m, R, co);
   out.V_nonnegative = cc::V_nonnegative(m, R, out.event_V_jumps);
   out.claims = cc::claims_of(out, co);
   out.pass = true;

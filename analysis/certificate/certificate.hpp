@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "certificate/options.hpp"
 #include "closed_loop/simulate.hpp"
 
 namespace vff {
@@ -230,10 +231,11 @@ struct CertificateResult {
 
 /// @brief Certify the scenario (MODEL.md §8): simulate it with quadratures, run the six
 ///        checks, then the excited run and (13) alone for the lemmas.
-/// @param m     the scenario (its loop, tolerances m.cert and excitation m.ctrl.excitation).
+/// @param m     the scenario (its loop and excitation m.ctrl.excitation).
+/// @param co    the checks' tolerances (the scenario's `certificate:` section, Study::cert).
 /// @param integ integrator whose CVODES memory is reused across the runs.
 /// @return the typed certificate; never throws for a failing check or a failed run.
-CertificateResult certify(const Model& m, Integrator& integ);
+CertificateResult certify(const Model& m, const CertificateOptions& co, Integrator& integ);
 
 /// Parse an excitation spec "key=value,key=value" (keys of the scenario's `excitation:`
 /// section, e.g. "seed=7,amplitude_s=2,f_max=10") into the model's excitation.

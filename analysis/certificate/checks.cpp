@@ -373,9 +373,8 @@ Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOption
   return c;
 }
 
-ConvergenceCheck convergence(const Model& m, const SimulationResult& R) {
+ConvergenceCheck convergence(const Model& m, const SimulationResult& R, const CertificateOptions& co) {
   ConvergenceCheck c;
-  const CertificateOptions& co = m.cert;
   const auto& D = R.diag;
   const Diagnostics& f = R.final;
   const char* quantity = "max(|e_c(T)|, |e_e(T)|, |λ(T) − λ_d|)";

@@ -33,7 +33,7 @@ Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const Cer
 /// Check 4' on (13) alone, driven by the built excitation ex.
 Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOptions& co);
 /// Check 5 on the certified run.
-ConvergenceCheck convergence(const Model& m, const SimulationResult& R);
+ConvergenceCheck convergence(const Model& m, const SimulationResult& R, const CertificateOptions& co);
 /// Check 6 on the certified run; jumps: event_V_jumps() of the run.
 NonnegativeCheck V_nonnegative(const Model& m, const SimulationResult& R,
                                const std::vector<std::optional<double>>& jumps);

@@ -12,6 +12,7 @@
 #include "roa/initial.hpp"
 #include "roa/runner.hpp"
 #include "roa/sweep_dir.hpp"
+#include "common/study.hpp"
 #include "scenario/format.hpp"
 #include "scenario/scenario.hpp"
 
@@ -31,7 +32,7 @@ Model variant_model(const Model& m, const std::string& spec) {
   } catch (const ScenarioError& x) {
     throw ScenarioError("--compare \"" + spec + "\": " + x.what());
   }
-  return load_scenario_string(e.dump(), m.source + " with " + spec);
+  return reload_study(e, m.source + " with " + spec).model;
 }
 
 std::string slug(const std::string& spec) {
@@ -62,6 +63,8 @@ std::string RegionSweepOptions::validate() const {
     return "shard: must be I/N with 0 <= I < N, got " + std::to_string(shard.index) + "/" + std::to_string(shard.count);
   if (!(output_dt > 0) || !std::isfinite(output_dt)) return "output_dt: must be > 0, got " + sig(output_dt, 17);
   if (max_steps < 1) return "max_steps: must be >= 1, got " + std::to_string(max_steps);
+  if (!(convergence_tol > 0) || !std::isfinite(convergence_tol))
+    return "convergence_tol: must be > 0, got " + sig(convergence_tol, 17);
   return level.validate();
 }
 
@@ -98,6 +101,7 @@ LoopSweepOptions loop_options(const RegionSweepOptions& opt) {
   LoopSweepOptions lo;
   lo.output_dt = opt.output_dt;
   lo.max_steps = opt.max_steps;
+  lo.convergence_tol = opt.convergence_tol;
   return lo;
 }
 

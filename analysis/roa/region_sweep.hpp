@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "certificate/options.hpp"
 #include "closed_loop/model.hpp"
 #include "roa/estimator.hpp"
 #include "roa/summary.hpp"
@@ -47,6 +48,8 @@ struct RegionSweepOptions {
   EstimatorRoaOptions level;        ///< of estimate_c_star
   double output_dt = 0.01;          ///< [s] grid on which each run is checked (> 0)
   long max_steps = 20000;           ///< integrator steps per run (> 0)
+  /// Convergence tolerance of every run (> 0): the scenario's certificate.convergence_tol.
+  double convergence_tol = CertificateOptions{}.convergence_tol;
   bool resume = true;               ///< keep the rows of an existing samples.csv
   ProgressMode progress = ProgressMode::automatic;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. from SIGINT) to stop taking samples

@@ -68,7 +68,8 @@ LoopRunner::LoopRunner(const Model& base, std::vector<Axis> axes, LoopSweepOptio
     throw std::invalid_argument(base_.source + ": simulation.model: a sweep runs loop (B), the scenario asks for (A)");
   if (const std::string e = validate_axis_names(base_, axes_); !e.empty()) throw std::invalid_argument(e);
   if (!(opt_.output_dt > 0)) throw std::invalid_argument("sweep output_dt must be > 0");
-  tol_ = std::isnan(opt_.convergence_tol) ? base_.cert.convergence_tol : opt_.convergence_tol;
+  if (!(opt_.convergence_tol > 0)) throw std::invalid_argument("sweep convergence_tol must be > 0");
+  tol_ = opt_.convergence_tol;
   base_.sim.output_dt = opt_.output_dt;
   if (opt_.max_steps < 1) throw std::invalid_argument("sweep max_steps must be >= 1");
   base_.sim.max_steps = std::min(base_.sim.max_steps, opt_.max_steps);

@@ -21,6 +21,7 @@
 #include <memory>
 #include <vector>
 
+#include "certificate/options.hpp"
 #include "closed_loop/model.hpp"
 #include "roa/sweep.hpp"
 #include "sim/hybrid.hpp"
@@ -29,8 +30,8 @@ namespace vff::roa {
 
 struct LoopSweepOptions {
   double output_dt = 0.01;  ///< [s] grid on which E(g_ee(t)), |ê_R(t)| and the errors are sampled
-  /// Convergence tolerance; NaN: the scenario's certificate.convergence_tol.
-  double convergence_tol = std::numeric_limits<double>::quiet_NaN();
+  /// Convergence tolerance (> 0): the scenario's certificate.convergence_tol (Study::cert).
+  double convergence_tol = CertificateOptions{}.convergence_tol;
   bool estimator_run = true;  ///< also integrate the estimator alone (the estimator_* columns)
   /// Integrator steps per run (at most the scenario's simulation.max_steps). Converging runs of
   /// the paper scenario take 1100–2500; a run that grinds on (e.g. at the edge |ê_R| = 1 of the

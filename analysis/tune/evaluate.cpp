@@ -66,6 +66,7 @@ struct ConditionEval {
 /// What every initial condition's run shares.
 struct ConditionSetup {
   const Model& base;             ///< the scenario with the trial gains
+  const TuningSpec& spec;        ///< what is tuned
   const std::vector<int>& free;  ///< sensitivity parameters (the free gains' layout indices)
   const std::vector<double>& k;  ///< the trial gains (the sensitivities' scales)
   bool gradients, saltation, peaks, tau_constraint, terminal_constraint;
@@ -85,7 +86,7 @@ void sample_peaks(TunedLoop& sys, const Model& mc, const RunResult& r, Condition
 
 /// Integrates loop (B) with the tuning integrals from the start g_ee(0) = g_ee0 to T.
 ConditionEval run_condition(const ConditionSetup& in, const Pose<double>& g_ee0) {
-  const TuningSpec& sp = in.base.tuning;
+  const TuningSpec& sp = in.spec;
   ConditionEval e;
   Model mc = in.base;
   mc.init.g_ee = g_ee0;
@@ -170,16 +171,16 @@ struct RowWriter {
 
 TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, bool saltation, bool peaks) const {
   const auto wall0 = std::chrono::steady_clock::now();
-  const TuningSpec& sp = model_.tuning;
+  const TuningSpec& sp = spec_;
   const int nc = num_initial_conditions(), nf = num_free();
   const Model base = with_gains(k);
-  const ConditionSetup setup{base, free_, k, gradients, saltation, peaks, tau_constraint(), terminal_constraint()};
+  const ConditionSetup setup{base, spec_, free_, k, gradients, saltation, peaks, tau_constraint(), terminal_constraint()};
   std::vector<ConditionEval> out(nc);
   auto run_one = [&](int c) { out[c] = run_condition(setup, starts_[c]); };
   // c(K_e) is one Ipopt solve, independent of the integrations: on a core of its own if there is one.
   std::future<Level> level_f;
   if (level_constraint()) {
-    const bool spare = std::thread::hardware_concurrency() > 1 && model_.tuning.threads != 1;
+    const bool spare = std::thread::hardware_concurrency() > 1 && spec_.threads != 1;
     level_f = std::async(spare ? std::launch::async : std::launch::deferred, [this, &k] { return level(k); });
   }
   const int nt = threads();
@@ -241,7 +242,7 @@ void TuneProblem::add_level_rows(const Level& L, bool gradients, TuneEval& ev, i
   }
   // One row per branch: 1 − min(c_b, c_fixed)/c_req (the minimum of the branches is not smooth).
   const int nf = num_free();
-  const double c_req = model_.tuning.c_req;
+  const double c_req = spec_.c_req;
   const int K_e0 = layout().offset(GainGroup::K_e);
   for (size_t b = 0; b < L.branch_c.size(); ++b) {
     const bool binds = L.branch_c[b] < c_fixed_;

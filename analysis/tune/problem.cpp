@@ -19,16 +19,17 @@ constexpr int kBranchStarts = 8;
 constexpr double kMirrorTol = 1e-6;
 }  // namespace
 
-TuneProblem::TuneProblem(const Model& m, const roa::EstimatorRoaOptions& level_options) : model_(m) {
+TuneProblem::TuneProblem(const Model& m, const TuningSpec& spec, const roa::EstimatorRoaOptions& level_options)
+    : model_(m), spec_(spec) {
   if (m.sim.loop != LoopKind::B) throw std::invalid_argument(m.source + ": tuning: needs simulation.model B");
   const GainLayout layout(m.plant.robot.dof());
-  for (const std::string& name : m.tuning.free)
+  for (const std::string& name : spec.free)
     if (const auto g = gain_group_from_name(name))
       for (int j = 0; j < layout.count(*g); ++j) free_.push_back(layout.offset(*g) + j);
   std::sort(free_.begin(), free_.end());
   if (free_.empty()) throw std::invalid_argument(m.source + ": tuning.free: no gain to tune");
   starts_.push_back(m.init.g_ee);
-  for (const auto& g : m.tuning.extra_g_ee) starts_.push_back(g);
+  for (const auto& g : spec.extra_g_ee) starts_.push_back(g);
   if (level_constraint()) init_level(level_options);
 }
 
@@ -38,7 +39,7 @@ struct TuneProblem::LevelCache {
 };
 
 void TuneProblem::init_level(const roa::EstimatorRoaOptions& o) {
-  const double c_req = model_.tuning.c_req;
+  const double c_req = spec_.c_req;
   const std::string key = model_.source + ": tuning.c_req: ";
   // More refinement starts than `vff roa estimator` uses: each distinct D<=0 minimum is a branch to follow.
   roa::EstimatorRoaOptions o0 = o;
@@ -122,8 +123,8 @@ TuneProblem::Level TuneProblem::level(const std::vector<double>& k) const {
 
 TuneProblem TuneProblem::with_tolerances(double rtol, double atol) const {
   TuneProblem p = *this;
-  p.model_.tuning.rtol = rtol;
-  p.model_.tuning.atol = atol;
+  p.spec_.rtol = rtol;
+  p.spec_.atol = atol;
   return p;
 }
 
@@ -135,8 +136,8 @@ std::vector<double> TuneProblem::initial_free() const {
 }
 
 void TuneProblem::bounds(std::vector<double>& lower, std::vector<double>& upper) const {
-  lower.assign(free_.size(), model_.tuning.lower);
-  upper.assign(free_.size(), model_.tuning.upper);
+  lower.assign(free_.size(), spec_.lower);
+  upper.assign(free_.size(), spec_.upper);
 }
 
 std::string TuneProblem::name(int i) const { return layout().name(free_[i]); }
@@ -151,7 +152,7 @@ Model TuneProblem::with_gains(const std::vector<double>& k) const {
 
 int TuneProblem::threads() const {
   const int hw = std::max(1u, std::thread::hardware_concurrency());
-  const int want = model_.tuning.threads > 0 ? model_.tuning.threads : hw;
+  const int want = spec_.threads > 0 ? spec_.threads : hw;
   return std::max(1, std::min(want, num_initial_conditions()));
 }
 

@@ -77,22 +77,24 @@ CertificateComparison compare_certificates(const CertificateResult& before, cons
   return c;
 }
 
-TunedVerification verify_tuned(const Model& original, const Model& tuned, bool certify_both) {
+TunedVerification verify_tuned(const Study& original, const Study& tuned, bool certify_both) {
   TunedVerification v;
   Integrator integ;
-  if (certify_both) v.certificates = compare_certificates(certify(original, integ), certify(tuned, integ));
+  if (certify_both)
+    v.certificates = compare_certificates(certify(original.model, original.cert, integ),
+                                          certify(tuned.model, tuned.cert, integ));
   // Trajectories of both over the tuning horizon, for the report's overlays.
-  Model m_before = original, m_after = tuned;
+  Model m_before = original.model, m_after = tuned.model;
   m_before.sim.t_end = m_after.sim.t_end = original.tuning.t_end;
   v.before = tune_series(simulate(m_before, integ, true, false));
   v.after = tune_series(simulate(m_after, integ, true, false));
   return v;
 }
 
-TuneResult tune(const Model& m, const TuneOptions& opt) {
+TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   TuneResult R;
-  const TuneProblem P(m, opt.level_options);
+  const TuneProblem P(m, spec, opt.level_options);
   R.free_params = P.free_params();
   for (int j = 0; j < P.num_free(); ++j) R.free_names.push_back(P.name(j));
   R.k0 = P.initial_free();
@@ -164,7 +166,7 @@ TuneResult tune(const Model& m, const TuneOptions& opt) {
   if (P.level_constraint()) {
     // g_c follows the branches of D <= 0 found at the start; the global search at the tuned
     // gains says whether another one lies below c_req.
-    R.c_req = m.tuning.c_req;
+    R.c_req = spec.c_req;
     R.level_before = P.level_estimate();
     R.level_after = std::make_shared<const roa::EstimatorRoa>(roa::estimate_c_star(R.tuned, opt.level_options));
     // Both are verified violating points, so c* is at most the lower: the global search can

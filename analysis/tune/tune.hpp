@@ -17,6 +17,8 @@
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
 #include "common/ipopt_status.hpp"
+#include "common/study.hpp"
+#include "tune/spec.hpp"
 
 namespace vff {
 
@@ -105,20 +107,20 @@ class TuneProblem final : public GainProblem {
   /// Throws std::invalid_argument if the model is not loop (B), nothing is free, or c_req
   /// cannot be met (above the levels that do not depend on K_e, or K_e frozen below it).
   /// level_options: of the estimate of c* at the start (c_req set).
-  explicit TuneProblem(const Model& m, const roa::EstimatorRoaOptions& level_options = {});
+  TuneProblem(const Model& m, const TuningSpec& spec, const roa::EstimatorRoaOptions& level_options = {});
   int num_free() const override { return static_cast<int>(free_.size()); }
   const std::vector<int>& free_params() const { return free_; }
   std::vector<double> initial_free() const override;  ///< the scenario's gains, free entries
   void bounds(std::vector<double>& lower, std::vector<double>& upper) const override;
   std::string name(int i) const override;
   int num_initial_conditions() const { return static_cast<int>(starts_.size()); }
-  bool tau_constraint() const { return model_.tuning.tau_max > 0; }
-  bool overshoot_constraint() const { return model_.tuning.overshoot >= 0; }
-  bool terminal_constraint() const { return model_.tuning.terminal_error > 0; }
+  bool tau_constraint() const { return spec_.tau_max > 0; }
+  bool overshoot_constraint() const { return spec_.overshoot >= 0; }
+  bool terminal_constraint() const { return spec_.terminal_error > 0; }
   int constraints_per_condition() const {
     return 2 * int(tau_constraint()) + int(overshoot_constraint()) + int(terminal_constraint());
   }
-  bool level_constraint() const { return model_.tuning.c_req > 0; }
+  bool level_constraint() const { return spec_.c_req > 0; }
   int num_constraints() const override {
     return constraints_per_condition() * num_initial_conditions() + static_cast<int>(branches_.size());
   }
@@ -153,6 +155,7 @@ class TuneProblem final : public GainProblem {
 
  private:
   Model model_;
+  TuningSpec spec_;
   std::vector<int> free_;
   std::vector<Pose<double>> starts_;  ///< initial g_ee per condition
   std::shared_ptr<const roa::EstimatorRoa> level0_;  ///< c* at the start (c_req set)
@@ -255,7 +258,7 @@ struct OptimiseResult {
 OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt);
 
 /// Tune the gains of m (its tuning section) with Ipopt (limited-memory Hessian).
-TuneResult tune(const Model& m, const TuneOptions& opt);
+TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt);
 
 
 /// Norms per output row of a run with diagnostics, for the tune report's overlays:
@@ -285,7 +288,7 @@ struct TunedVerification {
   TuneSeries before, after;
 };
 /// Certify (if certify_both) and simulate the original and the tuned scenario.
-TunedVerification verify_tuned(const Model& original, const Model& tuned, bool certify_both);
+TunedVerification verify_tuned(const Study& original, const Study& tuned, bool certify_both);
 
 /// The echo of `tuned` (its gains in the controller section): a valid scenario.
 nlohmann::json tuned_echo(const Model& original, const Model& tuned);

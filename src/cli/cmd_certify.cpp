@@ -17,7 +17,8 @@ struct CertifyArgs {
 };
 
 int run_certify(const CertifyArgs& a) {
-  Model m = load_with_overrides(a.sc);
+  Study st = load_with_overrides(a.sc);
+  Model& m = st.model;
   if (!a.excite.empty()) {
     try {
       apply_excitation_spec(m, a.excite);
@@ -27,7 +28,7 @@ int run_certify(const CertifyArgs& a) {
   }
   prepare_out(a.out);
   Integrator integ;
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, st.cert, integ);
   reports::write_certificate(a.out, m, c);
   std::fputs(c.brief().c_str(), stdout);
   std::printf("\nwrote %s/report.html, %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),

@@ -73,15 +73,18 @@ std::vector<roa::Axis> parse_axes(const std::vector<std::string>& specs, const M
 
 /// The sweep's own output grid is bounded like the scenario's (models/README.md "Limits").
 void check_sweep_output_dt(const Model& m, double output_dt) {
-  const double rows = std::ceil(m.sim.t_end / std::min(output_dt, m.sim.t_end)) + 1;
+  const double rows = output_rows_bound(m.sim.t_end, output_dt, m.plant.contact.max_events);
   if (!(rows <= kMaxOutputRows))
     throw ScenarioError("--output-dt: each run would write about " + sig(rows, 3) + " output rows (simulation.t_end " +
-                        shortest(m.sim.t_end) + " / --output-dt " + shortest(output_dt) + "), more than the limit " +
+                        shortest(m.sim.t_end) + " / --output-dt " + shortest(output_dt) +
+                        ", plus 2 per contact event), more than the limit " +
                         sig(kMaxOutputRows));
 }
 
-roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Model& m) {
+roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
+  const Model& m = st.model;
   roa::RegionSweepOptions o = a.o;
+  o.convergence_tol = st.cert.convergence_tol;
   check_sweep_output_dt(m, o.output_dt);
   o.axes = parse_axes(a.axes, m);
   try {
@@ -113,7 +116,7 @@ int exit_status(const roa::RegionSweepResult& r) {
 }
 
 int run_estimator(const RoaArgs& a) {
-  const Model m = load_with_overrides(loop_b(a.sc));
+  const Model m = load_with_overrides(loop_b(a.sc)).model;
   if (auto e = a.o.level.validate(); !e.empty()) throw ScenarioError(e);
   prepare_out(a.o.out_dir);
   const roa::EstimatorRoa r = roa::estimate_c_star(m, a.o.level);
@@ -130,8 +133,9 @@ int report(const roa::RegionSweepResult& r, const std::string& out) {
 }
 
 int run_sweep_cmd(const RoaArgs& a) {
-  const Model base = load_with_overrides(loop_b(a.sc));
-  const roa::RegionSweepOptions o = sweep_options(a, base);
+  const Study st = load_with_overrides(loop_b(a.sc));
+  const Model& base = st.model;
+  const roa::RegionSweepOptions o = sweep_options(a, st);
   prepare_out(a.o.out_dir);
   std::signal(SIGINT, on_sigint);
   std::signal(SIGTERM, on_sigint);
@@ -139,8 +143,9 @@ int run_sweep_cmd(const RoaArgs& a) {
 }
 
 int run_merge(const RoaArgs& a) {
-  const Model m = load_with_overrides(loop_b(a.sc));
-  const roa::RegionSweepOptions o = sweep_options(a, m);
+  const Study st = load_with_overrides(loop_b(a.sc));
+  const Model& m = st.model;
+  const roa::RegionSweepOptions o = sweep_options(a, st);
   prepare_out(a.o.out_dir);
   return report(roa::merge_region_sweep(m, o, a.shards), a.o.out_dir);
 }

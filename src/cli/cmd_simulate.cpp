@@ -16,12 +16,13 @@ struct SimulateArgs {
 };
 
 int run_simulate(const SimulateArgs& a) {
-  const Model m = load_with_overrides(a.sc);
+  const Study st = load_with_overrides(a.sc);
+  const Model& m = st.model;
   prepare_out(a.out);
   Integrator integ;
   const SimulationResult r = simulate(m, integ);
   reports::write_trajectory_csv(a.out + "/trajectory.csv", m, r);
-  const RunMetrics mt = run_metrics(m, r);
+  const RunMetrics mt = run_metrics(m, r, st.cert.floor);
   reports::write_json(a.out + "/summary.json", reports::summary_json(m, r, mt));
   std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), m.sim.loop == LoopKind::A ? "A" : "B",
               r.outcome().c_str(), r.run.t_final);

@@ -26,25 +26,26 @@ struct TuneArgs {
 };
 
 int run_tune(const TuneArgs& a) {
-  const Model m = load_with_overrides(a.sc);
-  if (!m.tuning.present) throw ScenarioError(m.source + ": tuning: the scenario has no tuning section (models/README.md)");
+  const Study st = load_with_overrides(a.sc);
+  const Model& m = st.model;
+  if (!st.tuning.present) throw ScenarioError(m.source + ": tuning: the scenario has no tuning section (models/README.md)");
   if (m.sim.loop != LoopKind::B) throw ScenarioError(m.source + ": simulation.model: tuning needs B, got A");
   TuneOptions opt;
-  opt.max_iterations = a.max_iter >= 0 ? a.max_iter : m.tuning.max_iterations;
-  opt.tol = m.tuning.tol;
+  opt.max_iterations = a.max_iter >= 0 ? a.max_iter : st.tuning.max_iterations;
+  opt.tol = st.tuning.tol;
   opt.gradient_check = !a.no_check;
   opt.print_level = a.print_level;
   if (const std::string msg = opt.validate(); !msg.empty()) throw ScenarioError("vff tune: " + msg);
   prepare_out(a.out);
-  const TuneResult r = tune(m, opt);
+  const TuneResult r = tune(m, st.tuning, opt);
 
   reports::ensure_directory(a.out);
   reports::write_file(a.out + "/tuned.yaml", "# " + m.name + " with the gains tuned by `vff tune` (MODEL.md §10); Ipopt: " +
                                                  r.status_name + "\n" + scenario_yaml(r.tuned.echo));
   // The tuned file must load: check it now rather than hand the user a broken scenario.
-  const Model reloaded = load_scenario(a.out + "/tuned.yaml");
+  const Study reloaded = load_study(a.out + "/tuned.yaml");
 
-  const TunedVerification v = verify_tuned(m, reloaded, !a.no_certify);
+  const TunedVerification v = verify_tuned(st, reloaded, !a.no_certify);
   nlohmann::json doc = reports::tune_json(r);
   doc["scenario"] = m.echo;
   doc["certificates"] = v.certificates ? reports::certificate_comparison_json(*v.certificates) : nlohmann::json::object();

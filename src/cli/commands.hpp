@@ -7,7 +7,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "closed_loop/model.hpp"
+#include "common/study.hpp"
 
 namespace vff::cli {
 
@@ -42,7 +42,7 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a);
 
 /// The scenario with the command-line overrides applied and validated again, so that an
 /// override is checked exactly like a key in the file and the echo stays a valid scenario.
-Model load_with_overrides(const ScenarioArgs& a);
+Study load_with_overrides(const ScenarioArgs& a);
 
 /// The value of a flag that number_in accepted (it reads back the shortest form it wrote).
 double flag_number(const std::string& s);

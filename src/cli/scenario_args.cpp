@@ -9,6 +9,7 @@
 #include "output.hpp"
 #include "scenario/format.hpp"
 #include "scenario/number.hpp"
+#include "common/study.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff::cli {
@@ -45,16 +46,16 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
   sub.add_option("--method", a.method, "bdf or adams");
 }
 
-Model load_with_overrides(const ScenarioArgs& a) {
+Study load_with_overrides(const ScenarioArgs& a) {
   Warnings warnings;
-  Model m = load_scenario(a.scenario, &warnings);
+  Study st = load_study(a.scenario, &warnings);
   for (const std::string& w : warnings) std::fprintf(stderr, "vff: %s\n", w.c_str());
   const std::pair<const char*, const std::string*> flags[] = {{"model", &a.model},
                                                               {"t_end", &a.t_end},
                                                               {"rtol", &a.rtol},
                                                               {"atol", &a.atol},
                                                               {"method", &a.method}};
-  nlohmann::json e = m.echo;
+  nlohmann::json e = st.model.echo;
   std::string given;
   for (const auto& [key, value] : flags) {
     if (value->empty()) continue;
@@ -63,9 +64,9 @@ Model load_with_overrides(const ScenarioArgs& a) {
     apply_override(e, std::string("simulation.") + key, *value);
     given += " " + flag + " " + *value;
   }
-  if (given.empty()) return m;
-  Model out = load_scenario_string(e.dump(), a.scenario + " with" + given);
-  out.source = a.scenario;
+  if (given.empty()) return st;
+  Study out = reload_study(e, a.scenario + " with" + given);
+  out.model.source = a.scenario;
   return out;
 }
 

@@ -24,14 +24,14 @@ double identity_ratio(const Diagnostics& d, double floor) { return std::abs(d.Vd
 // summary.json's closure ratio had its own floor, 1e-9 · max νᵀKν, while the certificate's
 // was CertificateOptions::floor (1e-15 · max νᵀKν): two numbers under one name. Both now
 // come from closure_ratio() with the scenario's certificate floor.
-RunMetrics run_metrics(const Model& m, const SimulationResult& r) {
+RunMetrics run_metrics(const Model& m, const SimulationResult& r, double rel_floor) {
   RunMetrics mt;
   mt.compliant = m.plant.contact.kind == ContactParams::Kind::compliant;
   mt.rows = static_cast<long>(r.diag.size());
   auto raise = [](std::optional<double>& acc, double v) { acc = acc ? std::max(*acc, v) : v; };
   mt.rows_evaluated = std::count_if(r.diag.begin(), r.diag.end(), [](const Diagnostics& d) { return d.evaluated; });
   if (mt.rows_evaluated > 0) {
-    const double floor = ratio_floor(r.diag, m.cert.floor);
+    const double floor = ratio_floor(r.diag, rel_floor);
     mt.budget_closure_floor = floor;
     for (const auto& d : r.diag) {
       if (!d.evaluated) continue;

@@ -9,10 +9,14 @@
 
 namespace vff {
 
+/// The default relative floor of the §8 ratios [1] (the scenario's `certificate.floor`).
+inline constexpr double kRatioFloor = 1e-15;
+
 /// @brief The floor of the §8 ratios: `rel_floor` · max over the rows of νᵀKν.
 /// @param D        diagnostics of a run, one per output row.
 /// @param rel_floor relative floor [1]; the scenario's `certificate.floor`
-///                 (CertificateOptions::floor) is the one every caller passes.
+///                 (CertificateOptions::floor, kRatioFloor by default) is the one every
+///                 caller passes.
 /// @return the absolute floor [1/s]; 0 for an empty run or νᵀKν ≡ 0.
 /// Below it V̇ and νᵀKν are round-off, so a ratio to them means nothing.
 double ratio_floor(const std::vector<Diagnostics>& D, double rel_floor);
@@ -67,9 +71,11 @@ struct RunMetrics {
 };
 
 /// @brief The metrics of a run (MODEL.md §8, §11).
-/// @param m the model that was simulated (λ_d, and m.cert.floor for the closure ratio).
+/// @param m the model that was simulated (λ_d, the contact model).
 /// @param r its result, with diagnostics (r.diag one per output row).
+/// @param rel_floor the relative floor of the closure ratio (ratio_floor): the scenario's
+///        `certificate.floor`, so that summary.json and the certificate agree.
 /// @return the metrics (none where no row could be evaluated).
-RunMetrics run_metrics(const Model& m, const SimulationResult& r);
+RunMetrics run_metrics(const Model& m, const SimulationResult& r, double rel_floor);
 
 }  // namespace vff

@@ -1,4 +1,4 @@
-// Readers of the run's sections: simulation, excitation, certificate, initial (sections.hpp).
+// Readers of the run's sections: simulation, excitation, initial (sections.hpp).
 #include "scenario/sections.hpp"
 
 namespace vff::scenario {
@@ -48,24 +48,6 @@ Read<Excitation> read_excitation(const Reader& r, const Section& top, int n) {
   out.echo = {{"enabled", ex.enabled},   {"seed", ex.seed},         {"sines", ex.sines},
               {"f_min", ex.f_min},       {"f_max", ex.f_max},       {"amplitude_s", ex.amp_s},
               {"amplitude_F", ex.amp_F}, {"amplitude_c", ex.amp_c}, {"amplitude_e", ex.amp_e}};
-  return out;
-}
-
-Read<CertificateOptions> read_certificate(const Reader& r, const Section& top) {
-  const Section ces = r.child(top, "certificate", {"closure_tol", "identity_tol", "identity_tol_loose", "floor",
-                                                   "integral_tol", "convergence_tol"});
-  Read<CertificateOptions> out;
-  CertificateOptions& cert = out.value;
-  const CertificateOptions def;
-  cert.closure_tol = r.scalar(ces, "closure_tol", def.closure_tol, Rule::positive);
-  cert.identity_tol = r.scalar(ces, "identity_tol", def.identity_tol, Rule::positive);
-  cert.identity_tol_loose = r.scalar(ces, "identity_tol_loose", def.identity_tol_loose, Rule::positive);
-  cert.floor = r.scalar(ces, "floor", def.floor, Rule::positive);
-  cert.integral_tol = r.scalar(ces, "integral_tol", def.integral_tol, Rule::positive);
-  cert.convergence_tol = r.scalar(ces, "convergence_tol", def.convergence_tol, Rule::positive);
-  out.echo = {{"closure_tol", cert.closure_tol},   {"identity_tol", cert.identity_tol},
-              {"identity_tol_loose", cert.identity_tol_loose}, {"floor", cert.floor},
-              {"integral_tol", cert.integral_tol}, {"convergence_tol", cert.convergence_tol}};
   return out;
 }
 

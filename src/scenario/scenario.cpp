@@ -92,20 +92,11 @@ double check_initial_contact(const Reader& r, const Model& m) {
 /// seconds, one of 10^300 overflows the row count). Bounding the ratio t_end / output_dt here
 /// also keeps the integrator's grid count, a `long`, far from overflow.
 void check_output_size(const Reader& r, const Model& m) {
-  const auto rows = [&m](double t_end) {
-    return std::ceil(t_end / std::min(m.sim.output_dt, t_end)) + 1 + 2.0 * m.plant.contact.max_events;
-  };
-  const std::string tail = " / simulation.output_dt " + shortest(m.sim.output_dt) +
-                           ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows);
-  const double sim_rows = rows(m.sim.t_end);
-  if (!(sim_rows <= kMaxOutputRows))
-    r.fail("simulation.output_dt", "the run would write about " + sig(sim_rows, 3) + " output rows (simulation.t_end " +
-                                       shortest(m.sim.t_end) + tail);
-  if (!m.tuning.present) return;
-  const double tune_rows = rows(m.tuning.t_end);
-  if (!(tune_rows <= kMaxOutputRows))
-    r.fail("tuning.t_end", "each tuning run would write about " + sig(tune_rows, 3) + " output rows (tuning.t_end " +
-                               shortest(m.tuning.t_end) + tail);
+  const double rows = output_rows_bound(m.sim.t_end, m.sim.output_dt, m.plant.contact.max_events);
+  if (!(rows <= kMaxOutputRows))
+    r.fail("simulation.output_dt", "the run would write about " + sig(rows, 3) + " output rows (simulation.t_end " +
+                                       shortest(m.sim.t_end) + " / simulation.output_dt " + shortest(m.sim.output_dt) +
+                                       ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows));
 }
 
 /// A file that holds no key of the schema runs the paper's defaults: valid, but rarely meant.
@@ -117,14 +108,22 @@ void warn_if_empty(const Reader& r, const Section& top, Warnings* warnings) {
                                    "(models/README.md)");
 }
 
-Model build(const std::string& source, const YAML::Node& root, Warnings* warnings) {
+Model build(const std::string& source, const YAML::Node& root, Warnings* warnings,
+            std::span<const SectionReader> sections) {
   const Reader r(source);
   if (const TreeError e = tree_error(root, ""); !e.what.empty()) r.fail(e.path, e.what);
   Model model;
   model.source = source;
-  const Section top = r.section(root, "", {"name", "description", "robot", "camera", "target", "contact",
-                                           "controller", "initial", "simulation", "excitation", "certificate",
-                                           "tuning", "derived"});
+  std::vector<std::string> keys{"name",    "description", "robot",      "camera",     "target", "contact",
+                                "controller", "initial", "simulation", "excitation", "derived"};
+  for (const SectionReader& s : sections) keys.push_back(s.key);
+  // The analyses' sections, when the caller reads none of them: a library user who loads a
+  // complete scenario file with the core's loader is told which loader reads them.
+  std::vector<std::string> analyses;
+  for (const char* k : {"certificate", "tuning"})
+    if (std::find(keys.begin(), keys.end(), k) == keys.end()) analyses.push_back(k);
+  const Section top = r.section(root, "", keys, analyses,
+                                "a section of the analyses, read by vff::load_study (analysis/common/study.hpp)");
   warn_if_empty(r, top, warnings);
   // `derived` is output only (the echo writes it); its content is ignored on input.
   json e;
@@ -140,8 +139,6 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   ControllerRead ctrl = read_controller(r, top, robot, camera.value, target.value, contact.surface);
   Read<SimOptions> sim = read_simulation(r, top);
   Read<Excitation> ex = read_excitation(r, top, n);
-  Read<CertificateOptions> cert = read_certificate(r, top);
-  Read<TuningSpec> tuning = read_tuning(r, top);
   Read<InitialState> init = read_initial(r, top, n, sim.value.loop == LoopKind::A);
   json derived = resolve_goal(r, ctrl, target.value, init.value.q);
 
@@ -151,8 +148,6 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   model.same_robot = ctrl.same_robot;
   model.init = init.value;
   model.sim = sim.value;
-  model.cert = cert.value;
-  model.tuning = tuning.value;
   const double phi_q0 = check_initial_contact(r, model);
   check_output_size(r, model);
 
@@ -164,13 +159,13 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   e["initial"] = init.echo;
   e["simulation"] = sim.echo;
   e["excitation"] = ex.echo;
-  e["certificate"] = cert.echo;
-  if (model.tuning.present) e["tuning"] = tuning.echo;
   derived["n_dof"] = n;
   derived["phi_q0"] = phi_q0;
   derived["same_robot"] = model.same_robot;
   e["derived"] = derived;
   model.echo = e;
+  for (const SectionReader& s : sections)
+    if (json se = s.read(r, top, model); !se.is_null()) model.echo[s.key] = std::move(se);
   return model;
 }
 
@@ -218,7 +213,8 @@ void check_characters(const std::string& yaml, const std::string& source_name) {
 
 }  // namespace
 
-Model load_scenario_string(const std::string& raw, const std::string& source_name, Warnings* warnings) {
+Model load_scenario_string(const std::string& raw, const std::string& source_name, Warnings* warnings,
+                           std::span<const SectionReader> sections) {
   const std::string yaml = normalise_line_ends(raw);
   check_characters(yaml, source_name);
   std::vector<YAML::Node> docs;
@@ -236,10 +232,10 @@ Model load_scenario_string(const std::string& raw, const std::string& source_nam
   }
   if (docs.size() > 1)
     throw ScenarioError(source_name + ": (document): must hold one YAML document, got " + std::to_string(docs.size()));
-  return scenario::build(source_name, docs.empty() ? YAML::Node() : docs.front(), warnings);
+  return scenario::build(source_name, docs.empty() ? YAML::Node() : docs.front(), warnings, sections);
 }
 
-Model load_scenario(const std::string& path, Warnings* warnings) {
+Model load_scenario(const std::string& path, Warnings* warnings, std::span<const SectionReader> sections) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ScenarioError(path + ": cannot open file");
   std::ifstream in(path, std::ios::binary);
@@ -259,7 +255,7 @@ Model load_scenario(const std::string& path, Warnings* warnings) {
     warnings->push_back(path + ": warning: does not end with a newline (a truncated file?); its last line reads: " +
                         last);
   }
-  return load_scenario_string(text, path, warnings);
+  return load_scenario_string(text, path, warnings, sections);
 }
 
 }  // namespace vff

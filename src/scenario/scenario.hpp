@@ -14,17 +14,28 @@
 // gives the same echo again.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "closed_loop/model.hpp"
+#include "scenario/fwd.hpp"
 
 namespace vff {
 
 /// The most output rows one run may write (grid points plus two per event); the loader and
 /// `vff roa sweep --output-dt` refuse more (models/README.md "Limits").
 inline constexpr double kMaxOutputRows = 1e6;
+
+/// The output rows a run of [0, t_end] on the grid `output_dt` may write: the grid points
+/// and two rows for each of at most `max_events` contact events (compared with kMaxOutputRows).
+inline double output_rows_bound(double t_end, double output_dt, int max_events) {
+  return std::ceil(t_end / std::min(output_dt, t_end)) + 1 + 2.0 * max_events;
+}
 
 /// The largest value of every controller gain and of tuning.upper (models/README.md "Limits").
 inline constexpr double kMaxGain = 1e6;
@@ -55,16 +66,29 @@ struct ScenarioError : std::runtime_error {
 /// not what its author meant (models/README.md "Bad input"). The caller prints them.
 using Warnings = std::vector<std::string>;
 
+/// A top-level section of a scenario file that a layer above the core reads: the analyses'
+/// options (`certificate`, `tuning`; analysis/common/study.hpp). `read` validates the
+/// section with the loader's Reader (its messages and bounds) after the core sections have
+/// built `model`, stores what it read where its caller wants it, and returns the section's
+/// echo (null: the echo leaves the section out).
+struct SectionReader {
+  std::string key;
+  std::function<nlohmann::json(const scenario::Reader& r, const scenario::Section& top, const Model& model)> read;
+};
+
 /// Reads, validates and builds the scenario in the YAML file at `path` (at most 4 MiB; LF,
 /// CR LF or CR line ends). Messages name the file as `path` is written (pass a relative path
 /// for relative messages). Appends to `warnings`, if given: a file without a final newline.
-/// Throws ScenarioError.
-Model load_scenario(const std::string& path, Warnings* warnings = nullptr);
+/// The top-level keys of `sections` are read by their readers, in order, after the core's;
+/// any other key outside the core's schema is an unknown key. Throws ScenarioError.
+Model load_scenario(const std::string& path, Warnings* warnings = nullptr,
+                    std::span<const SectionReader> sections = {});
 
 /// As load_scenario, from YAML text; `source_name` stands for the file in messages, in
 /// Model::source and as the default name (its stem). Appends to `warnings`, if given: a
 /// scenario that holds no key. Throws ScenarioError.
-Model load_scenario_string(const std::string& yaml, const std::string& source_name, Warnings* warnings = nullptr);
+Model load_scenario_string(const std::string& yaml, const std::string& source_name, Warnings* warnings = nullptr,
+                           std::span<const SectionReader> sections = {});
 
 /// Sets `key`, a dotted key path of the scenario (`simulation.rtol`, `controller.K_c`), in a
 /// scenario echo (Model::echo, or one of its sections with a key path relative to it) to

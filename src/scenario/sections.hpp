@@ -1,7 +1,8 @@
 // The scenario loader's section readers: one per top-level section of a scenario file
 // (models/README.md "Schema"), each returning the struct it fills and its part of the echo.
-// Internal to src/scenario; build() (scenario.cpp) calls them in one fixed order, so
-// that the first error of a file is always the same one.
+// Internal to the loader (src/scenario) and to the readers of the analyses' sections
+// (analysis/common/study.hpp), which use the `paper` constants; build() (scenario.cpp)
+// calls them in one fixed order, so that the first error of a file is always the same one.
 //
 // Defaults: a key that is absent takes the in-class value of the struct it fills (GainsT,
 // ContactParams, SimOptions, …: those values are the paper scenario of MODEL.md §11). Where
@@ -83,12 +84,6 @@ Read<SimOptions> read_simulation(const Reader& r, const Section& top);
 
 /// excitation (§8 check 4), its sinusoids drawn for an n-joint arm.
 Read<Excitation> read_excitation(const Reader& r, const Section& top, int n);
-
-/// certificate (§8).
-Read<CertificateOptions> read_certificate(const Reader& r, const Section& top);
-
-/// tuning (§10); value.present is false and the echo null when the section is absent.
-Read<TuningSpec> read_tuning(const Reader& r, const Section& top);
 
 /// initial (§7) for an n-joint arm and the loop `model_a` (A) or B: only that loop's
 /// velocity key (s or qd) is allowed.

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <string>
 
+#include "common/study.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
@@ -133,13 +134,13 @@ void bench_roa_sample(const Model& m, int runs) {
 /// tolerances) by forward sensitivities and by central differences (2 × free simulations),
 /// without the c* constraint; and that constraint's cost at one new K_e (one Ipopt solve per
 /// branch, which `vff tune` runs beside the integration).
-void bench_tuning(const Model& m, int runs) {
-  if (m.tuning.present) {
-    Model tm = m;
-    tm.tuning.free = {"K_s", "k_F", "alpha", "K_c", "K_e"};
-    tm.tuning.c_req = -1;
-    tm.tuning.threads = 1;
-    const TuneProblem P(tm);
+void bench_tuning(const Model& m, const TuningSpec& spec, int runs) {
+  if (spec.present) {
+    TuningSpec ts = spec;
+    ts.free = {"K_s", "k_F", "alpha", "K_c", "K_e"};
+    ts.c_req = -1;
+    ts.threads = 1;
+    const TuneProblem P(m, ts);
     const std::vector<double> k0 = P.initial_free();
     std::vector<double> t_sens, t_fd;
     for (int r = 0; r < runs; ++r) {
@@ -153,12 +154,12 @@ void bench_tuning(const Model& m, int runs) {
     }
     std::printf("\ntuning gradient, %d gains, T = %g s, rtol %g [s]: sensitivities %.3f, central differences %.3f "
                 "(ratio FD/sens %.2f)\n",
-                P.num_free(), tm.tuning.t_end, tm.tuning.rtol, median(t_sens), median(t_fd),
+                P.num_free(), ts.t_end, ts.rtol, median(t_sens), median(t_fd),
                 median(t_fd) / median(t_sens));
-    if (m.tuning.c_req > 0) {
-      Model lm = tm;
-      lm.tuning.c_req = m.tuning.c_req;
-      const TuneProblem PL(lm);
+    if (spec.c_req > 0) {
+      TuningSpec ls = ts;
+      ls.c_req = spec.c_req;
+      const TuneProblem PL(m, ls);
       std::vector<double> t_level;
       for (int r = 0; r < runs; ++r) {
         std::vector<double> k = k0;  // a new K_e each run (levels are cached by K_e)
@@ -183,8 +184,11 @@ int main(int argc, char** argv) {
     else file = argv[i];
   }
   Model m;
+  TuningSpec spec;
   try {
-    m = load_scenario(file);
+    const Study st = load_study(file);
+    m = st.model;
+    spec = st.tuning;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 2;
@@ -198,6 +202,6 @@ int main(int argc, char** argv) {
   bench_evaluations(m, ref, runs);
   bench_methods(m, ref, integ, runs);
   bench_roa_sample(m, runs);
-  bench_tuning(m, runs);
+  bench_tuning(m, spec, runs);
   return 0;
 }

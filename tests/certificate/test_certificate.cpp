@@ -5,6 +5,7 @@
 
 #include <algorithm>
 
+#include "common/study.hpp"
 #include "certificate/certificate.hpp"
 #include "certificate_json.hpp"
 #include "scenario/scenario.hpp"
@@ -22,7 +23,12 @@ namespace {
 constexpr double kContactLevelLo = 3e-4;  ///< MODEL.md §11: ≈ 1e-3 of νᵀKν in contact
 constexpr double kContactLevelHi = 1e-2;
 
-Model paper(const char* file = "paper_fig4.yaml") { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/" + file); }
+Model paper(const char* file = "paper_fig4.yaml") { return load_study(std::string(VFF_SOURCE_DIR) + "/models/" + file).model; }
+/// The certificate's tolerances of the paper scenario files (their certificate: sections).
+const CertificateOptions& paper_cert() {
+  static const CertificateOptions co = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").cert;
+  return co;
+}
 
 Verdict verdict(const CertificateResult& c, CheckId id) { return c.check(id).verdict; }
 
@@ -36,7 +42,7 @@ bool contains(const std::vector<Residual>& v, Residual r) { return std::find(v.b
 
 TEST_CASE("certificate: loop (A) passes every check", "[certificate][A]") {
   Integrator integ;
-  const CertificateResult c = certify(paper("paper_model_a.yaml"), integ);
+  const CertificateResult c = certify(paper("paper_model_a.yaml"), paper_cert(), integ);
   for (CheckId id : kCheckIds) {
     INFO(name(id) << ": " << c.check(id).reason);
     CHECK(verdict(c, id) == Verdict::pass);
@@ -56,7 +62,7 @@ TEST_CASE("certificate: loop (A) passes every check", "[certificate][A]") {
 
 TEST_CASE("certificate: the physical loop on the paper scenario", "[certificate][B][paper]") {
   Integrator integ;
-  const CertificateResult c = certify(paper(), integ);
+  const CertificateResult c = certify(paper(), paper_cert(), integ);
   REQUIRE_FALSE(c.failed_run);
   // vff's own consistency: the budget closes and the integration balances
   CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);
@@ -101,7 +107,7 @@ TEST_CASE("certificate: dropping J_bᵀAd_{g_d⁻¹}ᵀê_c from (18) is caught 
   Model m = paper();
   m.ctrl.fault = Fault::drop_wrench_term;
   Integrator integ;
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, paper_cert(), integ);
   CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);  // the budget still accounts for every term …
   const auto &free = dominant(c, Phase::free), &contact = dominant(c, Phase::contact);
   CHECK((contains(free, Residual::r_model) || contains(contact, Residual::r_model)));  // … and names the broken one
@@ -113,7 +119,7 @@ TEST_CASE("certificate: flipping the sign of u_e breaks the budget and the conve
   m.ctrl.fault = Fault::flip_u_e;
   m.sim.t_end = 1.0;
   Integrator integ;
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, paper_cert(), integ);
   CHECK(verdict(c, CheckId::budget_closure) == Verdict::fail);
   CHECK(verdict(c, CheckId::convergence) == Verdict::fail);
   CHECK_FALSE(c.pass);
@@ -123,7 +129,7 @@ TEST_CASE("certificate: a Coriolis matrix that is not the Christoffel form is ca
   Model m = paper();
   m.ctrl.fault = Fault::non_christoffel_coriolis;
   Integrator integ;
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, paper_cert(), integ);
   CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);
   const auto &free = dominant(c, Phase::free), &contact = dominant(c, Phase::contact);
   CHECK((contains(free, Residual::r_model) || contains(contact, Residual::r_model)));
@@ -136,11 +142,11 @@ TEST_CASE("certificate: started on the surface, the dropped term is the dominant
   Integrator integ;
   m.sim.loop = LoopKind::B;
   m.init.qd = VecNd::Zero(m.plant.robot.dof());
-  const CertificateResult ok = certify(m, integ);
+  const CertificateResult ok = certify(m, paper_cert(), integ);
   CHECK(verdict(ok, CheckId::convergence) == Verdict::pass);
   CHECK_FALSE(contains(dominant(ok, Phase::contact), Residual::r_model));
   m.ctrl.fault = Fault::drop_wrench_term;
-  const CertificateResult bad = certify(m, integ);
+  const CertificateResult bad = certify(m, paper_cert(), integ);
   CHECK(contains(dominant(bad, Phase::contact), Residual::r_model));
   CHECK(bad.identity.contact_dominant == Residual::r_model);
 }
@@ -148,11 +154,11 @@ TEST_CASE("certificate: started on the surface, the dropped term is the dominant
 TEST_CASE("certificate: the excitation is deterministic in its seed", "[certificate][excitation]") {
   Model m = paper("paper_model_a.yaml");
   Integrator integ;
-  const CertificateResult a = certify(m, integ);
-  const CertificateResult b = certify(m, integ);
+  const CertificateResult a = certify(m, paper_cert(), integ);
+  const CertificateResult b = certify(m, paper_cert(), integ);
   CHECK(a.lemma2.supply_integral == b.lemma2.supply_integral);
   apply_excitation_spec(m, "seed=7,amplitude_s=2");
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, paper_cert(), integ);
   CHECK(c.lemma2.supply_integral != a.lemma2.supply_integral);
   CHECK(c.seed == 7);
   CHECK(c.lemma2.seed == 7);

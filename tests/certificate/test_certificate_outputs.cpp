@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/study.hpp"
 #include "certificate/certificate.hpp"
 #include "certificate_json.hpp"
 #include "scenario/scenario.hpp"
@@ -27,7 +28,12 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string model_path(const char* file) { return std::string(VFF_SOURCE_DIR) + "/models/" + file; }
-Model paper(const char* file = "paper_fig4.yaml") { return load_scenario(model_path(file)); }
+Model paper(const char* file = "paper_fig4.yaml") { return load_study(model_path(file)).model; }
+/// The certificate's tolerances of the paper scenario files (their certificate: sections).
+const CertificateOptions& paper_cert() {
+  static const CertificateOptions co = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").cert;
+  return co;
+}
 
 /// The paper's scenario with lines of its text replaced (each REQUIREd to be there).
 Model paper_with(const std::vector<std::pair<std::string, std::string>>& edits) {
@@ -40,7 +46,7 @@ Model paper_with(const std::vector<std::pair<std::string, std::string>>& edits) 
     REQUIRE(at != std::string::npos);
     text.replace(at, line.size(), replacement);
   }
-  return load_scenario_string(text, "paper_fig4.yaml (edited)");
+  return load_study_string(text, "paper_fig4.yaml (edited)").model;
 }
 
 std::string g3(double v) {
@@ -83,7 +89,7 @@ bool consistent(const json& check) {
 
 TEST_CASE("certificate: lemma2's row shows ∫uᵀν + V(0), the number that fails it", "[certificate][outputs]") {
   Integrator integ;
-  const CertificateResult c = certify(paper(), integ);
+  const CertificateResult c = certify(paper(), paper_cert(), integ);
   const json doc = reports::certificate_json(c);
   const json& l2 = doc["checks"][3];
   REQUIRE(l2["id"] == "lemma2");
@@ -100,7 +106,7 @@ TEST_CASE("certificate: lemma2's row shows ∫uᵀν + V(0), the number that fai
   CHECK(row.find("∫uᵀν + V(0) ≥") != std::string::npos);
   // every check with a number: its verdict is what that number and its tolerance say
   for (const char* file : {"paper_fig4.yaml", "paper_model_a.yaml"}) {
-    const json d = file == std::string("paper_fig4.yaml") ? doc : reports::certificate_json(certify(paper(file), integ));
+    const json d = file == std::string("paper_fig4.yaml") ? doc : reports::certificate_json(certify(paper(file), paper_cert(), integ));
     for (const json& ch : d["checks"]) {
       INFO(file << ": " << ch.dump());
       if (ch["value"].is_number() && ch["tolerance"].is_number()) CHECK(consistent(ch));
@@ -114,7 +120,7 @@ TEST_CASE("certificate: V jumps are counted only where V⁺ ≠ V⁻", "[certifi
   const Model comp = paper_with({{"  model: rigid  ", "  model: compliant"},
                                  {"  stiffness: 1.0e+5", "  stiffness: 1.0e+4"},
                                  {"  damping: 1.0e+3", "  damping: 3.0"}});
-  const CertificateResult c = certify(comp, integ);
+  const CertificateResult c = certify(comp, paper_cert(), integ);
   REQUIRE(c.run.run.events.size() >= 3);
   for (const auto& j : c.event_V_jumps) {
     REQUIRE(j.has_value());
@@ -126,7 +132,7 @@ TEST_CASE("certificate: V jumps are counted only where V⁺ ≠ V⁻", "[certifi
         std::string::npos);
   CHECK(text.find("V jumps") == std::string::npos);
   // the rigid impact of the paper's scenario: one nonzero jump, with its size
-  const CertificateResult r = certify(paper(), integ);
+  const CertificateResult r = certify(paper(), paper_cert(), integ);
   REQUIRE(r.event_V_jumps.size() == 1);
   REQUIRE(r.event_V_jumps[0].has_value());
   REQUIRE(*r.event_V_jumps[0] != 0.0);
@@ -138,7 +144,7 @@ TEST_CASE("certificate: V jumps are counted only where V⁺ ≠ V⁻", "[certifi
 TEST_CASE("certificate: report.html shows the identity intervals as the CLI does", "[certificate][outputs]") {
   Integrator integ;
   const Model m = paper();
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, paper_cert(), integ);
   const fs::path dir = vff::test::fresh_dir("cert_outputs_identity");
   reports::write_certificate(dir.string(), m, c);
   const std::string page = vff::test::read_file(dir / "report.html");
@@ -161,7 +167,7 @@ TEST_CASE("certificate: report.html shows the identity intervals as the CLI does
 
 TEST_CASE("certificate: loop (A) puts the arm's own pose error beside (27)'s e_c", "[certificate][outputs][A]") {
   Integrator integ;
-  const CertificateResult c = certify(paper("paper_model_a.yaml"), integ);
+  const CertificateResult c = certify(paper("paper_model_a.yaml"), paper_cert(), integ);
   const json doc = reports::certificate_json(c);
   const double e_kin = doc["checks"][5]["details"]["norm_e_kin_T"].get<double>();
   REQUIRE(e_kin > 1e-4);  // (A)'s e_c converges, the arm does not reach g_d
@@ -183,7 +189,7 @@ TEST_CASE("certificate: loop (A) puts the arm's own pose error beside (27)'s e_c
 TEST_CASE("certificate: a run that fails at t = 0 judges nothing and writes no sentinel", "[certificate][outputs][failed]") {
   Integrator integ;
   const Model m = paper_with({{"  q: [-pi/2, pi/2, pi/2]", "  q: [pi/2, 0, 0]"}});
-  const CertificateResult c = certify(m, integ);
+  const CertificateResult c = certify(m, paper_cert(), integ);
   REQUIRE(c.failed_run);
   REQUIRE(c.run.run.t_final == 0.0);
   for (const Diagnostics& d : c.run.diag) REQUIRE_FALSE(d.evaluated);
@@ -246,8 +252,8 @@ TEST_CASE("certificate: a run that fails at t = 0 judges nothing and writes no s
   std::vector<std::pair<std::string, json>> docs;
   std::ifstream js(dir / "out" / "certificate.json");
   docs.emplace_back("failed_at_t0", json::parse(js));
-  docs.emplace_back("paper_model_a", reports::certificate_json(certify(paper("paper_model_a.yaml"), integ)));
-  docs.emplace_back("paper_fig4", reports::certificate_json(certify(paper(), integ)));
+  docs.emplace_back("paper_model_a", reports::certificate_json(certify(paper("paper_model_a.yaml"), paper_cert(), integ)));
+  docs.emplace_back("paper_fig4", reports::certificate_json(certify(paper(), paper_cert(), integ)));
   std::vector<vff::test::Validation> results;
   const int status = vff::test::validate_all(
       dir, std::string(VFF_SOURCE_DIR) + "/reports/schema/certificate.schema.json", docs, results);

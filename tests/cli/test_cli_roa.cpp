@@ -13,6 +13,7 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "common/study.hpp"
 #include "roa/runner.hpp"
 #include "roa/sweep.hpp"
 #include "scenario/scenario.hpp"
@@ -60,7 +61,7 @@ TEST_CASE("vff roa sweep: files, exit 0, and every sample equals a single vff si
   CHECK(vff::test::read_file(d / "out" / "roa.html").find("<svg") != std::string::npos);
 
   // Each row against `vff simulate` on the scenario with that row's initial estimate.
-  const vff::Model base = vff::load_scenario(kPaper);
+  const vff::Model base = vff::load_study(kPaper).model;
   const double angle = std::atan2(base.init.g_ee.p(1), base.init.g_ee.p(0));
   const std::vector<vff::roa::Axis> axes = {vff::roa::parse_axis("theta_ee:pi/4:pi/2:2"),
                                             vff::roa::parse_axis("p_ee_norm:0.5:1.0886:2")};

@@ -15,6 +15,7 @@
 #include <sys/wait.h>
 #include <thread>
 
+#include "common/study.hpp"
 #include "scenario/scenario.hpp"
 #include "support/process.hpp"
 
@@ -72,7 +73,7 @@ TEST_CASE("vff roa sweep: resuming with another scenario or option is refused, n
   vff::test::write_file(csv, partial);
 
   // Another scenario file: the paper with another rtol.
-  nlohmann::json e = vff::load_scenario(kPaper).echo;
+  nlohmann::json e = vff::load_study(kPaper).model.echo;
   e["simulation"]["rtol"] = 1e-7;
   const fs::path other = d / "other.yaml";
   std::ofstream(other) << e.dump() << "\n";  // a file ends with a newline (else: a warning)

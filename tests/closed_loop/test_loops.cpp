@@ -2,6 +2,7 @@
 // solve, the impact map, §11's initial errors, Theorem 1's identity on (A), budget closure on (B).
 #include <catch2/catch.hpp>
 
+#include "common/study.hpp"
 #include "closed_loop/loop_a.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
@@ -23,7 +24,7 @@ constexpr double kQuat = 1e-9;           ///< | |quat| − 1 |
 constexpr double kSolve = 1e-9;          ///< residuals of linear solves (relative)
 const double kPi = std::acos(-1.0);
 
-Model paper(const char* file = "paper_fig4.yaml") { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/" + file); }
+Model paper(const char* file = "paper_fig4.yaml") { return load_study(std::string(VFF_SOURCE_DIR) + "/models/" + file).model; }
 
 /// State and mode of a simulated trajectory at the first row with t ≥ t_at.
 std::pair<std::vector<double>, int> state_at(const SimulationResult& r, double t_at) {

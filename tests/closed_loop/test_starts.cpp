@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "common/study.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
@@ -14,7 +15,7 @@ using namespace vff;
 namespace {
 const double kPi = std::acos(-1.0);
 
-Model paper() { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml"); }
+Model paper() { return load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model; }
 
 const Event* find_event(const RunResult& r, EventKind k) {
   for (const auto& e : r.events)

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "common/study.hpp"
 #include "docs/doc_tags.hpp"
 #include "scenario/scenario.hpp"
 
@@ -61,7 +62,7 @@ bool is_override(const std::string& tok) {
 
 /// A copy of `scenario` with the overrides a.b.c=value applied, written to `out`.
 void write_variant(const fs::path& scenario, const std::vector<std::string>& overrides, const fs::path& out) {
-  nlohmann::json echo = vff::load_scenario(scenario.string()).echo;
+  nlohmann::json echo = vff::load_study(scenario.string()).model.echo;
   for (const std::string& o : overrides) {
     const size_t eq = o.find('=');
     std::string ptr(1, '/');

@@ -34,7 +34,9 @@ add_library(vff_fuzz_scenario_lib STATIC
   ${VFF_ROOT}/src/scenario/read_plant.cpp
   ${VFF_ROOT}/src/scenario/read_controller.cpp
   ${VFF_ROOT}/src/scenario/read_run.cpp
-  ${VFF_ROOT}/src/scenario/read_tuning.cpp
+  ${VFF_ROOT}/analysis/common/study.cpp
+  ${VFF_ROOT}/analysis/certificate/options.cpp
+  ${VFF_ROOT}/analysis/tune/spec.cpp
   ${VFF_ROOT}/src/scenario/scenario.cpp
   ${VFF_ROOT}/src/scenario/echo.cpp
   ${VFF_ROOT}/src/scenario/override.cpp

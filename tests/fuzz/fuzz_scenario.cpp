@@ -1,5 +1,6 @@
-// libFuzzer target: the scenario loader from a byte string (load_scenario_string, the entry
-// point of every scenario file). Any input must give a Model or a ScenarioError whose
+// libFuzzer target: the scenario loader from a byte string (load_study_string, the entry
+// point of every scenario file: the core's sections and the analyses'). Any input must give
+// a Study or a ScenarioError whose
 // message is one line; a crash, a hang, a sanitizer report, another exception or a message
 // of several lines is a finding (libFuzzer saves the input). Seeds: models/*.yaml.
 #include <cstdint>
@@ -7,13 +8,13 @@
 #include <cstdlib>
 #include <string>
 
-#include "scenario/scenario.hpp"
+#include "common/study.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    const vff::Model m = vff::load_scenario_string(text, "fuzz.yaml");
-    (void)m;
+    const vff::Study s = vff::load_study_string(text, "fuzz.yaml");
+    (void)s;
   } catch (const vff::ScenarioError& e) {
     const std::string what = e.what();
     if (what.empty() || what.find('\n') != std::string::npos) {

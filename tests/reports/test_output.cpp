@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/study.hpp"
 #include "closed_loop/metrics.hpp"
 #include "closed_loop/simulate.hpp"
 #include "output.hpp"
@@ -25,12 +26,14 @@ constexpr double kTEnd = 0.35;  ///< [s]: past the impact at ≈ 0.289 s
 
 struct Run {
   Model m;
+  CertificateOptions cert;
   SimulationResult r;
 };
 
 const Run& short_run() {
   static const Run run = [] {
-    Run x{load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml"), {}};
+    const Study st = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+    Run x{st.model, st.cert, {}};
     x.m.sim.t_end = kTEnd;
     Integrator integ;
     x.r = simulate(x.m, integ);
@@ -86,7 +89,7 @@ TEST_CASE("output: trajectory.csv has the named columns and one row per output r
 
 TEST_CASE("output: summary.json holds the scenario, the errors, the events and the run's metrics", "[output]") {
   const Run& run = short_run();
-  const RunMetrics mt = run_metrics(run.m, run.r);
+  const RunMetrics mt = run_metrics(run.m, run.r, run.cert.floor);
   const json s = reports::summary_json(run.m, run.r, mt);
   CHECK(s["scenario"] == run.m.echo);
   CHECK(s["loop"] == "B");
@@ -109,18 +112,18 @@ TEST_CASE("output: summary.json holds the scenario, the errors, the events and t
   CHECK(j["budget_closure_max_rel"].get<double>() == mt.budget_closure_max_rel.value());
   CHECK(j["final_norm_e_c"].get<double>() == mt.final_norm_e_c.value());
   // the closure ratio and its floor are the certificate's (MODEL.md §8, check 1)
-  CHECK(j["budget_closure_floor"].get<double>() == ratio_floor(run.r.diag, run.m.cert.floor));
+  CHECK(j["budget_closure_floor"].get<double>() == ratio_floor(run.r.diag, run.cert.floor));
   double worst = 0;
   for (const auto& d : run.r.diag) worst = std::max(worst, closure_ratio(d, mt.budget_closure_floor.value()));
   CHECK(mt.budget_closure_max_rel == worst);
-  CHECK(*mt.budget_closure_max_rel < run.m.cert.closure_tol);
+  CHECK(*mt.budget_closure_max_rel < run.cert.closure_tol);
 
   // before the impact: no contact maxima (null), no impact fields (absent)
   Model early = run.m;
   early.sim.t_end = 0.1;
   Integrator integ;
   const SimulationResult r0 = simulate(early, integ);
-  const json m0 = reports::summary_json(early, r0, run_metrics(early, r0))["metrics"];
+  const json m0 = reports::summary_json(early, r0, run_metrics(early, r0, run.cert.floor))["metrics"];
   CHECK(m0["max_abs_phi_in_contact_m"].is_null());
   CHECK_FALSE(m0.contains("first_impact_time_s"));
   CHECK(m0["impacts"] == 0);
@@ -129,7 +132,7 @@ TEST_CASE("output: summary.json holds the scenario, the errors, the events and t
 TEST_CASE("output: a run that fails at t = 0 writes only what it computed and reports no convergence", "[output]") {
   // q = (π/2, 0, 0): the arm stretched out, J_b singular at the start (issue: 46 fields under
   // a 58-field header, uninitialised numbers, |e_c(T)| = 0 and min V = 1e300 were written).
-  Model m = load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  Model m = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model;
   m.init.q = VecNd::Zero(3);
   m.init.q(0) = M_PI / 2;
   Integrator integ;
@@ -167,7 +170,7 @@ TEST_CASE("output: a run that fails at t = 0 writes only what it computed and re
   }
   CHECK(rows == r.diag.size());
 
-  const RunMetrics mt = run_metrics(m, r);
+  const RunMetrics mt = run_metrics(m, r, kRatioFloor);
   CHECK(mt.rows_evaluated == 0);
   CHECK_FALSE(mt.final_norm_e_c.has_value());
   CHECK_FALSE(mt.min_V.has_value());
@@ -182,13 +185,13 @@ TEST_CASE("output: a run that fails at t = 0 writes only what it computed and re
 }
 
 TEST_CASE("output: a compliant run names its contact onsets and penetration for what they are", "[output]") {
-  Model m = load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  Model m = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model;
   m.plant.contact.kind = ContactParams::Kind::compliant;
   m.sim.t_end = kTEnd;
   Integrator integ;
   const SimulationResult r = simulate(m, integ);
   REQUIRE_FALSE(r.failed());
-  const json j = reports::summary_json(m, r, run_metrics(m, r))["metrics"];
+  const json j = reports::summary_json(m, r, run_metrics(m, r, kRatioFloor))["metrics"];
   CHECK(j["contact_onsets"] == 1);
   CHECK(j.contains("first_contact_time_s"));
   CHECK(j["max_penetration_m"].get<double>() > 0);

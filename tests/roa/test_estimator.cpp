@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <random>
 
+#include "common/study.hpp"
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
 #include "roa/estimator_system.hpp"
@@ -43,7 +44,7 @@ constexpr double kKeStep = 1e-4;
 /// |∂c/∂K_e|·|K_e| at least this fraction of c: the anisotropy of K_e moves the level.
 constexpr double kMovesWithK_e = 1e-2;
 
-Model paper() { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml"); }
+Model paper() { return load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model; }
 
 /// Options small enough for a test (the design and the refinement are the defaults').
 EstimatorRoaOptions test_options() {

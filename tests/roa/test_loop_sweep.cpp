@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/study.hpp"
 #include "closed_loop/simulate.hpp"
 #include "roa/estimator.hpp"
 #include "roa/initial.hpp"
@@ -24,7 +25,11 @@ using namespace vff::test;
 namespace fs = std::filesystem;
 
 namespace {
-Model paper() { return load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml"); }
+Model paper() { return load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model; }
+/// The paper scenario's certificate.convergence_tol, the sweeps' convergence test.
+double paper_convergence_tol() {
+  return load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").cert.convergence_tol;
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -157,26 +162,26 @@ TEST_CASE("roa: soundness holds at the estimated c* and fires on a deliberately 
   fs::create_directories(dir);
   const SweepResult r = sweep(base, axes, 2, (dir / "samples.csv").string());
   const double c_star = estimate_c_star(base).c_star;
-  const Soundness ok = check_soundness(r.samples, c_star, base.sim.t_end, base.cert.convergence_tol);
+  const Soundness ok = check_soundness(r.samples, c_star, base.sim.t_end, paper_convergence_tol());
   CHECK(ok.inside >= 2);
   CHECK(ok.sound());
-  const Soundness bad = check_soundness(r.samples, 10.0, base.sim.t_end, base.cert.convergence_tol);
+  const Soundness bad = check_soundness(r.samples, 10.0, base.sim.t_end, paper_convergence_tol());
   CHECK(bad.inside == 12);
   REQUIRE_FALSE(bad.sound());
   CHECK(bad.violations.front().what.find("|ê_R|") != std::string::npos);
   // A synthetic row whose E rises beyond the tolerance is a violation, one within it is not.
   Sample s = r.samples.front();
   s.result.extra["E_ee_rise"] = 10 * rise_tolerance(s.result.E_ee0);
-  CHECK_FALSE(check_soundness({s}, c_star, base.sim.t_end, base.cert.convergence_tol).sound());
+  CHECK_FALSE(check_soundness({s}, c_star, base.sim.t_end, paper_convergence_tol()).sound());
   s.result.extra["E_ee_rise"] = 0.5 * rise_tolerance(s.result.E_ee0);
-  CHECK(check_soundness({s}, c_star, base.sim.t_end, base.cert.convergence_tol).sound());
+  CHECK(check_soundness({s}, c_star, base.sim.t_end, paper_convergence_tol()).sound());
   // The summary carries the verdict, the regions and the ratio; roa.json writes them.
   SweepSummaryInputs in;
   in.base = &base;
   in.axes = axes;
   in.samples = r.samples;
   in.level = {10.0, "--c-star", std::nullopt};
-  in.tol = base.cert.convergence_tol;
+  in.tol = paper_convergence_tol();
   in.output_dt = 0.01;
   const SweepSummary sum = summarise_sweep(in);
   CHECK_FALSE(sum.soundness.sound());

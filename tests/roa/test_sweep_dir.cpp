@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/study.hpp"
 #include "roa/samples.hpp"
 #include "roa/sweep.hpp"
 #include "support/temp_dir.hpp"
@@ -56,7 +57,7 @@ std::string with_duplicate(const TempDir& dir) {
 }
 
 const Model& paper() {
-  static const Model m = load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  static const Model m = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model;
   return m;
 }
 
@@ -103,7 +104,7 @@ TEST_CASE("roa: a sweep's origin hash: shards share it, each part of a sample ch
 
   nlohmann::json e = paper().echo;
   apply_override(e, "simulation.t_end", "2");
-  const Model shorter = load_scenario_string(e.dump(), "paper with --t-end 2");
+  const Model shorter = load_study_string(e.dump(), "paper with --t-end 2").model;
   const SweepOrigin t = make_origin(shorter, kAxes, samples_header(kAxes), 0.01, 20000, {});
   CHECK(t.hash() != o.hash());
   CHECK_THAT(origin_difference(o, t), Catch::StartsWith("scenario key simulation.t_end differs ("));
@@ -112,7 +113,7 @@ TEST_CASE("roa: a sweep's origin hash: shards share it, each part of a sample ch
   e = paper().echo;
   e["name"] = "renamed";
   e["description"] = "another text";
-  CHECK(make_origin(load_scenario_string(e.dump(), "x"), kAxes, samples_header(kAxes), 0.01, 20000, {}).hash() == o.hash());
+  CHECK(make_origin(load_study_string(e.dump(), "x").model, kAxes, samples_header(kAxes), 0.01, 20000, {}).hash() == o.hash());
 }
 
 TEST_CASE("roa: a sweep's origin reads back as written, an edited record is refused", "[roa][origin]") {

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/study.hpp"
 #include "scenario/scenario.hpp"
 #include "support/process.hpp"
 
@@ -19,9 +20,9 @@ namespace vff::test {
 inline std::string read_text(const std::string& rel) { return vff::test::source_text(rel); }
 
 /// Loads a repository file under its relative name (messages and echo stay machine-free).
-inline vff::Model load_file(const std::string& rel) { return vff::load_scenario_string(read_text(rel), rel); }
+inline vff::Model load_file(const std::string& rel) { return vff::load_study_string(read_text(rel), rel).model; }
 
-inline vff::Model load(const std::string& yaml) { return vff::load_scenario_string(yaml, "bad.yaml"); }
+inline vff::Model load(const std::string& yaml) { return vff::load_study_string(yaml, "bad.yaml").model; }
 
 inline std::string error_of(const std::function<void()>& f) {
   try {

@@ -5,6 +5,7 @@
 
 #include <fstream>
 
+#include "common/study.hpp"
 #include "scenario/bad_input_table.hpp"
 #include "scenario/reader.hpp"
 #include "scenario_helpers.hpp"
@@ -21,7 +22,7 @@ struct Outcome {
 Outcome load_path(const std::string& path) {
   Outcome o;
   try {
-    vff::load_scenario(path, &o.warnings);
+    vff::load_study(path, &o.warnings).model;
   } catch (const vff::ScenarioError& e) {
     o.error = e.what();
   }
@@ -74,14 +75,17 @@ TEST_CASE("bad input: CR-only and CR LF files read as LF line ends", "[scenario]
 
 TEST_CASE("bad input: integers at the end of their range load, and the echo loads to the same echo",
           "[scenario][bad_input]") {
-  const vff::Model m = load("contact: {max_events: 400000}\nsimulation: {max_steps: 9007199254740992, t_end: 0.1}\n"
-                            "tuning: {max_iterations: 2147483647, threads: 1024, aggregate_p: 50, t_end: 0.1}\n"
-                            "excitation: {sines: 1000, seed: 9007199254740992}\n");
+  const vff::Study st = vff::load_study_string(
+      "contact: {max_events: 400000}\nsimulation: {max_steps: 9007199254740992, t_end: 0.1}\n"
+      "tuning: {max_iterations: 2147483647, threads: 1024, aggregate_p: 50, t_end: 0.1}\n"
+      "excitation: {sines: 1000, seed: 9007199254740992}\n",
+      "bad.yaml");
+  const vff::Model& m = st.model;
   CHECK(m.plant.contact.max_events == 400000);
-  CHECK(m.tuning.max_iterations == 2147483647);
+  CHECK(st.tuning.max_iterations == 2147483647);
   CHECK(m.ctrl.excitation.seed == 9007199254740992ULL);
   CHECK(m.sim.max_steps == 9007199254740992L);
-  const vff::Model again = vff::load_scenario_string(vff::scenario_yaml(m.echo), "echo.yaml");
+  const vff::Model again = vff::load_study_string(vff::scenario_yaml(m.echo), "echo.yaml").model;
   CHECK(again.echo == m.echo);
   CHECK(error_of("contact: {max_events: 2147483648}\n") ==
         "bad.yaml: contact.max_events: must be an integer <= 2147483647, got 2147483648");
@@ -132,7 +136,7 @@ TEST_CASE("bad input: control characters are refused before yaml-cpp reads them,
   // inside a comment, and offending values or yaml-cpp's own messages carried line breaks.
   const std::string nul = std::string("name: x\n# a comment with a NUL \0 inside\n", 40);
   try {
-    vff::load_scenario_string(nul, "nul.yaml");
+    vff::load_study_string(nul, "nul.yaml").model;
     FAIL("a NUL byte was accepted");
   } catch (const vff::ScenarioError& e) {
     CHECK(std::string(e.what()) == "nul.yaml: line 2, column 24: control character 0x00 is not allowed in YAML (a binary file?)");
@@ -140,7 +144,7 @@ TEST_CASE("bad input: control characters are refused before yaml-cpp reads them,
   for (const std::string& text : {std::string("a: \"\\\n\"\n"), std::string("robot:\n  gravity: |\n    1\n    2\n")}) {
     INFO(text);
     try {
-      vff::load_scenario_string(text, "lines.yaml");
+      vff::load_study_string(text, "lines.yaml").model;
       FAIL("accepted");
     } catch (const vff::ScenarioError& e) {
       const std::string m = e.what();

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/study.hpp"
 #include "support/process.hpp"
 #include "scenario/number.hpp"
 #include "scenario/scenario.hpp"
@@ -17,7 +18,8 @@ namespace {
 using json = nlohmann::json;
 using vff::Model;
 
-Model load(const std::string& yaml) { return vff::load_scenario_string(yaml, "defaults.yaml"); }
+vff::Study study(const std::string& yaml) { return vff::load_study_string(yaml, "defaults.yaml"); }
+Model load(const std::string& yaml) { return study(yaml).model; }
 
 // The planar arm written as a chain, so that the echo has robot.joints[i] with their defaults
 // (only the README's rows of list entries, "[i]", are compared with this echo).
@@ -163,12 +165,13 @@ TEST_CASE("defaults: a missing key takes the in-class value of its struct", "[sc
   const vff::IntegratorOptions io;
   CHECK((io.rtol == so.rtol && io.atol == so.atol && io.output_dt == so.output_dt && io.max_steps == so.max_steps));
   const vff::CertificateOptions co;
-  CHECK((m.cert.closure_tol == co.closure_tol && m.cert.identity_tol == co.identity_tol &&
-         m.cert.identity_tol_loose == co.identity_tol_loose && m.cert.floor == co.floor &&
-         m.cert.integral_tol == co.integral_tol && m.cert.convergence_tol == co.convergence_tol));
+  const vff::CertificateOptions ce = study("").cert;
+  CHECK((ce.closure_tol == co.closure_tol && ce.identity_tol == co.identity_tol &&
+         ce.identity_tol_loose == co.identity_tol_loose && ce.floor == co.floor && ce.floor == vff::kRatioFloor &&
+         ce.integral_tol == co.integral_tol && ce.convergence_tol == co.convergence_tol));
   CHECK(m.init.F_e == vff::InitialState{}.F_e);
 
-  const vff::TuningSpec t = load("tuning: {}").tuning, d;
+  const vff::TuningSpec t = study("tuning: {}").tuning, d;
   CHECK(t.present);
   CHECK((t.free == d.free && t.lower == d.lower && t.upper == d.upper && t.t_end == d.t_end && t.w_c == d.w_c &&
          t.w_e == d.w_e && t.w_lambda == d.w_lambda && t.w_tau == d.w_tau && t.tau_max == d.tau_max));

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "common/study.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -16,13 +17,13 @@ using json = nlohmann::json;
 using vff::Model;
 using vff::ScenarioError;
 
-Model paper() { return vff::load_scenario_string("", "paper.yaml"); }
+Model paper() { return vff::load_study_string("", "paper.yaml").model; }
 
 /// The paper scenario with one override, loaded again under a name that names the override.
 Model with(const std::string& key, const std::string& value) {
   json e = paper().echo;
   vff::apply_override(e, key, value);
-  return vff::load_scenario_string(e.dump(), "paper.yaml with " + key + "=" + value);
+  return vff::load_study_string(e.dump(), "paper.yaml with " + key + "=" + value).model;
 }
 
 std::string error_of(const std::string& key, const std::string& value) {
@@ -78,11 +79,11 @@ TEST_CASE("override: only keys of the completed scenario can be set", "[scenario
   CHECK_THROWS_WITH(vff::apply_override(e["excitation"], "sead", "3"),
                     "sead: unknown key (not in the completed scenario), got 3");
   vff::apply_override(e["excitation"], "seed", "7");
-  CHECK(vff::load_scenario_string(e.dump(), "x").ctrl.excitation.seed == 7);
+  CHECK(vff::load_study_string(e.dump(), "x").model.ctrl.excitation.seed == 7);
 }
 
 TEST_CASE("override: switching simulation.model drops the other loop's initial velocity", "[scenario][override]") {
-  json e = vff::load_scenario_string("initial:\n  qd: [0.1, 0, 0]\n", "b.yaml").echo;
+  json e = vff::load_study_string("initial:\n  qd: [0.1, 0, 0]\n", "b.yaml").model.echo;
   REQUIRE(e["initial"].contains("qd"));
   vff::apply_override(e, "simulation.model", "B");  // the same loop: nothing dropped
   CHECK(e["initial"].contains("qd"));
@@ -91,7 +92,7 @@ TEST_CASE("override: switching simulation.model drops the other loop's initial v
   CHECK(!e["initial"].contains("s"));
   // the paper's q0 is not on the surface: model A refuses it, with the loader's message
   try {
-    vff::load_scenario_string(e.dump(), "b.yaml with --model A");
+    vff::load_study_string(e.dump(), "b.yaml with --model A").model;
     FAIL("model A accepted a start off the surface");
   } catch (const ScenarioError& x) {
     CHECK(std::string(x.what()).find("b.yaml with --model A: initial.q: must put the hand on the contact surface") == 0);
@@ -101,11 +102,11 @@ TEST_CASE("override: switching simulation.model drops the other loop's initial v
   REQUIRE(in.good());
   std::ostringstream text;
   text << in.rdbuf();
-  json ea = vff::load_scenario_string(text.str(), "models/paper_model_a.yaml").echo;
+  json ea = vff::load_study_string(text.str(), "models/paper_model_a.yaml").model.echo;
   REQUIRE(ea["initial"].contains("s"));
   vff::apply_override(ea, "simulation.model", "B");
   CHECK(!ea["initial"].contains("s"));
-  const Model b = vff::load_scenario_string(ea.dump(), "models/paper_model_a.yaml with --model B");
+  const Model b = vff::load_study_string(ea.dump(), "models/paper_model_a.yaml with --model B").model;
   CHECK(b.sim.loop == vff::LoopKind::B);
   CHECK(b.init.qd == vff::VecNd::Zero(3));
 }

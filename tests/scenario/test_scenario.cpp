@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "common/study.hpp"
 #include "scenario/scenario_helpers.hpp"
 #include "scenario/scenario.hpp"
 
@@ -73,7 +74,7 @@ TEST_CASE("scenario: the three model files load", "[scenario]") {
   CHECK(a.sim.loop == vff::LoopKind::A);
 
   // load_scenario reads the same file as load_file does
-  const Model direct = vff::load_scenario(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  const Model direct = vff::load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml").model;
   CHECK(direct.echo == load_file("models/paper_fig4.yaml").echo);
 }
 
@@ -302,8 +303,8 @@ TEST_CASE("scenario: bad scenarios fail with one exact message each", "[scenario
   CHECK(distinct.size() == cases.size());
 
   // a missing file is named as given
-  CHECK(error_of([] { vff::load_scenario("no_such_scenario.yaml"); }) == "no_such_scenario.yaml: cannot open file");
-  CHECK(error_of([] { vff::load_scenario("models/no_such_dir/x.yaml"); }) ==
+  CHECK(error_of([] { vff::load_study("no_such_scenario.yaml").model; }) == "no_such_scenario.yaml: cannot open file");
+  CHECK(error_of([] { vff::load_study("models/no_such_dir/x.yaml").model; }) ==
         "models/no_such_dir/x.yaml: cannot open file");
 }
 
@@ -323,7 +324,7 @@ TEST_CASE("scenario: pi expressions are the only non-decimal numbers", "[scenari
 
 TEST_CASE("scenario: missing keys take the paper's values", "[scenario]") {
   const Model fig4 = load_file("models/paper_fig4.yaml");
-  const Model defaults = vff::load_scenario_string("name: defaults\n", "defaults.yaml");
+  const Model defaults = vff::load_study_string("name: defaults\n", "defaults.yaml").model;
   CHECK(defaults.name == "defaults");
   CHECK(physics_of(defaults.echo) == physics_of(fig4.echo));
   CHECK(defaults.ctrl.goal_grad_norm == fig4.ctrl.goal_grad_norm);
@@ -331,10 +332,10 @@ TEST_CASE("scenario: missing keys take the paper's values", "[scenario]") {
   CHECK(defaults.init.q == fig4.init.q);
 
   // an empty file and a null `name:` also give the paper scenario, named after the file
-  const Model empty = vff::load_scenario_string("", "runs/empty.yaml");
+  const Model empty = vff::load_study_string("", "runs/empty.yaml").model;
   CHECK(empty.name == "empty");
   CHECK(physics_of(empty.echo) == physics_of(fig4.echo));
-  const Model null_name = vff::load_scenario_string("name:\n", "null name.yaml");
+  const Model null_name = vff::load_study_string("name:\n", "null name.yaml").model;
   CHECK(null_name.name == "null_name");
   CHECK(physics_of(null_name.echo) == physics_of(fig4.echo));
 
@@ -354,4 +355,26 @@ TEST_CASE("scenario: missing keys take the paper's values", "[scenario]") {
       CHECK(text.find(line) != std::string::npos);
     }
   }
+}
+
+TEST_CASE("scenario: the core's loader leaves the analyses' sections to load_study", "[scenario]") {
+  // The core (src/scenario) does not read certificate: or tuning:; it names the loader that does.
+  CHECK(error_of([] { vff::load_scenario_string("certificate: {floor: 1e-12}\n", "core.yaml"); }) ==
+        "core.yaml: certificate: a section of the analyses, read by vff::load_study (analysis/common/study.hpp)");
+  CHECK(error_of([] { vff::load_scenario_string("tuning: {}\n", "core.yaml"); }).find("core.yaml: tuning: a section "
+                                                                                      "of the analyses") == 0);
+  const vff::Model core = vff::load_scenario_string("name: core\n", "core.yaml");
+  CHECK_FALSE(core.echo.contains("certificate"));
+  // load_study reads them with their own readers, into the Study and into the echo.
+  const vff::Study s = vff::load_study_string("certificate: {floor: 1e-12}\n", "study.yaml");
+  CHECK(s.cert.floor == 1e-12);
+  CHECK(s.model.echo["certificate"]["floor"].get<double>() == 1e-12);
+  CHECK_FALSE(s.tuning.present);
+  CHECK_FALSE(s.model.echo.contains("tuning"));
+  CHECK(s.model.echo == vff::reload_study(s.model.echo, "echo").model.echo);
+  // Inside a section, the reader's messages are the loader's.
+  CHECK(error_of([] { vff::load_study_string("certificate: {flor: 1}\n", "study.yaml"); }) ==
+        "study.yaml: certificate.flor: unknown key");
+  CHECK(error_of([] { vff::load_study_string("tuning: {t_end: -1}\n", "study.yaml"); }).find("study.yaml: tuning.t_end: "
+                                                                                             "must be > 0") == 0);
 }

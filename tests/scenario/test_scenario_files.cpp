@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/study.hpp"
 #include "scenario/scenario_helpers.hpp"
 
 namespace {
@@ -65,7 +66,7 @@ TEST_CASE("scenario: the echo loads back to the same echo", "[scenario]") {
     for (const int indent : {-1, 2}) {  // one-line JSON and indented JSON are both YAML
       const std::string text = m.echo.dump(indent);
       CHECK(text.find(VFF_SOURCE_DIR) == std::string::npos);
-      const Model again = vff::load_scenario_string(text, "echo.json");
+      const Model again = vff::load_study_string(text, "echo.json").model;
       CHECK(again.echo == m.echo);
       CHECK(again.ctrl.lambda_d == m.ctrl.lambda_d);
       CHECK(again.same_robot == m.same_robot);
@@ -114,7 +115,8 @@ TEST_CASE("scenario: no absolute path of this machine in sources, files or messa
        {"tests/scenario/test_scenario.cpp", "src/scenario/scenario.cpp", "src/scenario/scenario.hpp",
         "src/scenario/reader.hpp", "src/scenario/reader.cpp", "src/scenario/sections.hpp",
         "src/scenario/read_plant.cpp", "src/scenario/read_controller.cpp", "src/scenario/read_run.cpp",
-        "src/scenario/read_tuning.cpp", "src/scenario/echo.cpp", "src/scenario/override.cpp",
+        "analysis/tune/spec.cpp", "analysis/certificate/options.cpp", "analysis/common/study.cpp",
+        "src/scenario/echo.cpp", "src/scenario/override.cpp",
         "src/scenario/number.hpp", "src/scenario/number.cpp", "models/README.md", "models/paper_fig4.yaml",
         "models/paper_text_estimate.yaml", "models/paper_model_a.yaml"}) {
     INFO(rel);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 
+#include "common/study.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
@@ -26,7 +27,7 @@ constexpr double kNoJumpError = 1e-2;  ///< without the jump the error is at lea
 constexpr double kSimRtol = 1e-11, kSimAtol = 1e-13;
 constexpr double kGainStep = 1e-4;     ///< relative step of the simulation differences
 
-Model paper() { return load_scenario(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); }
+Model paper() { return load_study(VFF_SOURCE_DIR "/models/paper_fig4.yaml").model; }
 
 Model with_gain(const Model& m, int idx, double value) {
   Model out = m;
@@ -127,13 +128,14 @@ TEST_CASE("sensitivity right-hand side equals central differences of the right-h
 }
 
 TEST_CASE("tuning integrands: sensitivity right-hand side equals central differences", "[tune][sens]") {
-  Model m = paper();
-  m.tuning.overshoot = 0.2;  // all three integrands active
+  const Study st = load_study(VFF_SOURCE_DIR "/models/paper_fig4.yaml");
+  TuningSpec spec = st.tuning;
+  spec.overshoot = 0.2;  // all three integrands active
   // A low power: at this (artificial) contact state f_n is ~190 times the bound, and the
   // 16th power's differences would measure truncation, not the derivative.
-  m.tuning.aggregate_p = 2;
-  check_sens_rhs(m, [](const Model& mk, std::vector<int> params) {
-    return std::make_unique<TunedLoop>(mk, mk.tuning, std::move(params));
+  spec.aggregate_p = 2;
+  check_sens_rhs(st.model, [spec](const Model& mk, std::vector<int> params) {
+    return std::make_unique<TunedLoop>(mk, spec, std::move(params));
   });
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/study.hpp"
 #include "certificate/certificate.hpp"
 #include "certificate_json.hpp"
 #include "tune_json.hpp"
@@ -82,7 +83,8 @@ class LqrProblem final : public GainProblem {
   double u_max_;
 };
 
-Model paper() { return load_scenario(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); }
+Study paper_study() { return load_study(VFF_SOURCE_DIR "/models/paper_fig4.yaml"); }
+Model paper() { return paper_study().model; }
 
 /// The estimates of c* in these tests: the estimator tests' small design.
 roa::EstimatorRoaOptions level_options() {
@@ -164,7 +166,8 @@ TEST_CASE("tuned.yaml: the echo written as YAML loads back to the same scenario"
   tuned.ctrl.gains.k_F = 12.5;
   tuned.ctrl.gains.K_c(2) = 33.25;
   const nlohmann::json e = tuned_echo(m, tuned);
-  const Model back = load_scenario_string(scenario_yaml(e), "tuned.yaml");
+  const Study back_study = load_study_string(scenario_yaml(e), "tuned.yaml");
+  const Model& back = back_study.model;
   CHECK(back.ctrl.gains.k_F == 12.5);
   CHECK(back.ctrl.gains.K_c(2) == 33.25);
   CHECK(back.ctrl.gains.K_e == m.ctrl.gains.K_e);
@@ -176,17 +179,19 @@ TEST_CASE("tuned.yaml: the echo written as YAML loads back to the same scenario"
     (*j)["controller"].erase("K_c");
   }
   CHECK(a == b);
-  CHECK(back.tuning.present);
+  CHECK(back_study.tuning.present);
 }
 
 TEST_CASE("objective and constraint gradients through the paper scenario's impact", "[tune]") {
-  Model m = paper();
-  m.tuning.t_end = 0.35;  // one impact (t ≈ 0.289 s), then contact
-  m.tuning.rtol = 1e-12;
-  m.tuning.atol = 1e-14;
-  m.tuning.free = {"k_F", "alpha", "K_c"};
-  m.tuning.c_req = -1;  // K_e frozen: c* cannot change (its gradient is tested on its own)
-  const TuneProblem P(m);
+  Study st = paper_study();
+  Model& m = st.model;
+  TuningSpec& spec = st.tuning;
+  spec.t_end = 0.35;  // one impact (t ≈ 0.289 s), then contact
+  spec.rtol = 1e-12;
+  spec.atol = 1e-14;
+  spec.free = {"k_F", "alpha", "K_c"};
+  spec.c_req = -1;  // K_e frozen: c* cannot change (its gradient is tested on its own)
+  const TuneProblem P(m, spec);
   const auto k0 = P.initial_free();
   const TuneEval sens = P.evaluate(k0, true);
   REQUIRE(sens.ok);
@@ -202,17 +207,19 @@ TEST_CASE("objective and constraint gradients through the paper scenario's impac
 }
 
 TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and keep the certificate", "[tune]") {
-  Model m = paper();
-  m.tuning.free = {"k_F", "alpha", "K_c"};  // fewer gains: a quick test of the whole path
-  m.tuning.c_req = -1;                      // K_e frozen: c* cannot change
+  Study st = paper_study();
+  Model& m = st.model;
+  TuningSpec& spec = st.tuning;
+  spec.free = {"k_F", "alpha", "K_c"};  // fewer gains: a quick test of the whole path
+  spec.c_req = -1;                      // K_e frozen: c* cannot change
   // A bound the paper's gains meet (their peak is 820 N m at t = 0), so that a few Ipopt
   // iterations reach a feasible improvement. It is not active at the end here (the tuned
   // peak is ~800 N m); the active bound is what the acceptance run of `vff tune` exercises.
-  m.tuning.tau_max = 900;
+  spec.tau_max = 900;
   TuneOptions opt;
   opt.max_iterations = 12;
   opt.gradient_check = false;
-  const TuneResult r = tune(m, opt);
+  const TuneResult r = tune(m, spec, opt);
   INFO(r.brief());
   REQUIRE(r.before.ok);
   REQUIRE(r.after.ok);
@@ -221,28 +228,30 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   // The torque aggregate over [0, T], the exact torque bound at t = 0, the terminal errors.
   REQUIRE(r.after.constraints.size() == 3);
   for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
-  CHECK(r.after.peak_tau[0] <= m.tuning.tau_max * std::exp(kConstraintTol));
+  CHECK(r.after.peak_tau[0] <= spec.tau_max * std::exp(kConstraintTol));
   // tuned.yaml loads, and certify passes on it every check the original passes.
-  const Model back = load_scenario_string(scenario_yaml(r.tuned.echo), "tuned.yaml");
+  const Model back = load_study_string(scenario_yaml(r.tuned.echo), "tuned.yaml").model;
   CHECK(back.ctrl.gains.k_F == r.tuned.ctrl.gains.k_F);
   Integrator integ;
-  const CertificateResult before = certify(m, integ);
-  const CertificateResult after = certify(back, integ);
+  const CertificateResult before = certify(m, st.cert, integ);
+  const CertificateResult after = certify(back, st.cert, integ);
   const CertificateComparison v = compare_certificates(before, after);
   INFO(reports::certificate_comparison_json(v).dump(1));
   CHECK(v.kept);
 }
 
 TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differences, impossible bounds", "[tune][level]") {
-  Model m = paper();
-  m.tuning.t_end = 0.05;  // free flight: the integrations are not what this tests
-  m.tuning.rtol = 1e-12;  // tight, so that the objective's differences are exact enough too
-  m.tuning.atol = 1e-14;
-  m.tuning.free = {"K_e"};
-  m.tuning.tau_max = 0;
-  m.tuning.terminal_error = -1;
-  m.tuning.c_req = 0.1;
-  const TuneProblem P(m, level_options());
+  Study st = paper_study();
+  Model& m = st.model;
+  TuningSpec& spec = st.tuning;
+  spec.t_end = 0.05;  // free flight: the integrations are not what this tests
+  spec.rtol = 1e-12;  // tight, so that the objective's differences are exact enough too
+  spec.atol = 1e-14;
+  spec.free = {"K_e"};
+  spec.tau_max = 0;
+  spec.terminal_error = -1;
+  spec.c_req = 0.1;
+  const TuneProblem P(m, spec, level_options());
   // Two branches of D<=0 at one level: the minimum at p ≈ (±0.30, 0, −0.06) rotated about y,
   // and its image under the features' square symmetry, (0, ±0.30, −0.06) rotated about x.
   // Under a diagonal K_e they move apart (K_e,0 raises one, K_e,1 the other): one row each.
@@ -259,7 +268,7 @@ TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differ
   REQUIRE(ev.level_branches.size() == 2);
   for (int b = 0; b < 2; ++b) {
     CHECK_THAT(ev.level_branches[b], test::IsCloseRel(est->c_star, kLevelRel));  // the tie
-    CHECK_THAT(ev.constraints[b], test::IsClose(1.0 - ev.level_branches[b] / m.tuning.c_req, test::kTight));
+    CHECK_THAT(ev.constraints[b], test::IsClose(1.0 - ev.level_branches[b] / spec.c_req, test::kTight));
     CHECK(ev.constraints[b] > 0);  // the paper's K_e give c* = 0.079 < 0.1
   }
   const int nf = static_cast<int>(k0.size());
@@ -273,7 +282,7 @@ TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differ
   CHECK(test::rel_inf_error(ev.grad, fd.grad) <= kGradTol);
   // Same K_e, same level: the constraint is a function of K_e, not of the evaluation order
   // (a fresh problem, whose level cache first sees another K_e).
-  const TuneProblem P2(m, level_options());
+  const TuneProblem P2(m, spec, level_options());
   std::vector<double> k1 = k0;
   k1[0] *= 1.5;
   REQUIRE(P2.evaluate(k1, false).ok);
@@ -282,35 +291,37 @@ TEST_CASE("c*(K_e) >= c_req: the constraint, its gradient against central differ
   CHECK(again.constraints == ev.constraints);
 
   // Above the level of |eR|>1, which K_e cannot move, and with K_e frozen below c_req.
-  Model high = m;
-  high.tuning.c_req = 0.5;
-  CHECK_THROWS_WITH(TuneProblem(high, level_options()),
+  TuningSpec high = spec;
+  high.c_req = 0.5;
+  CHECK_THROWS_WITH(TuneProblem(m, high, level_options()),
                     Catch::Contains("tuning.c_req: 0.5 exceeds") && Catch::Contains("|eR|>1") &&
                         Catch::Contains("no gains can meet it"));
-  Model frozen = m;
-  frozen.tuning.free = {"k_F"};
-  CHECK_THROWS_WITH(TuneProblem(frozen, level_options()), Catch::Contains("K_e is not in tuning.free"));
+  TuningSpec frozen = spec;
+  frozen.free = {"k_F"};
+  CHECK_THROWS_WITH(TuneProblem(m, frozen, level_options()), Catch::Contains("K_e is not in tuning.free"));
 }
 
 TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it, meets it by the global estimate",
           "[tune][level]") {
-  Model m = paper();
-  m.tuning.t_end = 0.1;
-  m.tuning.free = {"K_e"};
-  m.tuning.tau_max = 0;  // τ(0) hardly depends on K_e: the torque bound would be infeasible here
-  m.tuning.terminal_error = -1;
-  m.tuning.c_req = 0.1;
+  Study st = paper_study();
+  Model& m = st.model;
+  TuningSpec& spec = st.tuning;
+  spec.t_end = 0.1;
+  spec.free = {"K_e"};
+  spec.tau_max = 0;  // τ(0) hardly depends on K_e: the torque bound would be infeasible here
+  spec.terminal_error = -1;
+  spec.c_req = 0.1;
   TuneOptions opt;
   opt.max_iterations = 10;
   opt.gradient_check = false;
   opt.level_options = level_options();
-  const TuneResult r = tune(m, opt);
+  const TuneResult r = tune(m, spec, opt);
   INFO(r.brief());
   REQUIRE(r.before.ok);
   REQUIRE(r.after.ok);
   REQUIRE(r.level_before);
   REQUIRE(r.level_after);
-  CHECK(r.level_before->c_effective < m.tuning.c_req);
+  CHECK(r.level_before->c_effective < spec.c_req);
   CHECK(r.before.constraints.back() > 0);
   // Made feasible (and not replaced by the infeasible start, whatever the objective did).
   for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
@@ -318,7 +329,7 @@ TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it
   // branch (the search samples and can miss one), and it meets c_req.
   CHECK(r.c_star_after == std::min(r.level_after->c_effective, r.after.level));
   CHECK(r.level_met);
-  CHECK(r.c_star_after >= m.tuning.c_req * (1 - kConstraintTol));
+  CHECK(r.c_star_after >= spec.c_req * (1 - kConstraintTol));
   // The tuned K_e are anisotropic: a uniform scaling cannot move c*.
   const Vec6d& K = r.tuned.ctrl.gains.K_e;
   CHECK(K.maxCoeff() > 1.1 * K.minCoeff());

@@ -1,10 +1,14 @@
-// Reader of the tuning section (MODEL.md §10; sections.hpp).
+// Reader of the tuning section (MODEL.md §10; spec.hpp), with the loader's Reader.
+#include "tune/spec.hpp"
+
+#include "control/gain_layout.hpp"
 #include "scenario/sections.hpp"
 
-namespace vff::scenario {
-namespace {
+namespace vff {
 
-const std::vector<std::string> kGainGroups{"K_s", "k_F", "alpha", "K_c", "K_e"};
+using namespace scenario;
+
+namespace {
 
 /// tuning.free: 1 to 5 distinct gain group names.
 std::vector<std::string> read_free(const Reader& r, const Section& us, std::vector<std::string> def) {
@@ -15,7 +19,7 @@ std::vector<std::string> read_free(const Reader& r, const Section& us, std::vect
   std::vector<std::string> free;
   for (std::size_t i = 0; i < nf->size(); ++i) {
     const YAML::Node g = (*nf)[i];
-    if (!g.IsScalar() || std::find(kGainGroups.begin(), kGainGroups.end(), g.Scalar()) == kGainGroups.end())
+    if (!g.IsScalar() || !gain_group_from_name(g.Scalar()))
       r.fail(idx(us.at("free"), i), "must be one of K_s, k_F, alpha, K_c, K_e, got " + show(g));
     if (std::find(free.begin(), free.end(), g.Scalar()) != free.end())
       r.fail(idx(us.at("free"), i), "duplicate gain name, got " + g.Scalar());
@@ -46,12 +50,11 @@ json read_initial_conditions(const Reader& r, const Section& us, std::vector<Pos
 
 }  // namespace
 
-Read<TuningSpec> read_tuning(const Reader& r, const Section& top) {
-  Read<TuningSpec> out;
-  TuningSpec& tun = out.value;
+nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model& m, TuningSpec& tun) {
   const TuningSpec def;
+  tun = def;
   tun.present = top.has("tuning");
-  if (!tun.present) return out;
+  if (!tun.present) return nullptr;
   const Section us = r.child(top, "tuning", {"free", "lower", "upper", "t_end", "w_c", "w_e", "w_lambda", "w_tau",
                                              "tau_max", "overshoot", "terminal_error", "c_req", "aggregate_p",
                                              "aggregate_window", "initial_conditions", "max_iterations", "tol", "rtol",
@@ -62,6 +65,11 @@ Read<TuningSpec> read_tuning(const Reader& r, const Section& top) {
   if (!(tun.upper > tun.lower))
     r.fail(us.at("upper"), "must be > tuning.lower (" + shortest(tun.lower) + "), got " + shortest(tun.upper));
   tun.t_end = r.scalar(us, "t_end", def.t_end, Rule::positive);
+  const double rows = output_rows_bound(tun.t_end, m.sim.output_dt, m.plant.contact.max_events);
+  if (!(rows <= kMaxOutputRows))
+    r.fail(us.at("t_end"), "each tuning run would write about " + sig(rows, 3) + " output rows (tuning.t_end " +
+                               shortest(tun.t_end) + " / simulation.output_dt " + shortest(m.sim.output_dt) +
+                               ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows));
   if (const auto nw = us.get("w_c")) {
     const auto v = r.numbers(*nw, us.at("w_c"), 6, 6, "a list of 6 numbers", Rule::nonneg);
     for (int i = 0; i < 6; ++i) tun.w_c(i) = v[i];
@@ -86,7 +94,7 @@ Read<TuningSpec> read_tuning(const Reader& r, const Section& top) {
   tun.rtol = r.scalar(us, "rtol", def.rtol, Rule::rtol);
   tun.atol = r.scalar(us, "atol", def.atol, Rule::positive);
   tun.threads = static_cast<int>(r.integer(us, "threads", def.threads, 0, kMaxThreads));
-  out.echo = {{"free", tun.free},
+  return {{"free", tun.free},
               {"lower", tun.lower},
               {"upper", tun.upper},
               {"t_end", tun.t_end},
@@ -106,7 +114,6 @@ Read<TuningSpec> read_tuning(const Reader& r, const Section& top) {
               {"rtol", tun.rtol},
               {"atol", tun.atol},
               {"threads", tun.threads}};
-  return out;
 }
 
-}  // namespace vff::scenario
+}  // namespace vff
