@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -19,6 +20,37 @@ namespace vff::reports {
 
 namespace {
 const char* kAxes[6] = {"px", "py", "pz", "wx", "wy", "wz"};
+
+/// One CSV row built in memory and written with one fwrite: a number as printf's `%.17g`
+/// writes it (std::to_chars with a precision is specified to give the same characters, and
+/// is several times faster), an integer, or an empty field.
+class CsvRow {
+ public:
+  void number(double v) {
+    separate();
+    end_ = std::to_chars(end_, buf_ + sizeof buf_, v, std::chars_format::general, 17).ptr;
+  }
+  void integer(int v) {
+    separate();
+    end_ = std::to_chars(end_, buf_ + sizeof buf_, v).ptr;
+  }
+  void empty() { separate(); }
+  void write(std::FILE* f) {
+    *end_++ = '\n';
+    std::fwrite(buf_, 1, static_cast<std::size_t>(end_ - buf_), f);
+    end_ = buf_;
+    fields_ = 0;
+  }
+
+ private:
+  void separate() {
+    if (fields_++ > 0) *end_++ = ',';
+  }
+  // 25 bytes bound a %.17g double and its comma; a row has at most ~100 fields (n ≤ 7).
+  char buf_[8192];
+  char* end_ = buf_;
+  int fields_ = 0;
+};
 
 std::vector<double> vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
 
@@ -74,22 +106,23 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Simulat
     // A row where the loop cannot be evaluated (the state of a failed run) holds only what
     // the integrator computed: t, q, q̇ (where the state has it) and the mode; every other
     // field is empty (absent), so the row has the header's fields and no invented number.
-    auto put = [&](double v) { std::fprintf(f, ",%.17g", v); };
-    auto put_state = [&](double v) { std::isnan(v) ? (void)std::fputc(',', f) : put(v); };
+    CsvRow row;
+    auto put = [&](double v) { row.number(v); };
+    auto put_state = [&](double v) { std::isnan(v) ? row.empty() : put(v); };
     const size_t derived = cols.size() - 2 - 2 * static_cast<size_t>(m.plant.robot.dof());
     for (const Diagnostics& d : r.diag) {
-      std::fprintf(f, "%.17g", d.t);
+      put(d.t);
       if (!d.evaluated) {
         for (int i = 0; i < d.q.size(); ++i) put_state(d.q(i));
         for (int i = 0; i < d.qd.size(); ++i) put_state(d.qd(i));
-        std::fprintf(f, ",%d", d.mode);
-        for (size_t k = 0; k < derived; ++k) std::fputc(',', f);
-        std::fputc('\n', f);
+        row.integer(d.mode);
+        for (size_t k = 0; k < derived; ++k) row.empty();
+        row.write(f);
         continue;
       }
       for (int i = 0; i < d.q.size(); ++i) put(d.q(i));
       for (int i = 0; i < d.qd.size(); ++i) put(d.qd(i));
-      std::fprintf(f, ",%d", d.mode);
+      row.integer(d.mode);
       for (double v : {d.phi, d.lambda, d.f_n, d.F_e}) put(v);
       for (int i = 0; i < d.s.size(); ++i) put(d.s(i));
       for (const Vec6d* e : {&d.e_c, &d.e_e, &d.e_hat_c, &d.e_hat_e})
@@ -99,7 +132,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Simulat
       put(d.eR_norm);
       put(d.drift);
       for (int k = 0; k < 6; ++k) put(d.e_kin(k));
-      std::fputc('\n', f);
+      row.write(f);
     }
   });
 }

@@ -111,8 +111,9 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   d.t = t;
   EvalB w;
   std::vector<double> xdot(size());
-  if (!evaluate(t, x, mode, w) || !rhs(t, x, mode, xdot.data()))
+  if (!evaluate(t, x, mode, w))
     return unevaluated_diagnostics(t, mode, Eigen::Map<const VecNd>(x, n), Eigen::Map<const VecNd>(x + n, n));
+  state_rate<double>(x, w, xdot.data());  // ẋ from the same evaluation (rhs() would evaluate again)
   fill_budget(x, mode, w, d);
 
   // V̇ independently of the budget algebra: d/dε V(x + ε ẋ), ḡ_co straight from the state

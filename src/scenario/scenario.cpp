@@ -9,6 +9,7 @@
 // reproduces it exactly.
 #include "scenario/scenario.hpp"
 
+#include <array>
 #include <cstdio>
 #include <cctype>
 #include <filesystem>
@@ -240,11 +241,16 @@ Model load_scenario(const std::string& path, Warnings* warnings, std::span<const
   if (std::filesystem::is_directory(path, ec)) throw ScenarioError(path + ": cannot open file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path + ": cannot open file");
-  // At most one byte more than the limit is read: /dev/zero or a huge file is refused at once.
-  std::string text(scenario::kMaxFileBytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  // Read in chunks, at most one chunk past the limit: /dev/zero or a huge file is refused at
+  // once, and a small file costs no 4-MiB buffer (zeroing one was ~10 % of a whole run).
+  std::string text;
+  std::array<char, 1 << 16> chunk;
+  while (text.size() <= scenario::kMaxFileBytes) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+    if (!in) break;
+  }
   if (in.bad()) throw ScenarioError(path + ": cannot read file");
-  text.resize(static_cast<std::size_t>(in.gcount()));
   if (text.size() > scenario::kMaxFileBytes)
     throw ScenarioError(path + ": larger than " + std::to_string(scenario::kMaxFileBytes >> 20) +
                         " MiB, the limit of a scenario file (is it a scenario?)");

@@ -1,6 +1,9 @@
 // The writers of `vff simulate` (reports/output.hpp): trajectory.csv's columns and rows, and
 // summary.json's fields, on a short run of the paper scenario.
 #include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -81,6 +84,15 @@ TEST_CASE("output: trajectory.csv has the named columns and one row per output r
     CHECK(std::stoi(rows[i][mode_col]) == d.mode);
     CHECK(std::stod(rows[i][V_col]) == d.V);
   }
+  // every number is written as printf's %.17g writes it (the CSV is built with std::to_chars)
+  for (std::size_t i : {std::size_t{0}, rows.size() / 2, rows.size() - 1})
+    for (std::size_t k = 0; k < rows[i].size(); ++k) {
+      if (k == mode_col) continue;
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.17g", std::strtod(rows[i][k].c_str(), nullptr));
+      INFO("row " << i << ", column " << cols[k]);
+      CHECK(rows[i][k] == buf);
+    }
   // the impact appears twice: the rows before and after the jump share their time
   std::size_t repeated = 0;
   for (std::size_t i = 1; i < rows.size(); ++i) repeated += rows[i][0] == rows[i - 1][0];

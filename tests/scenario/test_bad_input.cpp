@@ -3,6 +3,7 @@
 // integer ranges, the line ends and the warnings.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
 #include <fstream>
 
 #include "common/study.hpp"
@@ -11,6 +12,7 @@
 #include "scenario_helpers.hpp"
 
 using namespace vff::test;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -128,6 +130,18 @@ TEST_CASE("bad input: a scenario file larger than the limit is refused after rea
   const Outcome ok = load_text("name: small\n");
   CHECK(ok.error.empty());
   CHECK(ok.warnings.empty());
+  // The limit itself: a file of exactly 4 MiB loads, one byte more is refused (the file is
+  // read in chunks; the boundary falls inside one).
+  const std::string head = "name: edge\n#";
+  for (const std::size_t size : {std::size_t{4u << 20}, std::size_t{(4u << 20) + 1}}) {
+    {
+      std::ofstream f("edge.yaml", std::ios::binary);
+      f << head << std::string(size - head.size() - 1, '#') << "\n";
+    }
+    INFO(size);
+    CHECK(fs::file_size("edge.yaml") == size);
+    CHECK(load_path("edge.yaml").error.empty() == (size == (4u << 20)));
+  }
 }
 
 TEST_CASE("bad input: control characters are refused before yaml-cpp reads them, and every message is one line",
