@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "closed_loop/loop_b.hpp"
+#include "robot/dynamics.hpp"
 
 namespace vff {
 
@@ -81,12 +82,13 @@ void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I
   }
 }
 
-/// M(q), ∂M/∂q and g(q) of a chain: closed-form ∂M/∂q in double, nested AD otherwise.
+/// M(q), ∂M/∂q and g(q) of a chain, in closed form on every scalar (robot/dynamics.hpp): on
+/// the sensitivities' AutoDiffScalar this replaced one nested forward pass per joint.
 template <class S, class Q> void dynamics_of(const Chain& chain, const Q& q, DynamicsT<S>& out) {
   if constexpr (std::is_same_v<S, double>)
     dynamics(chain, q, out);
   else
-    dynamics_generic<S>(chain, VecN<S>(q), out);
+    dynamics_closed_form<S>(chain, VecN<S>(q), out);
 }
 
 /// The controller torque (18), affine in the measured λ: τ = τ0 + τ_λ λ with τ_λ = α M̂ Ĵ_φ.

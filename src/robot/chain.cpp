@@ -5,6 +5,8 @@
 #include <cmath>
 #include <unsupported/Eigen/AutoDiff>
 
+#include "robot/dynamics.hpp"
+
 namespace vff {
 
 namespace {
@@ -22,51 +24,7 @@ double sigma_min_sq(const Mat6N<double>& J_b) {
 
 double sigma_min(const Mat6N<double>& J_b) { return std::sqrt(std::max(0.0, sigma_min_sq(J_b))); }
 
-void dynamics(const Chain& chain, const VecNd& q, Dynamics& out) {
-  // Fixed-size 3-vectors per joint: this runs in every right-hand side.
-  const int n = chain.dof();
-  out.M.setZero(n, n);
-  out.g.setZero(n);
-  for (int k = 0; k < n; ++k) out.dM[k].setZero(n, n);
-  Pose<double> T = chain.base;
-  Vec3d o[kMaxDof], z[kMaxDof], jc[kMaxDof], Ijw[kMaxDof], djc[kMaxDof], djw[kMaxDof];
-  for (int i = 0; i < n; ++i) {
-    const Joint& jt = chain.joints[i];
-    T.p += T.R * jt.offset;
-    o[i] = T.p;
-    z[i] = T.R * jt.axis;
-    T.R = T.R * rot_axis<double>(jt.axis, q(i));
-    const Vec3d c = T.p + T.R * jt.com;
-    const Mat3d Iw = T.R * jt.inertia * T.R.transpose();
-    for (int j = 0; j <= i; ++j) {
-      jc[j] = z[j].cross(c - o[j]);
-      Ijw[j] = Iw * z[j];
-    }
-    const double m = jt.mass;
-    for (int a = 0; a <= i; ++a) {
-      out.g(a) -= m * jc[a].dot(chain.gravity);
-      for (int b = 0; b <= i; ++b) out.M(a, b) += m * jc[a].dot(jc[b]) + z[a].dot(Ijw[b]);
-    }
-    for (int k = 0; k <= i; ++k) {
-      const Vec3d& zk = z[k];
-      const Vec3d zk_ck = zk.cross(c - o[k]);
-      for (int j = 0; j <= i; ++j) {
-        djc[j] = k <= j ? zk.cross(jc[j]) : z[j].cross(zk_ck);  // z_j and c − o_j turn, or only c
-        djw[j] = k < j ? zk.cross(z[j]) : Vec3d::Zero();
-      }
-      const Mat3d Zk = hat(zk);
-      const Mat3d dIw = Zk * Iw - Iw * Zk;
-      MatNd& dM = out.dM[k];
-      for (int a = 0; a <= i; ++a)
-        for (int b = 0; b <= a; ++b) {
-          const double v = m * (djc[a].dot(jc[b]) + jc[a].dot(djc[b])) + djw[a].dot(Ijw[b]) + Ijw[a].dot(djw[b]) +
-                           z[a].dot(dIw * z[b]);
-          dM(a, b) += v;
-          if (a != b) dM(b, a) += v;
-        }
-    }
-  }
-}
+void dynamics(const Chain& chain, const VecNd& q, Dynamics& out) { dynamics_closed_form<double>(chain, q, out); }
 
 void dynamics_ad(const Chain& chain, const VecNd& q, Dynamics& out) {
   const int n = chain.dof();

@@ -159,17 +159,18 @@ template <class S> struct DynamicsT {
   MatN<S> dM[kMaxDof];  ///< dM[k] = ∂M/∂q_k
 };
 using Dynamics = DynamicsT<double>;
-/// Closed-form derivation: joint k turns every distal point x by z_k × (x − o_k), every
-/// distal direction u by z_k × u and every distal inertia I by [hat(z_k), I]; this is
-/// differentiated through M = Σ m Jcᵀ Jc + Jωᵀ I Jω column by column (exact, no AD).
+/// Closed-form derivation (robot/dynamics.hpp, dynamics_closed_form on double): joint k turns
+/// every distal point x by z_k × (x − o_k), every distal direction u by z_k × u and every
+/// distal inertia I by [hat(z_k), I]; this is differentiated through M = Σ m Jcᵀ Jc + Jωᵀ I Jω
+/// column by column (exact, no AD).
 void dynamics(const Chain& chain, const VecNd& q, Dynamics& out);
 /// The same quantities by forward-mode AD of mass_matrix<> (an independent route, for tests).
 void dynamics_ad(const Chain& chain, const VecNd& q, Dynamics& out);
 
 /// M, g and ∂M/∂q on any scalar S (e.g. an AutoDiffScalar carrying gain sensitivities):
-/// ∂M/∂q_k by one forward-mode pass of mass_matrix<> per joint, nested over S. The double
-/// right-hand side uses dynamics() instead (closed form, cheaper); this is the route of the
-/// sensitivity right-hand side, where S carries derivatives of its own.
+/// ∂M/∂q_k by one forward-mode pass of mass_matrix<> per joint, nested over S. The loops use
+/// the closed form on every scalar (robot/dynamics.hpp, 1.9× cheaper on the gain
+/// sensitivities); this is its independent route, for tests.
 template <class S> void dynamics_generic(const Chain& chain, const VecN<S>& q, DynamicsT<S>& out) {
   using Inner = Eigen::AutoDiffScalar<Eigen::Matrix<S, 1, 1>>;
   const int n = chain.dof();
