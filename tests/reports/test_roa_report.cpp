@@ -1,0 +1,88 @@
+// roa.html and the terminal lines of `vff roa sweep` (reports/roa_report.hpp), rendered from
+// the roa.json of a real 3×3 sweep of the paper scenario: every number the page and the brief
+// show is the typed result's, and a document with a member missing still renders (a dash).
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "common/study.hpp"
+#include "roa/grid.hpp"
+#include "roa/region_sweep.hpp"
+#include "roa_json.hpp"
+#include "roa_report.hpp"
+#include "support/process.hpp"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using namespace vff;
+using namespace vff::test;
+
+namespace {
+
+/// One small sweep, run once for the file's tests: θ_ee × |p_ee| at 3 × 3 points.
+const roa::RegionSweepResult& small_sweep() {
+  static const roa::RegionSweepResult r = [] {
+    const Study st = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+    roa::RegionSweepOptions o;
+    o.axes = {roa::parse_axis("theta_ee:0:1:3"), roa::parse_axis("p_ee_norm:0:0.3:3")};
+    o.out_dir = fresh_dir("roa_report_sweep").string();
+    o.threads = 1;
+    o.resume = false;
+    o.progress = roa::ProgressMode::off;
+    o.convergence_tol = st.cert.convergence_tol;
+    return roa::run_region_sweep(st.model, o);
+  }();
+  return r;
+}
+
+std::string six(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+}  // namespace
+
+TEST_CASE("roa report: the page and the brief show the sweep's own numbers", "[reports][roa]") {
+  const roa::RegionSweepResult& r = small_sweep();
+  REQUIRE(r.summarised());
+  const fs::path dir = fresh_dir("roa_report_page");
+  const std::string brief = reports::write_region_outputs(dir.string(), r);
+  const std::string page = read_file(dir / "roa.html");
+  const json doc = json::parse(read_file(dir / "roa.json"));
+  CHECK(doc == reports::roa_json(r.main, r.variants, r.comparison));  // the file is the typed result's document
+
+  // c*, each label's count and the total, the soundness verdict: on the page and in the brief
+  const std::string c_star = six(r.main.level.c);
+  CHECK(page.find("c* = " + c_star + " &nbsp; conservativeness ratio") != std::string::npos);  // the header
+  CHECK(brief.find("(c* = " + c_star + ", ") != std::string::npos);
+  std::int64_t total = 0;
+  for (const auto& [label, count] : r.main.labels) {
+    INFO(label);
+    total += count;
+    CHECK(page.find(label) != std::string::npos);
+    CHECK(brief.find(label + " " + std::to_string(count)) != std::string::npos);
+  }
+  CHECK(total == 9);
+  CHECK(brief.find(r.main.soundness.verdict()) != std::string::npos);
+  CHECK(page.find(r.main.soundness.sound() ? "sound" : "violat") != std::string::npos);
+  // the slice map is drawn (inline SVG)
+  CHECK(page.find("<svg") != std::string::npos);
+}
+
+TEST_CASE("roa report: a document without a member renders it as a dash, and the brief too", "[reports][roa]") {
+  const roa::RegionSweepResult& r = small_sweep();
+  REQUIRE(r.summarised());
+  json doc = reports::roa_json(r.main, r.variants, r.comparison);
+  doc.erase("c_star");
+  const fs::path dir = fresh_dir("roa_report_missing");
+  REQUIRE_NOTHROW(reports::write_roa_report(dir.string(), doc));
+  const std::string page = read_file(dir / "roa.html");
+  // the header's c* is the document's c_star (the estimator section keeps its own record)
+  CHECK(page.find("c* = — &nbsp; conservativeness ratio") != std::string::npos);
+  CHECK(page.find("c* = " + six(r.main.level.c) + " &nbsp;") == std::string::npos);
+  CHECK(reports::roa_brief(doc).find("(c* = —, ") != std::string::npos);
+}
