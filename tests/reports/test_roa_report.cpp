@@ -10,6 +10,7 @@
 
 #include "common/study.hpp"
 #include "roa/grid.hpp"
+#include "html.hpp"
 #include "roa/region_sweep.hpp"
 #include "roa_json.hpp"
 #include "roa_report.hpp"
@@ -63,12 +64,16 @@ TEST_CASE("roa report: the page and the brief show the sweep's own numbers", "[r
   for (const auto& [label, count] : r.main.labels) {
     INFO(label);
     total += count;
-    CHECK(page.find(label) != std::string::npos);
+    // the label table's row: the label (after its colour key), then its count
+    CHECK(page.find("</span> " + reports::html::escape(label) + "</td><td>" + std::to_string(count) + "</td></tr>") !=
+          std::string::npos);
     CHECK(brief.find(label + " " + std::to_string(count)) != std::string::npos);
   }
   CHECK(total == 9);
+  CHECK(page.find("<tr><td>total</td><td>9</td></tr>") != std::string::npos);
   CHECK(brief.find(r.main.soundness.verdict()) != std::string::npos);
-  CHECK(page.find(r.main.soundness.sound() ? "sound" : "violat") != std::string::npos);
+  CHECK(page.find(reports::html::escape(r.main.soundness.verdict())) != std::string::npos);
+  CHECK(page.find(r.main.soundness.sound() ? ">SOUND</span>" : ">VIOLATED</span>") != std::string::npos);
   // the slice map is drawn (inline SVG)
   CHECK(page.find("<svg") != std::string::npos);
 }
