@@ -65,11 +65,9 @@ nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model
   if (!(tun.upper > tun.lower))
     r.fail(us.at("upper"), "must be > tuning.lower (" + shortest(tun.lower) + "), got " + shortest(tun.upper));
   tun.t_end = r.scalar(us, "t_end", def.t_end, Rule::positive);
-  const double rows = output_rows_bound(tun.t_end, m.sim.output_dt, m.plant.contact.max_events);
-  if (!(rows <= kMaxOutputRows))
-    r.fail(us.at("t_end"), "each tuning run would write about " + sig(rows, 3) + " output rows (tuning.t_end " +
-                               shortest(tun.t_end) + " / simulation.output_dt " + shortest(m.sim.output_dt) +
-                               ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows));
+  const std::string excess = output_size_excess("each tuning run", "tuning.t_end", tun.t_end, "simulation.output_dt",
+                                                m.sim.output_dt, m.plant.contact.max_events);
+  if (!excess.empty()) r.fail(us.at("t_end"), excess);
   if (const auto nw = us.get("w_c")) {
     const auto v = r.numbers(*nw, us.at("w_c"), 6, 6, "a list of 6 numbers", Rule::nonneg);
     for (int i = 0; i < 6; ++i) tun.w_c(i) = v[i];

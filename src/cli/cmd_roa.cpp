@@ -73,12 +73,9 @@ std::vector<roa::Axis> parse_axes(const std::vector<std::string>& specs, const M
 
 /// The sweep's own output grid is bounded like the scenario's (models/README.md "Limits").
 void check_sweep_output_dt(const Model& m, double output_dt) {
-  const double rows = output_rows_bound(m.sim.t_end, output_dt, m.plant.contact.max_events);
-  if (!(rows <= kMaxOutputRows))
-    throw ScenarioError("--output-dt: each run would write about " + sig(rows, 3) + " output rows (simulation.t_end " +
-                        shortest(m.sim.t_end) + " / --output-dt " + shortest(output_dt) +
-                        ", plus 2 per contact event), more than the limit " +
-                        sig(kMaxOutputRows));
+  const std::string excess = output_size_excess("each run", "simulation.t_end", m.sim.t_end, "--output-dt", output_dt,
+                                                m.plant.contact.max_events);
+  if (!excess.empty()) throw ScenarioError("--output-dt: " + excess);
 }
 
 roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {

@@ -82,15 +82,6 @@ void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I
   }
 }
 
-/// M(q), ∂M/∂q and g(q) of a chain, in closed form on every scalar (robot/dynamics.hpp): on
-/// the sensitivities' AutoDiffScalar this replaced one nested forward pass per joint.
-template <class S, class Q> void dynamics_of(const Chain& chain, const Q& q, DynamicsT<S>& out) {
-  if constexpr (std::is_same_v<S, double>)
-    dynamics(chain, q, out);
-  else
-    dynamics_closed_form<S>(chain, VecN<S>(q), out);
-}
-
 /// The controller torque (18), affine in the measured λ: τ = τ0 + τ_λ λ with τ_λ = α M̂ Ĵ_φ.
 /// Also fills the plant's dynamics, C, s, u_s and u_F of w. Jb_c: the controller's J_b.
 template <class S, class Q, class Qd>
@@ -99,7 +90,9 @@ void controller_torque(const Model& M, const GainsT<S>& G, const Q& q, const Qd&
   const ControllerParams& P = M.ctrl;
   const int n = static_cast<int>(q.size());
   const S alpha = G.alpha;
-  dynamics_of<S>(M.plant.robot, q, w.dyn);
+  // M(q), ∂M/∂q, g(q) in closed form on every scalar (robot/dynamics.hpp): on the
+  // sensitivities' AutoDiffScalar this replaced one nested forward pass per joint.
+  dynamics_closed_form<S>(M.plant.robot, q, w.dyn);
   w.C = christoffel<S>(w.dyn.dM, n, qd);
   const MatN<S>* Mc = &w.dyn.M;
   const MatN<S>* Cc = &w.C;
@@ -108,7 +101,7 @@ void controller_torque(const Model& M, const GainsT<S>& G, const Q& q, const Qd&
   MatN<S> C_c;
   Mat6N<S> Jb_c = w.kin.J_b;
   if (!M.same_robot) {
-    dynamics_of<S>(P.robot, q, dyn_c);
+    dynamics_closed_form<S>(P.robot, q, dyn_c);
     C_c = christoffel<S>(dyn_c.dM, n, qd);
     Mc = &dyn_c.M;
     Cc = &C_c;

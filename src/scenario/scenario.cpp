@@ -93,11 +93,9 @@ double check_initial_contact(const Reader& r, const Model& m) {
 /// seconds, one of 10^300 overflows the row count). Bounding the ratio t_end / output_dt here
 /// also keeps the integrator's grid count, a `long`, far from overflow.
 void check_output_size(const Reader& r, const Model& m) {
-  const double rows = output_rows_bound(m.sim.t_end, m.sim.output_dt, m.plant.contact.max_events);
-  if (!(rows <= kMaxOutputRows))
-    r.fail("simulation.output_dt", "the run would write about " + sig(rows, 3) + " output rows (simulation.t_end " +
-                                       shortest(m.sim.t_end) + " / simulation.output_dt " + shortest(m.sim.output_dt) +
-                                       ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows));
+  const std::string excess = output_size_excess("the run", "simulation.t_end", m.sim.t_end, "simulation.output_dt",
+                                                m.sim.output_dt, m.plant.contact.max_events);
+  if (!excess.empty()) r.fail("simulation.output_dt", excess);
 }
 
 /// A file that holds no key of the schema runs the paper's defaults: valid, but rarely meant.
@@ -213,6 +211,14 @@ void check_characters(const std::string& yaml, const std::string& source_name) {
 }
 
 }  // namespace
+
+std::string output_size_excess(const std::string& who, const std::string& t_end_key, double t_end,
+                               const std::string& dt_key, double output_dt, int max_events) {
+  const double rows = output_rows_bound(t_end, output_dt, max_events);
+  if (rows <= kMaxOutputRows) return {};  // NaN (never from a validated t_end, dt) is an excess too
+  return who + " would write about " + sig(rows, 3) + " output rows (" + t_end_key + " " + shortest(t_end) + " / " +
+         dt_key + " " + shortest(output_dt) + ", plus 2 per contact event), more than the limit " + sig(kMaxOutputRows);
+}
 
 Model load_scenario_string(const std::string& raw, const std::string& source_name, Warnings* warnings,
                            std::span<const SectionReader> sections) {

@@ -37,6 +37,13 @@ inline double output_rows_bound(double t_end, double output_dt, int max_events) 
   return std::ceil(t_end / std::min(output_dt, t_end)) + 1 + 2.0 * max_events;
 }
 
+/// Empty if a run of [0, t_end] on the grid `output_dt` stays within kMaxOutputRows; else
+/// the reason, for the caller to prefix with the file and key it blames: "<who> would write
+/// about N output rows (<t_end_key> T / <dt_key> dt, plus 2 per contact event), more than
+/// the limit 1e+06". The one wording of the loader, the tuning reader and `vff roa sweep`.
+std::string output_size_excess(const std::string& who, const std::string& t_end_key, double t_end,
+                               const std::string& dt_key, double output_dt, int max_events);
+
 /// The largest value of every controller gain and of tuning.upper (models/README.md "Limits").
 inline constexpr double kMaxGain = 1e6;
 
