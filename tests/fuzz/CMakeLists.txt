@@ -5,7 +5,8 @@
 #   fuzz_scenario  the scenario loader from a byte string (load_scenario_string)
 #   fuzz_samples   the samples.csv reader, the merge and the resume of a sweep
 # Run both as .ci/fuzz does (bounded, seeded with tests/fuzz/corpus/<target>/: the named seeds
-# and the corpus a 30-minute run grew, minimised with -merge=1; findings: tests/fuzz/crashes/).
+# and what the 30-minute runs grew, merged in with -merge=1, so only inputs that add coverage;
+# findings: tests/fuzz/crashes/).
 cmake_minimum_required(VERSION 3.20)
 project(vff_fuzz LANGUAGES CXX)
 
