@@ -1,4 +1,5 @@
-// vff simulate SCENARIO [--model A|B] [--out DIR] [--t-end T] [--rtol R] [--atol A] [--method bdf|adams]
+// vff simulate SCENARIO [--model A|B] [--out DIR] [--t-end T] [--output-dt DT] [--rtol R] [--atol A]
+//              [--method bdf|adams]
 #include <cstdio>
 #include <memory>
 
@@ -47,6 +48,9 @@ void register_simulate(CLI::App& app, Registry& r) {
   auto a = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate", "integrate the closed loop and write trajectory.csv, summary.json");
   add_scenario_options(*sub, a->sc);
+  // The grid of trajectory.csv: each row costs a §8 evaluation (about two right-hand sides),
+  // so a coarser grid is the cheap run when the diagnostics are not wanted at every ms.
+  sub->add_option("--output-dt", a->sc.output_dt, "output grid of trajectory.csv [s], > 0 (events are always written)");
   sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
   r.push_back({sub, [a] { return run_simulate(*a); }});
 }

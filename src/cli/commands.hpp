@@ -35,6 +35,7 @@ struct ScenarioArgs {
   std::string rtol;    ///< simulation.rtol
   std::string atol;    ///< simulation.atol
   std::string method;  ///< simulation.method
+  std::string output_dt;  ///< simulation.output_dt (vff simulate only: vff roa sweep has its own grid)
 };
 
 /// Adds SCENARIO, --model, --t-end, --rtol, --atol, --method to `sub`.

@@ -54,13 +54,15 @@ Study load_with_overrides(const ScenarioArgs& a) {
                                                               {"t_end", &a.t_end},
                                                               {"rtol", &a.rtol},
                                                               {"atol", &a.atol},
-                                                              {"method", &a.method}};
+                                                              {"method", &a.method},
+                                                              {"output_dt", &a.output_dt}};
   nlohmann::json e = st.model.echo;
   std::string given;
   for (const auto& [key, value] : flags) {
     if (value->empty()) continue;
     std::string flag = std::string("--") + key;
-    if (flag == "--t_end") flag = "--t-end";
+    for (char& c : flag)
+      if (c == '_') c = '-';  // --t-end, --output-dt
     apply_override(e, std::string("simulation.") + key, *value);
     given += " " + flag + " " + *value;
   }

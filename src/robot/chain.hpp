@@ -39,7 +39,7 @@ struct Joint {
   Mat3d inertia = Mat3d::Identity();  ///< inertia about the COM, this link's frame [kg m²], SPD
 };
 
-/// Invariant: 1 ≤ joints.size() ≤ kMaxDof, unit axes, positive masses, PSD inertias.
+/// Invariant: 1 ≤ joints.size() ≤ kMaxDof, unit axes, positive masses, symmetric PSD inertias.
 struct Chain {
   std::vector<Joint> joints;
   Pose<double> base;              ///< g_w0: base frame in the world

@@ -14,7 +14,7 @@ namespace vff {
 /// nested route (dynamics_generic) runs one forward-mode pass of mass_matrix<> per joint.
 /// @param q   joint angles [rad], n = chain.dof() entries, scalar S.
 /// @param out M [kg m²], g [N m] (the gravity torque, so that M q̈ + C q̇ + g = τ) and
-///            dM[k] = ∂M/∂q_k, each n × n; on S = double the same values, to the bit, as before.
+///            dM[k] = ∂M/∂q_k, each n × n (dM[k] symmetric to the bit).
 template <class S, class Q> void dynamics_closed_form(const Chain& chain, const Q& q, DynamicsT<S>& out) {
   // Fixed-size 3-vectors per joint: this runs in every right-hand side.
   const int n = chain.dof();
@@ -23,7 +23,7 @@ template <class S, class Q> void dynamics_closed_form(const Chain& chain, const 
   for (int k = 0; k < n; ++k) out.dM[k].setZero(n, n);
   Pose<S> T = chain.base.cast<S>();
   const Vec3<S> gravity = chain.gravity.cast<S>();
-  Vec3<S> o[kMaxDof], z[kMaxDof], jc[kMaxDof], Ijw[kMaxDof], djc[kMaxDof], djw[kMaxDof];
+  Vec3<S> o[kMaxDof], z[kMaxDof], jc[kMaxDof], Ijw[kMaxDof], djc[kMaxDof], zk_z[kMaxDof], zk_Ijw[kMaxDof];
   for (int i = 0; i < n; ++i) {
     const Joint& jt = chain.joints[i];
     T.p += T.R * jt.offset.cast<S>();
@@ -46,15 +46,20 @@ template <class S, class Q> void dynamics_closed_form(const Chain& chain, const 
       const Vec3<S> zk_ck = zk.cross(c - o[k]);
       for (int j = 0; j <= i; ++j) {
         djc[j] = k <= j ? Vec3<S>(zk.cross(jc[j])) : Vec3<S>(z[j].cross(zk_ck));  // z_j and c − o_j turn, or only c
-        djw[j] = k < j ? Vec3<S>(zk.cross(z[j])) : Vec3<S>(Vec3<S>::Zero());
+        zk_z[j] = zk.cross(z[j]);
+        zk_Ijw[j] = zk.cross(Ijw[j]);
       }
-      const Mat3<S> Zk = hat(zk);
-      const Mat3<S> dIw = Zk * Iw - Iw * Zk;
+      // ∂_k (z_aᵀ I z_b) with ∂_k z_j = [k < j] z_k × z_j and ∂_k I = hat(z_k) I − I hat(z_k)
+      // (I symmetric): [k < a] (z_k × z_a)·I z_b + [k < b] I z_a·(z_k × z_b)
+      //   + z_a·(z_k × I z_b) − I z_a·(z_k × z_b); the second and fourth cancel for k < b.
+      // Cross products instead of the commutator's two 3×3 products: ∂M costs half as much.
       MatN<S>& dM = out.dM[k];
       for (int a = 0; a <= i; ++a)
         for (int b = 0; b <= a; ++b) {
-          const S v = m * (djc[a].dot(jc[b]) + jc[a].dot(djc[b])) + djw[a].dot(Ijw[b]) + Ijw[a].dot(djw[b]) +
-                      z[a].dot(dIw * z[b]);
+          S rot = z[a].dot(zk_Ijw[b]);
+          if (k < a) rot += zk_z[a].dot(Ijw[b]);
+          if (k >= b) rot -= Ijw[a].dot(zk_z[b]);
+          const S v = m * (djc[a].dot(jc[b]) + jc[a].dot(djc[b])) + rot;
           dM(a, b) += v;
           if (a != b) dM(b, a) += v;
         }

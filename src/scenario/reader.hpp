@@ -390,6 +390,7 @@ class Reader {
       const double scale = std::max(1.0, I.cwiseAbs().maxCoeff());
       if (!((I - I.transpose()).cwiseAbs().maxCoeff() <= kInertiaTol * scale))
         fail(path, "must be symmetric, got " + show(n));
+      I = (0.5 * (I + I.transpose())).eval();  // exactly symmetric, as the dynamics assume (Chain)
       const double lmin = Eigen::SelfAdjointEigenSolver<Mat3d>(I, Eigen::EigenvaluesOnly).eigenvalues()(0);
       if (!(lmin >= -kInertiaTol * scale))
         fail(path, "must be positive semi-definite (smallest eigenvalue " + sig(lmin) + "), got " + show(n));

@@ -62,6 +62,39 @@ TEST_CASE("vff simulate writes trajectory.csv and summary.json, exit 0", "[cli]"
   CHECK(s["events"][0]["kind"] == "impact");
 }
 
+TEST_CASE("vff simulate --output-dt sets the grid of trajectory.csv, and a bad one exits 2 naming the flag", "[cli]") {
+  fs::remove_all("cli_dt");
+  const Run r = vff("simulate " + model("paper_fig4.yaml") + " --out cli_dt --t-end 0.5 --output-dt 0.01", "dt");
+  REQUIRE(r.status == 0);
+  std::ifstream js("cli_dt/summary.json");
+  const auto s = nlohmann::json::parse(js);
+  CHECK(s["scenario"]["simulation"]["output_dt"].get<double>() == 0.01);
+  const size_t events = s["events"].size();
+  CHECK(events == 1);
+  std::ifstream csv("cli_dt/trajectory.csv");
+  std::string line;
+  std::getline(csv, line);  // header
+  size_t rows = 0;
+  double t_last = -1;
+  bool increasing = true;
+  for (; std::getline(csv, line); ++rows) {
+    const double t = std::stod(line.substr(0, line.find(',')));
+    increasing = increasing && t >= t_last;
+    t_last = t;
+  }
+  CHECK(rows == 51 + 2 * events);  // t = 0, 0.01, …, 0.5 and the impact's two rows
+  CHECK(increasing);
+  CHECK(t_last == 0.5);
+
+  for (const char* bad : {"0", "-1", "x"}) {
+    const Run b = vff("simulate " + model("paper_fig4.yaml") + " --out cli_dt_bad --output-dt " + bad, "dt_bad");
+    CAPTURE(bad, b.err);
+    CHECK(b.status == 2);
+    CHECK(lines(b.err) == 1);
+    CHECK(b.err.find("--output-dt") != std::string::npos);
+  }
+}
+
 TEST_CASE("a run ending in a failure event exits 3 and still writes its outputs", "[cli]") {
   fs::remove_all("cli_fail");
   const Run r = vff("simulate " + model("paper_text_estimate.yaml") + " --out cli_fail", "fail");
