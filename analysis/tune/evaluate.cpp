@@ -20,7 +20,7 @@
 //          paper_fig4 it let a 470 N m spike through a 400 N m bound; x(0) does not depend on
 //          the gains, so its gradient is ∂τ(0)/∂k, by the same AD),
 //   g_f  = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o),
-//   g_T  = (|e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²)/r² − 1  (terminal_error r: the
+//   g_T  = ln((1 + E/r²)/2), E = |e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²  (terminal_error r: the
 //          errors at T below r; without it a finite-horizon objective trades convergence
 //          after T for a cheaper transient — on paper_fig4 the tuned gains then failed the
 //          certificate's convergence check at 3 s). Its gradient is (∂g_T/∂x) s(T) + ∂g_T/∂k.

@@ -67,9 +67,13 @@ bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const doubl
   if (!loop_.rhs(t, xT, mode, std::vector<double>(n_all).data())) return false;
   const double r2 = spec_.terminal_error * spec_.terminal_error;
   const double sum = terminal_errors<double>(xT, loop_.workspace());
-  // Linear in the squared errors: a logarithm would be the noise floor's at converged errors
-  // (~1e-11 on paper_fig4, where its gradient is integration noise divided by 1e-22).
-  g = sum / r2 - 1.0;
+  // g_T = ln((1 + E/r²)/2), E the squared errors: ≤ 0 exactly where E ≤ r². Not E/r² − 1,
+  // which is quadratic in the errors: on paper_fig4 (r = 1e-4) a trial step that left errors
+  // of 6e-3 at T made it 3.7e3, Ipopt's primal infeasibility jumped from 0 to that and back
+  // through the iterations, and its last iterate violated the row by 4.2. Not ln(E/r²), whose gradient at
+  // converged errors (E ~ 1e-22) is integration noise over 1e-22: this one's is at most the
+  // linear row's, dE/(r² + E).
+  g = std::log1p(sum / r2) - std::log(2.0);
   if (!std::isfinite(g)) return false;
   if (!dg) return true;
   dg->assign(ns, 0.0);
@@ -80,7 +84,7 @@ bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const doubl
   return for_lane_blocks(ns, [&](int k0, int nb) {
     if (!loop_.sens_evaluate(t, xT, mode, k0, nb, dirs.data(), xa.data(), w, fa.data())) return false;
     const ADp e = terminal_errors<ADp>(xa.data(), w);
-    for (int l = 0; l < nb; ++l) (*dg)[k0 + l] = e.derivatives()(l) / r2;
+    for (int l = 0; l < nb; ++l) (*dg)[k0 + l] = e.derivatives()(l) / (r2 + sum);
     return true;
   });
 }
