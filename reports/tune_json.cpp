@@ -48,8 +48,24 @@ nlohmann::json tune_json(const TuneResult& r) {
   for (const auto& it : r.history)
     hist.push_back({{"iter", it.iter}, {"restoration", it.restoration}, {"objective", it.objective},
                     {"constraint_violation", it.inf_pr}, {"gains", it.gains}});
+  // KKT measures and multipliers at Ipopt's last iterate: null where Ipopt had none.
+  const IpoptFinal& f = r.ipopt_final;
+  nlohmann::json last = nullptr;
+  if (f.known)
+    last = {{"note", "at Ipopt's last iterate, which is not gains_after when best_evaluation > 0"},
+            {"nlp_error", f.nlp_error},
+            {"dual_infeasibility", f.dual_infeasibility},
+            {"constraint_violation", f.constraint_violation},
+            {"complementarity", f.complementarity},
+            {"norm", "max, unscaled"},
+            {"constraint_multipliers", f.lambda},
+            {"bound_multipliers_lower", f.z_lower},
+            {"bound_multipliers_upper", f.z_upper},
+            {"bound_multipliers_variables", f.log_variables ? "ln k" : "k"}};
+  const nlohmann::json ipopt = {{"status", r.status},     {"name", r.status_name}, {"meaning", r.status_meaning},
+                                {"success", r.success()}, {"last_iterate", last}};
   return {{"schema", "vff.tune/1"},
-          {"ipopt", {{"status", r.status}, {"name", r.status_name}, {"meaning", r.status_meaning}, {"success", r.success()}}},
+          {"ipopt", ipopt},
           {"free_gains", r.free_names},
           {"gains_before", r.k0},
           {"gains_after", r.k},

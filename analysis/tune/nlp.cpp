@@ -1,5 +1,6 @@
 // The Ipopt TNLP over the gains (MODEL.md §10) and the `tune` driver.
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptCalculatedQuantities.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 #include <algorithm>
@@ -105,10 +106,21 @@ class GainNlp : public Ipopt::TNLP {
     r_.history.push_back(it);
     return true;
   }
-  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
-                         const Number*, const Number*, Number, const Ipopt::IpoptData*,
-                         Ipopt::IpoptCalculatedQuantities*) override {
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L, const Number* z_U, Index m,
+                         const Number*, const Number* lambda, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities* cq) override {
     r_.k = gains(n, x);
+    if (!cq || !z_L || !z_U || (m > 0 && !lambda)) return;
+    IpoptFinal& f = r_.final;
+    f.nlp_error = cq->unscaled_curr_nlp_error();
+    f.dual_infeasibility = cq->unscaled_curr_dual_infeasibility(Ipopt::NORM_MAX);
+    f.constraint_violation = cq->unscaled_curr_nlp_constraint_violation(Ipopt::NORM_MAX);
+    f.complementarity = cq->unscaled_curr_complementarity(0.0, Ipopt::NORM_MAX);
+    f.lambda.assign(lambda, lambda + m);
+    f.z_lower.assign(z_L, z_L + n);
+    f.z_upper.assign(z_U, z_U + n);
+    f.log_variables = log_;
+    f.known = true;
   }
 
  private:

@@ -124,6 +124,7 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
   R.status_meaning = o.message.empty() ? ipopt_status_meaning(o.status) : o.message;
   R.history = o.history;
   R.iterations = o.iterations;
+  R.ipopt_final = o.final;
   R.evaluations = o.evaluations;
   R.gradient_evaluations = o.gradient_evaluations;
   R.failed_evaluations = o.failed_evaluations;
@@ -193,6 +194,10 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
 std::string TuneResult::brief() const {
   std::ostringstream s;
   s << "Ipopt: " << status_name << " (" << status_meaning << ") after " << iterations << " iterations\n";
+  if (ipopt_final.known)
+    s << "KKT at Ipopt's last iterate (unscaled, max norm): NLP error " << ipopt_final.nlp_error
+      << " (dual infeasibility " << ipopt_final.dual_infeasibility << ", constraint violation "
+      << ipopt_final.constraint_violation << ", complementarity " << ipopt_final.complementarity << ")\n";
   s << "objective: " << before.objective << " -> " << after.objective << "\n";
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";

@@ -205,6 +205,17 @@ struct TuneOptions {
   std::string validate() const;
 };
 
+/// Ipopt's optimality measures and multipliers at its last iterate (which is not the returned
+/// gains when a better feasible point was kept): what "converged" meant, for the report.
+struct IpoptFinal {
+  bool known = false;  ///< false if Ipopt stopped before it had an iterate (nothing below was computed)
+  /// Unscaled, max norms: the overall NLP error Ipopt compares with tol, and its parts.
+  double nlp_error = 0, dual_infeasibility = 0, constraint_violation = 0, complementarity = 0;
+  std::vector<double> lambda;            ///< constraint multipliers, in the row order of TuneEval::constraints
+  std::vector<double> z_lower, z_upper;  ///< bound multipliers of the free gains, in Ipopt's variables
+  bool log_variables = true;             ///< Ipopt's variables were ln k (else k)
+};
+
 /// Result of `tune` (Options in, Result out: an Ipopt status other than success is an outcome).
 struct TuneResult {
   int status = 0;                        ///< Ipopt ApplicationReturnStatus
@@ -216,6 +227,7 @@ struct TuneResult {
   TuneEval before, after;
   std::vector<TuneIteration> history;
   int iterations = 0;
+  IpoptFinal ipopt_final;                ///< KKT measures and multipliers at Ipopt's last iterate
   long evaluations = 0, gradient_evaluations = 0, failed_evaluations = 0;
   double wall_time = 0;
   // gradient check at k0 (one run each, measured in this process)
@@ -250,6 +262,7 @@ struct OptimiseResult {
   double best_objective = std::numeric_limits<double>::infinity();
   long best_evaluation = 0;
   std::string message;  ///< set if Ipopt could not be set up (an option rejected, …)
+  IpoptFinal final;
 };
 
 /// Minimise p's objective subject to its constraints with Ipopt 3.11's TNLP interface

@@ -108,10 +108,30 @@ TEST_CASE("Ipopt finds the LQR gain of a scalar plant (closed-form optimum)", "[
   REQUIRE(r.k.size() == 1);
   CHECK(std::abs(r.k[0] - k_star) <= kOptimumTol);
 
+  // The KKT measures at the end are Ipopt's, and met: no constraint, no multiplier.
+  REQUIRE(r.final.known);
+  CHECK(r.final.nlp_error <= 1e-8);
+  CHECK(r.final.dual_infeasibility <= 1e-8);
+  CHECK(r.final.lambda.empty());
+  REQUIRE(r.final.z_lower.size() == 1);
+
   // With the peak-input constraint k·x(0) ≤ 2.5 active, the optimum is its boundary.
-  const OptimiseResult c = optimise(LqrProblem(2.5), opt);
+  const LqrProblem constrained(2.5);
+  const OptimiseResult c = optimise(constrained, opt);
   CHECK(c.status == 0);
   CHECK(std::abs(c.k[0] - 2.5) <= kOptimumTol);
+  // Its multiplier is the one stationarity asks for: in y = ln k, k J'(k) + λ k = 0, so
+  // λ = −J'(2.5) > 0 (the cost still falls towards k* ≈ 3); the bounds are inactive.
+  REQUIRE(c.final.known);
+  REQUIRE(c.final.lambda.size() == 1);
+  const TuneEval at = constrained.evaluate(c.k, true);
+  REQUIRE(at.ok);
+  CAPTURE(c.final.lambda[0], at.grad[0]);
+  CHECK(c.final.lambda[0] > 0);
+  CHECK(std::abs(c.final.lambda[0] + at.grad[0]) <= 1e-6 * std::abs(at.grad[0]));
+  CHECK(c.final.constraint_violation <= 1e-8);
+  CHECK(std::abs(c.final.z_lower[0]) <= 1e-6 * c.final.lambda[0]);
+  CHECK(std::abs(c.final.z_upper[0]) <= 1e-6 * c.final.lambda[0]);
 }
 
 
