@@ -70,9 +70,9 @@ bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const doubl
   // g_T = ln((1 + E/r²)/2), E the squared errors: ≤ 0 exactly where E ≤ r². Not E/r² − 1,
   // which is quadratic in the errors: on paper_fig4 (r = 1e-4) a trial step that left errors
   // of 6e-3 at T made it 3.7e3, Ipopt's primal infeasibility jumped from 0 to that and back
-  // through the iterations, and its last iterate violated the row by 4.2. Not ln(E/r²), whose gradient at
-  // converged errors (E ~ 1e-22) is integration noise over 1e-22: this one's is at most the
-  // linear row's, dE/(r² + E).
+  // through the iterations, and its last iterate violated the row by 4.2. Not ln(E/r²),
+  // whose gradient at converged errors (E ~ 1e-22) is integration noise over 1e-22: this
+  // one's is at most the linear row's, dE/(r² + E).
   g = std::log1p(sum / r2) - std::log(2.0);
   if (!std::isfinite(g)) return false;
   if (!dg) return true;
