@@ -61,7 +61,9 @@ nlohmann::json tune_json(const TuneResult& r) {
             {"constraint_multipliers", f.lambda},
             {"bound_multipliers_lower", f.z_lower},
             {"bound_multipliers_upper", f.z_upper},
-            {"bound_multipliers_variables", f.log_variables ? "ln k" : "k"}};
+            {"bound_multipliers_variables", f.log_variables ? "ln k" : "k"},
+            {"lagrangian_gradient", f.lagrangian_gradient.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.lagrangian_gradient)},
+            {"constraints", f.constraints.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.constraints)}};
   const nlohmann::json ipopt = {{"status", r.status},     {"name", r.status_name}, {"meaning", r.status_meaning},
                                 {"success", r.success()}, {"last_iterate", last}};
   return {{"schema", "vff.tune/1"},

@@ -121,6 +121,17 @@ class GainNlp : public Ipopt::TNLP {
     f.z_upper.assign(z_U, z_U + n);
     f.log_variables = log_;
     f.known = true;
+    // Ipopt has asked for the gradients at its last iterate (its dual infeasibility is made of
+    // them); if the cache holds another point, the decomposition is left out, not recomputed.
+    if (have_grad_ && grad_eval_.ok && grad_x_ == r_.k) {
+      f.constraints.assign(grad_eval_.constraints.begin(), grad_eval_.constraints.begin() + m);
+      f.lagrangian_gradient.assign(n, 0.0);
+      for (Index j = 0; j < n; ++j) {
+        double d = grad_eval_.grad[j];
+        for (Index i = 0; i < m; ++i) d += lambda[i] * grad_eval_.jac[i * n + j];
+        f.lagrangian_gradient[j] = d * dk_dy(x, j) - z_L[j] + z_U[j];
+      }
+    }
   }
 
  private:
@@ -171,6 +182,13 @@ class GainNlp : public Ipopt::TNLP {
   bool log_ = false;
 };
 }  // namespace
+
+int IpoptFinal::worst_gain() const {
+  if (lagrangian_gradient.empty()) return -1;
+  const auto it = std::max_element(lagrangian_gradient.begin(), lagrangian_gradient.end(),
+                                   [](double a, double b) { return std::abs(a) < std::abs(b); });
+  return static_cast<int>(it - lagrangian_gradient.begin());
+}
 
 std::string TuneOptions::validate() const {
   if (max_iterations < 0) return "max_iterations must be >= 0";

@@ -197,7 +197,11 @@ std::string TuneResult::brief() const {
   if (ipopt_final.known)
     s << "KKT at Ipopt's last iterate (unscaled, max norm): NLP error " << ipopt_final.nlp_error
       << " (dual infeasibility " << ipopt_final.dual_infeasibility << ", constraint violation "
-      << ipopt_final.constraint_violation << ", complementarity " << ipopt_final.complementarity << ")\n";
+      << ipopt_final.constraint_violation << ", complementarity " << ipopt_final.complementarity << ")";
+  if (const int j = ipopt_final.worst_gain(); ipopt_final.known && j >= 0 && j < static_cast<int>(free_names.size()))
+    s << "; largest |dL/d" << (ipopt_final.log_variables ? "ln k" : "k") << "| " << std::abs(ipopt_final.lagrangian_gradient[j])
+      << " at " << free_names[j];
+  if (ipopt_final.known) s << "\n";
   s << "objective: " << before.objective << " -> " << after.objective << "\n";
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";

@@ -214,6 +214,14 @@ struct IpoptFinal {
   std::vector<double> lambda;            ///< constraint multipliers, in the row order of TuneEval::constraints
   std::vector<double> z_lower, z_upper;  ///< bound multipliers of the free gains, in Ipopt's variables
   bool log_variables = true;             ///< Ipopt's variables were ln k (else k)
+  /// Where the dual infeasibility sits: ∂L/∂y_j = ∂f/∂y_j + Σ_i λ_i ∂g_i/∂y_j − z_L,j + z_U,j per
+  /// free gain (y: Ipopt's variables), from the gradients evaluated at the last iterate, and
+  /// the constraint rows there (TuneEval::constraints' order). Empty if Ipopt stopped before
+  /// it had evaluated the gradients at that point (nothing is recomputed for the report).
+  std::vector<double> lagrangian_gradient;
+  std::vector<double> constraints;
+  /// The index of the largest |∂L/∂y_j|, −1 if lagrangian_gradient is empty.
+  int worst_gain() const;
 };
 
 /// Result of `tune` (Options in, Result out: an Ipopt status other than success is an outcome).

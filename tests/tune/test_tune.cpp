@@ -114,6 +114,8 @@ TEST_CASE("Ipopt finds the LQR gain of a scalar plant (closed-form optimum)", "[
   CHECK(r.final.dual_infeasibility <= 1e-8);
   CHECK(r.final.lambda.empty());
   REQUIRE(r.final.z_lower.size() == 1);
+  REQUIRE(r.final.lagrangian_gradient.size() == 1);
+  CHECK(std::abs(r.final.lagrangian_gradient[0]) <= 1e-8);
 
   // With the peak-input constraint k·x(0) ≤ 2.5 active, the optimum is its boundary.
   const LqrProblem constrained(2.5);
@@ -155,6 +157,66 @@ class RecordingProblem final : public GainProblem {
   const GainProblem& p_;
 };
 }  // namespace
+
+namespace {
+/// f = (y₁ − 1)² + 10 (y₂ − 2y₁)² in y = ln k, optionally with g = y₁ + y₂ − 2 ≤ 0: smooth,
+/// two gains, and not solved in three iterations from k = (5, 0.7).
+class CurvedProblem final : public GainProblem {
+ public:
+  explicit CurvedProblem(bool constrained) : constrained_(constrained) {}
+  int num_free() const override { return 2; }
+  int num_constraints() const override { return constrained_ ? 1 : 0; }
+  std::vector<double> initial_free() const override { return {5.0, 0.7}; }
+  void bounds(std::vector<double>& lo, std::vector<double>& hi) const override {
+    lo = {0.5, 0.5};
+    hi = {20.0, 20.0};
+  }
+  TuneEval evaluate(const std::vector<double>& k, bool gradients) const override {
+    const double y1 = std::log(k[0]), y2 = std::log(k[1]);
+    TuneEval e;
+    e.ok = true;
+    e.objective = (y1 - 1) * (y1 - 1) + 10 * (y2 - 2 * y1) * (y2 - 2 * y1);
+    if (gradients) e.grad = {(2 * (y1 - 1) - 40 * (y2 - 2 * y1)) / k[0], 20 * (y2 - 2 * y1) / k[1]};
+    if (constrained_) {
+      e.constraints = {y1 + y2 - 2};
+      if (gradients) e.jac = {1 / k[0], 1 / k[1]};
+    }
+    return e;
+  }
+
+ private:
+  bool constrained_;
+};
+}  // namespace
+
+TEST_CASE("optimise: where the dual infeasibility sits, gain by gain, at an unconverged stop", "[tune]") {
+  TuneOptions opt;
+  opt.max_iterations = 3;
+  for (const bool constrained : {false, true}) {
+    CAPTURE(constrained);
+    const CurvedProblem p(constrained);
+    const OptimiseResult r = optimise(p, opt);
+    CHECK(r.status == -1);  // Maximum_Iterations_Exceeded
+    REQUIRE(r.final.known);
+    REQUIRE(r.final.lagrangian_gradient.size() == 2);
+    REQUIRE(r.final.constraints.size() == (constrained ? 1u : 0u));
+    const int j = r.final.worst_gain();
+    REQUIRE(j >= 0);
+    CAPTURE(r.final.lagrangian_gradient[0], r.final.lagrangian_gradient[1], r.final.dual_infeasibility);
+    CHECK(r.final.dual_infeasibility > 1e-6);
+    CHECK(std::abs(r.final.lagrangian_gradient[1 - j]) <= std::abs(r.final.lagrangian_gradient[j]));
+    // Ipopt's measure is the max over the gains' part and, with inequality rows, their slacks'
+    // part; without rows the decomposition is all of it, from the same gradients and multipliers.
+    if (!constrained)
+      CHECK(std::abs(std::abs(r.final.lagrangian_gradient[j]) - r.final.dual_infeasibility) <=
+            1e-9 * r.final.dual_infeasibility);
+    else {
+      CHECK(std::abs(r.final.lagrangian_gradient[j]) <= r.final.dual_infeasibility * (1 + 1e-12));
+      // The rows are those at the last iterate (r.k), not at the best point.
+      CHECK(r.final.constraints[0] == p.evaluate(r.k, false).constraints[0]);
+    }
+  }
+}
 
 TEST_CASE("optimise: the best feasible point evaluated is kept, whatever Ipopt's last iterate", "[tune]") {
   // Stopped after 3 iterations with the input bound k ≤ 2.5 active at the optimum: the
