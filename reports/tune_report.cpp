@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "document_access.hpp"
 #include "figure.hpp"
 #include "html.hpp"
 #include "output.hpp"
@@ -12,6 +13,15 @@ namespace vff::reports {
 
 namespace {
 using json = nlohmann::json;
+
+// The document may lack any member (an older tune.json, a failed run): const operator[] on a
+// missing key is undefined behaviour (an assertion in Debug, which ASan's run caught), so
+// every read goes through these.
+const json& key(const json& j, const char* k) { return doc::at(j, k); }
+const json& elem(const json& j, std::size_t i) {
+  static const json null_value;
+  return j.is_array() && i < j.size() ? j[i] : null_value;
+}
 
 std::vector<double> col(const json& s, const char* key) {
   std::vector<double> v;
@@ -48,14 +58,15 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
           "</h1>\n";
   body += "<p>Ipopt: <b>" + html::escape(ip.value("name", std::string("?"))) + "</b> — " +
           html::escape(ip.value("meaning", std::string())) + ", after " + num(doc.value("iterations", json())) +
-          " iterations; objective " + num(doc["before"].value("objective", json())) + " → " +
-          num(doc["after"].value("objective", json())) + ".</p>\n";
+          " iterations; objective " + num(key(key(doc, "before"), "objective")) + " → " +
+          num(key(key(doc, "after"), "objective")) + ".</p>\n";
 
   html::Table gains;
   gains.header = {"gain", "before", "after"};
   const json names = doc.value("free_gains", json::array());
   for (size_t i = 0; i < names.size(); ++i)
-    gains.rows.push_back({names[i].get<std::string>(), num(doc["gains_before"][i]), num(doc["gains_after"][i])});
+    gains.rows.push_back({names[i].is_string() ? names[i].get<std::string>() : std::string("?"),
+                          num(elem(key(doc, "gains_before"), i)), num(elem(key(doc, "gains_after"), i))});
   gains.caption = "Free gains (the others are frozen)";
   body += html::table(gains);
 
@@ -67,11 +78,11 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
       for (const auto& v : j) s += (s.empty() ? "" : ", ") + num(v);
     return s.empty() ? std::string("—") : s;
   };
-  cons.rows.push_back({"constraints (≤ 0 is met)", arr(doc["before"]["constraints"]), arr(doc["after"]["constraints"])});
-  cons.rows.push_back({"peak |τ_i| on the output grid [N m]", arr(doc["before"]["peak_tau_Nm"]),
-                       arr(doc["after"]["peak_tau_Nm"])});
-  cons.rows.push_back({"peak f_n overshoot (relative)", arr(doc["before"]["peak_f_n_overshoot"]),
-                       arr(doc["after"]["peak_f_n_overshoot"])});
+  cons.rows.push_back({"constraints (≤ 0 is met)", arr(key(key(doc, "before"), "constraints")), arr(key(key(doc, "after"), "constraints"))});
+  cons.rows.push_back({"peak |τ_i| on the output grid [N m]", arr(key(key(doc, "before"), "peak_tau_Nm")),
+                       arr(key(key(doc, "after"), "peak_tau_Nm"))});
+  cons.rows.push_back({"peak f_n overshoot (relative)", arr(key(key(doc, "before"), "peak_f_n_overshoot")),
+                       arr(key(key(doc, "after"), "peak_f_n_overshoot"))});
   const json lv = doc.value("level", json());
   if (lv.is_object()) {
     const json gb = lv.value("global_before", json()), ga = lv.value("global_after", json());
@@ -109,10 +120,10 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
             std::to_string(doc.value("best_evaluation", 0L)) + "), not Ipopt's last iterate.</p>\n";
 
   const json certs = doc.value("certificates", json::object());
-  if (certs.contains("checks")) {
+  if (key(certs, "checks").is_array()) {
     html::Table ct;
     ct.header = {"check", "original", "tuned"};
-    for (const auto& c : certs["checks"])
+    for (const auto& c : key(certs, "checks"))
       ct.rows.push_back({c.value("title", std::string()), c.value("before", std::string()), c.value("after", std::string())});
     ct.caption = "vff certify on the original and on tuned.yaml";
     body += html::table(ct);
