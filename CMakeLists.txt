@@ -21,6 +21,7 @@ find_package(CGAL 5.5 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(urdfdom REQUIRED)  # robot.kind urdf (targets urdfdom::urdfdom_model, no version file)
 
 add_library(vff_warnings INTERFACE)
 target_compile_options(vff_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${VFF_WERROR}>:-Werror>)

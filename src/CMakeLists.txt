@@ -3,6 +3,7 @@
 add_library(vff_core STATIC
   robot/chain.cpp
   robot/ik.cpp
+  robot/urdf.cpp
   control/excitation.cpp
   closed_loop/loop_a.cpp
   closed_loop/loop_b.cpp
@@ -28,7 +29,7 @@ add_library(vff::core ALIAS vff_core)
 target_include_directories(vff_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vff_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE vff_warnings yaml-cpp
+  PRIVATE vff_warnings yaml-cpp urdfdom::urdfdom_model
           SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 target_compile_definitions(vff_core PUBLIC VFF_VERSION="${PROJECT_VERSION}")
 
@@ -37,6 +38,6 @@ target_compile_definitions(vff_core PUBLIC VFF_VERSION="${PROJECT_VERSION}")
 # positive inside Eigen (compute() writes the lower triangle and zeroes the rest before any
 # read). Silenced for that one file, GCC only, outside Debug (Debug keeps every warning).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(robot/chain.cpp PROPERTIES
+  set_source_files_properties(robot/chain.cpp robot/urdf.cpp PROPERTIES
     COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-Wno-maybe-uninitialized>")
 endif()

@@ -43,6 +43,14 @@ if(TARGET test_stack)
   endif()
 endif()
 
+# tests/robot: Orocos KDL as an independent dynamics oracle for URDF arms (test-only; no CMake
+# target: DEPENDENCIES.md pitfall 10), its chains built with urdfdom.
+if(TARGET test_robot)
+  find_package(orocos_kdl REQUIRED)
+  target_include_directories(test_robot SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(test_robot PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
+endif()
+
 # tests/lint: the size limits (files ≤ 500 lines, functions ≤ 120) over src, analysis, reports, tests.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME "lint: no source file over 500 lines, no function over 120"

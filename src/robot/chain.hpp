@@ -44,6 +44,7 @@ struct Chain {
   std::vector<Joint> joints;
   Pose<double> base;              ///< g_w0: base frame in the world
   Vec3d tip{0, 0, 0};             ///< hand origin in the last link frame [m]
+  Mat3d tip_R = Mat3d::Identity();  ///< hand orientation in the last link frame (a URDF tool or link frame)
   Vec3d gravity{0, 0, -9.81};     ///< world frame [m/s²]
   double singularity_tol = 1e-3;  ///< σ_min(J_b) below this is a singularity event
   int dof() const { return static_cast<int>(joints.size()); }
@@ -83,8 +84,8 @@ template <class S> Kinematics<S> forward_kinematics(const Chain& chain, const Ve
     k.axes.col(j) = T.R * jt.axis.cast<S>();
     T.R = T.R * rot_axis<S>(jt.axis, q(j));
   }
-  k.g_wh.R = T.R;
   k.g_wh.p = T.p + T.R * chain.tip.cast<S>();
+  k.g_wh.R = chain.tip_R == Mat3d::Identity() ? T.R : Mat3<S>(T.R * chain.tip_R.cast<S>());
   for (int j = 0; j < n; ++j) {
     const Vec3<S> z = k.axes.col(j);
     const Vec3<S> r = k.g_wh.p - Vec3<S>(k.origins.col(j));
@@ -117,6 +118,7 @@ template <class S> Pose<S> hand_pose(const Chain& chain, const VecN<S>& q) {
     T.R = T.R * rot_axis<S>(jt.axis, q(j));
   }
   T.p = T.p + T.R * chain.tip.cast<S>();
+  if (chain.tip_R != Mat3d::Identity()) T.R = T.R * chain.tip_R.cast<S>();
   return T;
 }
 

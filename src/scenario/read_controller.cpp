@@ -10,7 +10,7 @@ const std::vector<std::string> kFaults{"none", "drop_wrench_term", "flip_u_e", "
 
 /// The two chains are the same arm (a fast path of the closed loop, Model::same_robot).
 bool same_chain(const Chain& a, const Chain& b) {
-  bool same = a.dof() == b.dof() && a.base.p == b.base.p && a.base.R == b.base.R && a.tip == b.tip &&
+  bool same = a.dof() == b.dof() && a.base.p == b.base.p && a.base.R == b.base.R && a.tip == b.tip && a.tip_R == b.tip_R &&
               a.gravity == b.gravity && a.singularity_tol == b.singularity_tol;
   for (int i = 0; same && i < a.dof(); ++i) {
     const Joint &ja = a.joints[i], &jb = b.joints[i];

@@ -1,4 +1,7 @@
 // Readers of the plant's sections: robot, camera, target, contact (sections.hpp).
+#include <map>
+
+#include "robot/urdf.hpp"
 #include "scenario/sections.hpp"
 
 namespace vff::scenario {
@@ -8,31 +11,66 @@ constexpr int kSpatialDirections = 6;  ///< a twist
 }  // namespace
 
 RobotRead read_robot(const Reader& r, const Section& top) {
-  const std::vector<std::string> robot_keys{"kind", "lengths", "masses", "joints", "tip", "base", "gravity",
-                                            "singularity_tol"};
+  const std::vector<std::string> robot_keys{"kind", "lengths",  "masses",   "joints", "tip",  "urdf",
+                                            "base_link", "tip_link", "tool", "base", "gravity", "singularity_tol"};
   const Section rs0 = r.child(top, "robot", robot_keys);
   RobotRead out;
-  out.kind = r.choice(rs0, "kind", "planar", {"planar", "chain"});
+  out.kind = r.choice(rs0, "kind", "planar", {"planar", "chain", "urdf"});
   out.planar = out.kind == "planar";
-  const Section rs =
-      out.planar ? r.child(top, "robot", {"kind", "lengths", "masses", "base", "gravity", "singularity_tol"},
-                           {"joints", "tip"}, "unknown key for robot.kind planar (chain only)")
-                 : r.child(top, "robot", {"kind", "joints", "tip", "base", "gravity", "singularity_tol"},
-                           {"lengths", "masses"}, "unknown key for robot.kind chain (planar only)");
+  // Each kind's keys; a key of another kind is named as that kind's ("(chain only)").
+  const std::vector<std::string> common{"kind", "base", "gravity", "singularity_tol"};
+  const std::map<std::string, std::vector<std::string>> own{
+      {"planar", {"lengths", "masses"}}, {"chain", {"joints", "tip"}}, {"urdf", {"urdf", "base_link", "tip_link", "tool"}}};
+  Section rs = rs0;
+  for (const auto& [other, other_keys] : own) {
+    if (other == out.kind) continue;
+    std::vector<std::string> allowed = common;
+    for (const auto& [k, keys] : own)
+      if (k != other) allowed.insert(allowed.end(), keys.begin(), keys.end());
+    rs = r.child(top, "robot", allowed, other_keys, "unknown key for robot.kind " + out.kind + " (" + other + " only)");
+  }
   ArmSpec& arm = out.arm;
   Chain& robot = out.chain;
   const Chain def;
+  json urdf_echo;
   if (out.planar) {
     arm.lengths = paper::kLengths;
     r.planar_links(rs, arm, 0, paper::kMasses);
     robot = planar_arm(arm.lengths, arm.masses);
-  } else {
+  } else if (out.kind == "chain") {
     const auto nj = rs.get("joints");
     if (!nj) r.fail(rs.at("joints"), "must be given for robot.kind chain, got nothing");
     arm.joints = r.joints(*nj, rs.at("joints"), 0);
     arm.tip = r.vec3(rs, "tip", def.tip);
     robot.joints = arm.joints;
     robot.tip = arm.tip;
+  } else {
+    for (const char* k : {"urdf", "base_link", "tip_link"})
+      if (!rs.has(k)) r.fail(rs.at(k), "must be given for robot.kind urdf, got nothing");
+    const std::string file = r.resolve(r.text(rs, "urdf", ""));
+    const std::string base_link = r.text(rs, "base_link", ""), tip_link = r.text(rs, "tip_link", "");
+    const Section ts = r.child(rs, "tool", {"p", "xi_theta", "quat"});
+    const Vec3d tool_p = r.vec3(ts, "p", Vec3d::Zero());
+    const Rotation tool_rot = r.rotation(ts, "xi_theta", "quat", Vec3d::Zero());
+    UrdfArm ua;
+    try {
+      ua = load_urdf(file, base_link, tip_link, Reader::pose_from(tool_p, tool_rot));
+    } catch (const std::invalid_argument& e) {
+      r.fail(rs.at("urdf"), e.what());
+    }
+    robot = ua.chain;
+    arm.joints = robot.joints;
+    arm.tip = robot.tip;
+    out.joint_names = ua.joint_names;
+    out.limits = ua.limits;
+    out.warnings = ua.warnings;
+    urdf_echo["urdf"] = file;
+    urdf_echo["base_link"] = base_link;
+    urdf_echo["tip_link"] = tip_link;
+    json jt;
+    jt["p"] = jvec(tool_p);
+    tool_rot.echo(jt, "xi_theta", "quat");
+    urdf_echo["tool"] = jt;
   }
   // The controller (18) applies J_b's left inverse (J_b† = (J_bᵀJ_b)⁻¹J_bᵀ, MODEL.md §6): an arm
   // with more joints than its hand has directions of motion is singular everywhere.
@@ -42,7 +80,7 @@ RobotRead read_robot(const Reader& r, const Section& top) {
                              "redundant, J_b has no left inverse and the controller (18) needs one, got " +
                                  std::to_string(n) + " links");
   if (!out.planar && n > kSpatialDirections)
-    r.fail(rs.at("joints"), "more than 6 joints are redundant: J_b has no left inverse and the controller (18) needs "
+    r.fail(rs.at(out.kind == "urdf" ? "tip_link" : "joints"), "more than 6 joints are redundant: J_b has no left inverse and the controller (18) needs "
                             "one, got " + std::to_string(n) + " joints");
   const Section bs = r.child(rs, "base", {"p", "xi_theta", "quat"});
   const Vec3d base_p = r.vec3(bs, "p", Vec3d::Zero());
@@ -56,9 +94,11 @@ RobotRead read_robot(const Reader& r, const Section& top) {
   if (out.planar) {
     jr["lengths"] = jvec(arm.lengths);
     jr["masses"] = jvec(arm.masses);
-  } else {
+  } else if (out.kind == "chain") {
     jr["joints"] = jjoints(arm.joints);
     jr["tip"] = jvec(arm.tip);
+  } else {
+    jr.update(urdf_echo);
   }
   json jb;
   jb["p"] = jvec(base_p);

@@ -3,6 +3,7 @@
 // form). Internal to src/scenario: the section readers (sections.hpp) are built on it.
 #pragma once
 
+#include <filesystem>
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Eigenvalues>
@@ -148,8 +149,15 @@ struct ArmSpec {
 /// The checks of one scenario file; every failure is a ScenarioError naming `source`.
 class Reader {
  public:
-  explicit Reader(std::string source) : src_(std::move(source)) {}
+  explicit Reader(std::string source, std::string base_dir = "") : src_(std::move(source)), dir_(std::move(base_dir)) {}
   const std::string& source() const { return src_; }
+  /// A file named in the scenario, relative to the scenario file's directory (as written when
+  /// absolute or when the scenario came from text: relative to the working directory).
+  std::string resolve(const std::string& file) const {
+    const std::filesystem::path f(file);
+    if (f.is_absolute() || dir_.empty()) return f.lexically_normal().string();
+    return (std::filesystem::path(dir_) / f).lexically_normal().string();
+  }
 
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
     throw ScenarioError(src_ + ": " + path + ": " + what);
@@ -449,6 +457,7 @@ class Reader {
 
  private:
   std::string src_;
+  std::string dir_;
 };
 
 }  // namespace vff::scenario

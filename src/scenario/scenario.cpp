@@ -108,8 +108,8 @@ void warn_if_empty(const Reader& r, const Section& top, Warnings* warnings) {
 }
 
 Model build(const std::string& source, const YAML::Node& root, Warnings* warnings,
-            std::span<const SectionReader> sections) {
-  const Reader r(source);
+            std::span<const SectionReader> sections, const std::string& base_dir) {
+  const Reader r(source, base_dir);
   if (const TreeError e = tree_error(root, ""); !e.what.empty()) r.fail(e.path, e.what);
   Model model;
   model.source = source;
@@ -131,6 +131,7 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   e["description"] = r.text(top, "description", "");
 
   RobotRead robot = read_robot(r, top);
+  if (warnings) warnings->insert(warnings->end(), robot.warnings.begin(), robot.warnings.end());
   const int n = robot.chain.dof();
   Read<Camera> camera = read_camera(r, top);
   Read<Target> target = read_target(r, top);
@@ -221,7 +222,8 @@ std::string output_size_excess(const std::string& who, const std::string& t_end_
 }
 
 Model load_scenario_string(const std::string& raw, const std::string& source_name, Warnings* warnings,
-                           std::span<const SectionReader> sections) {
+                           std::span<const SectionReader> sections,
+                           const std::string& base_dir) {
   const std::string yaml = normalise_line_ends(raw);
   check_characters(yaml, source_name);
   std::vector<YAML::Node> docs;
@@ -239,7 +241,7 @@ Model load_scenario_string(const std::string& raw, const std::string& source_nam
   }
   if (docs.size() > 1)
     throw ScenarioError(source_name + ": (document): must hold one YAML document, got " + std::to_string(docs.size()));
-  return scenario::build(source_name, docs.empty() ? YAML::Node() : docs.front(), warnings, sections);
+  return scenario::build(source_name, docs.empty() ? YAML::Node() : docs.front(), warnings, sections, base_dir);
 }
 
 Model load_scenario(const std::string& path, Warnings* warnings, std::span<const SectionReader> sections) {
@@ -267,7 +269,7 @@ Model load_scenario(const std::string& path, Warnings* warnings, std::span<const
     warnings->push_back(path + ": warning: does not end with a newline (a truncated file?); its last line reads: " +
                         last);
   }
-  return load_scenario_string(text, path, warnings, sections);
+  return load_scenario_string(text, path, warnings, sections, std::filesystem::path(path).parent_path().string());
 }
 
 }  // namespace vff

@@ -92,10 +92,12 @@ Model load_scenario(const std::string& path, Warnings* warnings = nullptr,
                     std::span<const SectionReader> sections = {});
 
 /// As load_scenario, from YAML text; `source_name` stands for the file in messages, in
-/// Model::source and as the default name (its stem). Appends to `warnings`, if given: a
+/// Model::source and as the default name (its stem). Files the scenario names (robot.urdf)
+/// are relative to `base_dir` (empty: the working directory); load_scenario passes the
+/// file's directory. Appends to `warnings`, if given: a
 /// scenario that holds no key. Throws ScenarioError.
 Model load_scenario_string(const std::string& yaml, const std::string& source_name, Warnings* warnings = nullptr,
-                           std::span<const SectionReader> sections = {});
+                           std::span<const SectionReader> sections = {}, const std::string& base_dir = "");
 
 /// Sets `key`, a dotted key path of the scenario (`simulation.rtol`, `controller.K_c`), in a
 /// scenario echo (Model::echo, or one of its sections with a key path relative to it) to

@@ -271,7 +271,7 @@ TEST_CASE("scenario: bad scenarios fail with one exact message each", "[scenario
        "bad.yaml: simulation.output_dt: must be <= simulation.t_end (1), got 2"},
       {"controller:\n  k_F: 1\n  k_F: 2\n", "bad.yaml: controller.k_F: duplicate key"},
       {"robot:\n  tip: [0, 0, 0]\n", "bad.yaml: robot.tip: unknown key for robot.kind planar (chain only)"},
-      {"robot:\n  kind: serial\n", "bad.yaml: robot.kind: must be one of planar, chain, got serial"},
+      {"robot:\n  kind: serial\n", "bad.yaml: robot.kind: must be one of planar, chain, urdf, got serial"},
       {"robot:\n  kind: chain\n", "bad.yaml: robot.joints: must be given for robot.kind chain, got nothing"},
       {"robot:\n  kind: chain\n  joints:\n    - {axis: [0, 0, 2]}\n",
        "bad.yaml: robot.joints[0].axis: must be a unit vector (| |v| - 1 | <= 1e-9), got [0, 0, 2]"},
