@@ -41,7 +41,7 @@ int run_tune(const TuneArgs& a) {
 
   reports::ensure_directory(a.out);
   reports::write_file(a.out + "/tuned.yaml", "# " + m.name + " with the gains tuned by `vff tune` (MODEL.md §10); Ipopt: " +
-                                                 r.status_name + "\n" + scenario_yaml(r.tuned.echo));
+                                                 r.status_name + "\n" + scenario_yaml(echo_relative_to(r.tuned.echo, a.out)));
   // The tuned file must load: check it now rather than hand the user a broken scenario.
   const Study reloaded = load_study(a.out + "/tuned.yaml");
 

@@ -225,6 +225,10 @@ UrdfArm load_urdf(const std::string& file, const std::string& base_link, const s
                   const Pose<double>& tool) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) throw std::invalid_argument(file + ": cannot open file");
+  // A URDF of a serial arm is kilobytes; a scenario naming some huge file is refused at once.
+  constexpr std::uintmax_t kMaxUrdfBytes = 16u << 20;
+  if (const std::uintmax_t size = std::filesystem::file_size(file, ec); ec || size > kMaxUrdfBytes)
+    throw std::invalid_argument(file + (ec ? ": cannot read file" : ": larger than 16 MiB, the limit of a URDF file"));
   urdf::ModelInterfaceSharedPtr model;
   std::string error;
   {

@@ -43,7 +43,8 @@ struct UrdfArm {
 /// Throws std::invalid_argument with one line "<file>: <element>: <what is wrong>" for a file
 /// that does not parse, an unknown link, a tip not below the base, a prismatic, floating or
 /// planar joint between them, a moving body without any <inertial>, a non-positive mass or an
-/// inertia that is not positive semi-definite, a zero joint axis, or more than kMaxDof joints.
+/// inertia that is not positive semi-definite, a zero joint axis, more than kMaxDof joints,
+/// or a file over 16 MiB.
 UrdfArm load_urdf(const std::string& file, const std::string& base_link, const std::string& tip_link,
                   const Pose<double>& tool = Pose<double>());
 

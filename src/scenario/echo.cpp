@@ -1,6 +1,7 @@
 // The YAML emitter of scenario echoes (scenario.hpp scenario_yaml): JSON → YAML that the
 // loader reads back to the same echo. Lists of scalars are written in flow style, numbers in
 // shortest round-trip form, strings double-quoted.
+#include <filesystem>
 #include <yaml-cpp/yaml.h>
 
 #include "scenario/format.hpp"
@@ -53,6 +54,16 @@ std::string scenario_yaml(const nlohmann::json& echo) {
   YAML::Emitter out;
   emit_json(out, echo, false);
   return std::string(out.c_str()) + "\n";
+}
+
+nlohmann::json echo_relative_to(nlohmann::json echo, const std::string& dir) {
+  namespace fs = std::filesystem;
+  const nlohmann::json::json_pointer urdf("/robot/urdf");
+  if (echo.contains(urdf) && echo[urdf].is_string()) {
+    const fs::path file = fs::absolute(echo[urdf].get<std::string>()).lexically_normal();
+    echo[urdf] = file.lexically_relative(fs::absolute(dir).lexically_normal()).string();
+  }
+  return echo;
 }
 
 }  // namespace vff

@@ -122,4 +122,8 @@ void apply_override(nlohmann::json& echo, const std::string& key, const std::str
 /// load_scenario_string reads back to the same echo (numbers in shortest round-trip form).
 std::string scenario_yaml(const nlohmann::json& echo);
 
+/// The echo with the files it names (robot.urdf, relative to the working directory or
+/// absolute) made relative to `dir`, for a scenario file written into `dir` (tuned.yaml).
+nlohmann::json echo_relative_to(nlohmann::json echo, const std::string& dir);
+
 }  // namespace vff

@@ -23,6 +23,7 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp 0.7 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(urdfdom REQUIRED)  # robot.kind urdf: a fuzzed scenario may name any file
 
 get_filename_component(VFF_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 set(VFF_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
@@ -43,7 +44,9 @@ add_library(vff_fuzz_scenario_lib STATIC
   ${VFF_ROOT}/src/scenario/override.cpp
   ${VFF_ROOT}/src/robot/chain.cpp
   ${VFF_ROOT}/src/robot/ik.cpp
+  ${VFF_ROOT}/src/robot/urdf.cpp
   ${VFF_ROOT}/src/control/excitation.cpp)
+target_link_libraries(vff_fuzz_scenario_lib PUBLIC urdfdom::urdfdom_model)
 # The samples.csv codec and the sweep engine (no closed loop: the harness's runner is trivial).
 add_library(vff_fuzz_samples_lib STATIC
   ${VFF_ROOT}/src/scenario/number.cpp

@@ -151,3 +151,17 @@ TEST_CASE("scenario: robot.kind urdf loads the arm relative to the scenario file
   CHECK(error("robot:\n  kind: urdf\n  urdf: robots/ur5e.urdf\n  base_link: base_link\n  tip_link: tool0\n  lengths: [1]\n")
             == "arm.yaml: robot.lengths: unknown key for robot.kind urdf (planar only)");
 }
+
+TEST_CASE("scenario: a urdf scenario written into another directory (tuned.yaml) names its URDF from there",
+          "[robot][urdf][scenario]") {
+  const Model m = load_scenario(VFF_SOURCE_DIR "/models/ur5e_table.yaml");
+  const fs::path dir = fs::absolute("urdf_elsewhere/deeper");
+  fs::create_directories(dir);
+  const nlohmann::json moved = echo_relative_to(m.echo, dir.string());
+  CHECK(fs::path(moved["robot"]["urdf"].get<std::string>()).is_relative());
+  std::ofstream(dir / "tuned.yaml") << scenario_yaml(moved);
+  const Model back = load_scenario((dir / "tuned.yaml").string());
+  REQUIRE(back.plant.robot.dof() == 6);
+  CHECK(fs::equivalent(back.echo["robot"]["urdf"].get<std::string>(), m.echo["robot"]["urdf"].get<std::string>()));
+  CHECK(back.plant.robot.joints[4].inertia == m.plant.robot.joints[4].inertia);
+}
