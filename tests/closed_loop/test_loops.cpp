@@ -7,6 +7,7 @@
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
+#include "support/free_arm.hpp"
 #include "support/fd.hpp"
 #include "support/matchers.hpp"
 
@@ -270,43 +271,12 @@ TEST_CASE("loop (A): every deliberately broken controller breaks Theorem 1's ide
   }
 }
 
-namespace {
-/// Unforced, undamped, gravity-free arm: M q̈ + C q̇ = 0 (energy is conserved).
-class FreeArm final : public HybridSystem {
- public:
-  explicit FreeArm(Chain c) : c_(std::move(c)) {}
-  int size() const override { return 2 * c_.dof(); }
-  bool rhs(double, const double* x, int, double* xdot) override {
-    const int n = c_.dof();
-    const Eigen::Map<const VecNd> q(x, n), qd(x + n, n);
-    Dynamics d;
-    dynamics(c_, q, d);
-    const VecNd qdd = d.M.ldlt().solve(VecNd(-christoffel(d.dM, n, qd) * qd));
-    for (int i = 0; i < n; ++i) {
-      xdot[i] = qd(i);
-      xdot[n + i] = qdd(i);
-    }
-    return true;
-  }
-  bool on_roots(double, double*, int&, const int*, std::vector<Event>&) override { return false; }
-  double energy(const double* x) const {
-    const int n = c_.dof();
-    const Eigen::Map<const VecNd> q(x, n), qd(x + n, n);
-    return 0.5 * qd.dot(mass_matrix<double>(c_, VecNd(q)) * qd);
-  }
-  Chain c_;
-};
-}  // namespace
-
+// The unforced, undamped arm without gravity: M q̈ + C q̇ = 0, energy conserved (support/free_arm.hpp).
 TEST_CASE("energy of the unforced, undamped arm is conserved and the integrator is reused", "[closed_loop][energy]") {
   Chain c = planar_arm({0.2, 0.2, 0.1}, {1.0, 1.0, 0.5});
   c.gravity = Vec3d::Zero();
-  FreeArm arm(c);
-  IntegratorOptions o;
-  o.t_end = 2.0;
-  o.output_dt = 0.01;
-  o.rtol = 1e-11;
-  o.atol = 1e-12;
+  test::FreeArm arm(c);
+  const IntegratorOptions o = test::FreeArm::options();
   Integrator integ;
   const std::vector<double> x0{0.3, -0.7, 1.1, 2.0, -3.0, 5.0};
   const double E0 = arm.energy(x0.data());

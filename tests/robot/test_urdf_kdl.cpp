@@ -17,6 +17,7 @@
 #include "robot/dynamics.hpp"
 #include "robot/urdf.hpp"
 #include "sim/hybrid.hpp"
+#include "support/free_arm.hpp"
 
 using namespace vff;
 
@@ -175,81 +176,21 @@ TEST_CASE("URDF arms against KDL: M, C qd, g, pose, J and Jdot qd at 100 random 
   }
 }
 
-namespace {
-/// The arm with no input: M q̈ = −C q̇ − g, state (q, q̇).
-class FreeArm final : public HybridSystem {
- public:
-  explicit FreeArm(const Chain& c) : c_(c), n_(c.dof()) {}
-  int size() const override { return 2 * n_; }
-  bool rhs(double, const double* x, int, double* xd) override {
-    const Eigen::Map<const VecNd> q(x, n_), qd(x + n_, n_);
-    dynamics(c_, VecNd(q), d_);
-    const VecNd h = -christoffel<double>(d_.dM, n_, VecNd(qd)) * qd - d_.g;
-    const VecNd qdd = d_.M.ldlt().solve(h);
-    for (int i = 0; i < n_; ++i) {
-      xd[i] = qd(i);
-      xd[n_ + i] = qdd(i);
-    }
-    return true;
-  }
-  bool on_roots(double, double*, int&, const int*, std::vector<Event>&) override { return false; }
-
- private:
-  const Chain& c_;
-  int n_;
-  Dynamics d_;
-};
-
-/// Kinetic plus potential energy, the potential −Σ m_i gᵀ c_i from the link frames walked here
-/// (independently of chain.hpp's mass matrix).
-double energy(const Chain& c, const VecNd& q, const VecNd& qd) {
-  Dynamics d;
-  dynamics(c, q, d);
-  double U = 0;
-  Pose<double> T = c.base;
-  for (int i = 0; i < c.dof(); ++i) {
-    const Joint& j = c.joints[i];
-    T.p += T.R * j.offset;
-    T.R = T.R * rot_axis<double>(j.axis, q(i));
-    U -= j.mass * c.gravity.dot(T.p + T.R * j.com);
-  }
-  return 0.5 * qd.dot(d.M * qd) + U;
-}
-}  // namespace
-
 TEST_CASE("urdf: the free UR5e-class arm under gravity conserves kinetic plus potential energy", "[robot][urdf]") {
   const UrdfArm arm = load_urdf(VFF_SOURCE_DIR "/models/robots/ur5e.urdf", "base_link", "tool0");
-  FreeArm sys(arm.chain);
+  test::FreeArm sys(arm.chain);
   const int n = arm.chain.dof();
-  std::vector<double> x0(2 * n, 0.0);
-  const double q0[6] = {0.3, -1.0, 1.2, -0.7, 0.5, 0.2}, qd0[6] = {0.5, -0.3, 0.8, 1.0, -0.6, 0.4};
-  for (int i = 0; i < n; ++i) {
-    x0[i] = q0[i];
-    x0[n + i] = qd0[i];
-  }
-  IntegratorOptions o;
-  o.t_end = 2.0;
-  o.output_dt = 0.01;
-  o.rtol = 1e-11;
-  o.atol = 1e-12;
+  const std::vector<double> x0{0.3, -1.0, 1.2, -0.7, 0.5, 0.2, 0.5, -0.3, 0.8, 1.0, -0.6, 0.4};
   Integrator integ;
-  const RunResult r = integ.run(sys, x0, 0, o);
+  const RunResult r = integ.run(sys, x0, 0, test::FreeArm::options());
   REQUIRE(r.outcome == RunOutcome::finished);
-  auto E = [&](size_t k) {
-    const double* x = r.traj.state(k);
-    return energy(arm.chain, Eigen::Map<const VecNd>(x, n), Eigen::Map<const VecNd>(x + n, n));
-  };
-  const double E0 = E(0);
+  REQUIRE(static_cast<int>(x0.size()) == 2 * n);
+  const double E0 = sys.energy(x0.data());
   double drift = 0, T_min = 1e300, T_max = 0;  // the kinetic energy's range: how far the arm falls
   for (size_t k = 0; k < r.traj.rows(); ++k) {
-    drift = std::max(drift, std::abs(E(k) - E0));
-    const double* x = r.traj.state(k);
-    Dynamics d;
-    dynamics(arm.chain, Eigen::Map<const VecNd>(x, n), d);
-    const Eigen::Map<const VecNd> qd(x + n, n);
-    const double T = 0.5 * qd.dot(d.M * qd);
-    T_min = std::min(T_min, T);
-    T_max = std::max(T_max, T);
+    drift = std::max(drift, std::abs(sys.energy(r.traj.state(k)) - E0));
+    T_min = std::min(T_min, sys.kinetic(r.traj.state(k)));
+    T_max = std::max(T_max, sys.kinetic(r.traj.state(k)));
   }
   const double swing = T_max - T_min;
   CAPTURE(E0, drift, swing);
