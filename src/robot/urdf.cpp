@@ -37,13 +37,6 @@ Pose<double> to_pose(const urdf::Pose& p) {
   return g;
 }
 
-Pose<double> compose(const Pose<double>& a, const Pose<double>& b) {
-  Pose<double> g;
-  g.R = a.R * b.R;
-  g.p = a.p + a.R * b.p;
-  return g;
-}
-
 /// Mass properties of one rigid body about its frame's origin, in its frame.
 struct Body {
   double mass = 0;
@@ -91,7 +84,7 @@ class Walker {
     const double lmin = Eigen::SelfAdjointEigenSolver<Mat3d>(I, Eigen::EigenvaluesOnly).eigenvalues()(0);
     if (lmin < -1e-12 * std::max(1.0, I.cwiseAbs().maxCoeff()))
       fail(el, "the inertia must be positive semi-definite, smallest eigenvalue " + std::to_string(lmin));
-    const Pose<double> com = compose(at, to_pose(in.origin));
+    const Pose<double> com = at * to_pose(in.origin);
     body.add(in.mass, com.p, com.R * I * com.R.transpose());
   }
 
@@ -108,7 +101,7 @@ class Walker {
       }
       urdf::LinkConstSharedPtr c = model_->getLink(j->child_link_name);
       if (!c) continue;
-      const Pose<double> at_c = compose(at, to_pose(j->parent_to_joint_origin_transform));
+      const Pose<double> at_c = at * to_pose(j->parent_to_joint_origin_transform);
       if (body) add_inertial(*c, at_c, *body);
       add_branches(*c, at_c, "", body, warnings);
     }
@@ -131,9 +124,7 @@ class Walker {
     if (path.size() < 2) fail("link '" + tip_name + "'", "is the base link itself: no joint between them");
 
     UrdfArm arm;
-    Chain& chain = arm.chain;
-    chain.joints.clear();
-    chain.base = Pose<double>();
+    Chain& chain = arm.chain;  // default: no joints, base at the identity
     std::vector<Body> bodies;  // one per moving joint
     Pose<double> P;            // the current URDF link's frame in the last moving frame
     for (std::size_t i = 0; i + 1 < path.size(); ++i) {
@@ -142,7 +133,7 @@ class Walker {
       if (body && i > 0) add_inertial(l, P, *body);
       add_branches(l, P, path[i + 1]->name, body, arm.warnings);
       const urdf::Joint& j = *path[i + 1]->parent_joint;
-      const Pose<double> Q = compose(P, to_pose(j.parent_to_joint_origin_transform));
+      const Pose<double> Q = P * to_pose(j.parent_to_joint_origin_transform);
       const std::string el = "joint '" + j.name + "'";
       switch (j.type) {
         case urdf::Joint::FIXED:
@@ -187,23 +178,24 @@ class Walker {
       P = Pose<double>();
       P.R = Q.R;  // the child link's URDF frame in the new moving frame
     }
-    // The tip link is the last body's (or, with no moving joint, the base's).
+    // The tip link belongs to the last moving body.
     if (chain.joints.empty())
       fail("link '" + tip_name + "'", "no revolute or continuous joint between robot.base_link and robot.tip_link");
     add_inertial(*path.back(), P, bodies.back());
     add_branches(*path.back(), P, "", &bodies.back(), arm.warnings);
-    const Pose<double> hand = compose(P, tool);
+    const Pose<double> hand = P * tool;
     chain.tip = hand.p;
     chain.tip_R = hand.R;
 
     for (std::size_t k = 0; k < bodies.size(); ++k) {
       const Body& b = bodies[k];
-      std::string links;
-      for (std::size_t i = 0; i < b.links.size(); ++i) links += (i ? "', '" : "") + b.links[i];
-      if (!(b.mass > 0))
+      if (!(b.mass > 0)) {
+        std::string links;
+        for (std::size_t i = 0; i < b.links.size(); ++i) links += (i ? "', '" : "") + b.links[i];
         fail("link '" + b.links.front() + "'",
              "moves with joint '" + arm.joint_names[k] + "' but has no <inertial> with a positive mass (nor has any link "
              "fixed to it: '" + links + "'); vff needs each moving body's mass and inertia");
+      }
       Joint& jt = chain.joints[k];
       jt.mass = b.mass;
       jt.com = b.first_moment / b.mass;

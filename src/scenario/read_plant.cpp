@@ -11,16 +11,16 @@ constexpr int kSpatialDirections = 6;  ///< a twist
 }  // namespace
 
 RobotRead read_robot(const Reader& r, const Section& top) {
-  const std::vector<std::string> robot_keys{"kind", "lengths",  "masses",   "joints", "tip",  "urdf",
-                                            "base_link", "tip_link", "tool", "base", "gravity", "singularity_tol"};
-  const Section rs0 = r.child(top, "robot", robot_keys);
-  RobotRead out;
-  out.kind = r.choice(rs0, "kind", "planar", {"planar", "chain", "urdf"});
-  out.planar = out.kind == "planar";
   // Each kind's keys; a key of another kind is named as that kind's ("(chain only)").
   const std::vector<std::string> common{"kind", "base", "gravity", "singularity_tol"};
   const std::map<std::string, std::vector<std::string>> own{
       {"planar", {"lengths", "masses"}}, {"chain", {"joints", "tip"}}, {"urdf", {"urdf", "base_link", "tip_link", "tool"}}};
+  std::vector<std::string> robot_keys = common;
+  for (const auto& [kind, keys] : own) robot_keys.insert(robot_keys.end(), keys.begin(), keys.end());
+  const Section rs0 = r.child(top, "robot", robot_keys);
+  RobotRead out;
+  out.kind = r.choice(rs0, "kind", "planar", {"planar", "chain", "urdf"});
+  out.planar = out.kind == "planar";
   Section rs = rs0;
   for (const auto& [other, other_keys] : own) {
     if (other == out.kind) continue;
@@ -61,8 +61,6 @@ RobotRead read_robot(const Reader& r, const Section& top) {
     robot = ua.chain;
     arm.joints = robot.joints;
     arm.tip = robot.tip;
-    out.joint_names = ua.joint_names;
-    out.limits = ua.limits;
     out.warnings = ua.warnings;
     urdf_echo["urdf"] = file;
     urdf_echo["base_link"] = base_link;

@@ -14,7 +14,6 @@
 #include <string>
 #include <vector>
 
-#include "robot/urdf.hpp"
 #include "scenario/reader.hpp"
 
 namespace vff::scenario {
@@ -50,8 +49,6 @@ struct RobotRead {
   std::string kind;
   bool planar = true;
   json echo;
-  std::vector<std::string> joint_names;  ///< robot.kind urdf: the URDF's joint names
-  std::vector<JointLimits> limits;       ///< robot.kind urdf: their <limit>s
   std::vector<std::string> warnings;     ///< robot.kind urdf: what load_urdf warned of
 };
 RobotRead read_robot(const Reader& r, const Section& top);
