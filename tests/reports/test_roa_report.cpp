@@ -23,13 +23,16 @@ using namespace vff::test;
 
 namespace {
 
-/// One small sweep, run once for the file's tests: θ_ee × |p_ee| at 3 × 3 points.
-const roa::RegionSweepResult& small_sweep() {
-  static const roa::RegionSweepResult r = [] {
+/// One small sweep, run once per process for the file's tests: θ_ee × |p_ee| at 3 × 3 points,
+/// in `dir`. CTest runs each test case in its own process, two at a time: a directory shared
+/// between them was removed by one while the other wrote into it ("cannot remove: Directory
+/// not empty", seen in CI), so each caller names its own.
+const roa::RegionSweepResult& small_sweep(const std::string& dir) {
+  static const roa::RegionSweepResult r = [&] {
     const Study st = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
     roa::RegionSweepOptions o;
     o.axes = {roa::parse_axis("theta_ee:0:1:3"), roa::parse_axis("p_ee_norm:0:0.3:3")};
-    o.out_dir = fresh_dir("roa_report_sweep").string();
+    o.out_dir = fresh_dir(dir).string();
     o.threads = 1;
     o.resume = false;
     o.progress = roa::ProgressMode::off;
@@ -48,7 +51,7 @@ std::string six(double v) {
 }  // namespace
 
 TEST_CASE("roa report: the page and the brief show the sweep's own numbers", "[reports][roa]") {
-  const roa::RegionSweepResult& r = small_sweep();
+  const roa::RegionSweepResult& r = small_sweep("roa_report_sweep_page");
   REQUIRE(r.summarised());
   const fs::path dir = fresh_dir("roa_report_page");
   const std::string brief = reports::write_region_outputs(dir.string(), r);
@@ -79,7 +82,7 @@ TEST_CASE("roa report: the page and the brief show the sweep's own numbers", "[r
 }
 
 TEST_CASE("roa report: a document without a member renders it as a dash, and the brief too", "[reports][roa]") {
-  const roa::RegionSweepResult& r = small_sweep();
+  const roa::RegionSweepResult& r = small_sweep("roa_report_sweep_missing");
   REQUIRE(r.summarised());
   json doc = reports::roa_json(r.main, r.variants, r.comparison);
   doc.erase("c_star");
