@@ -22,6 +22,7 @@ robot:
   gravity: [0, 0, -9.81]
   singularity_tol: 1.0e-3
   joint_limits: report
+  torque_limits: report
 
 camera:
   p_wc: [0.47, 0.05, 1.0]

@@ -18,6 +18,7 @@ robot:
   gravity: [0, 0, -9.81]      # normal to the plane of motion, so g(q) = 0 [m/s^2]
   singularity_tol: 1.0e-3     # sigma_min of the (v_x, v_y, w_z) Jacobian below this is an event
   joint_limits: report        # the planar arm has no joint limits: nothing to watch
+  torque_limits: report       # nor effort limits: the drives apply the law's torque
 
 camera:
   p_wc: [0.47, 0.05, 1.0]     # [m] (paper §IV)

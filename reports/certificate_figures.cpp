@@ -139,6 +139,91 @@ Figure features_figure(const json& series) {
   return f;
 }
 
+/// A horizontal reference line at y across the run (a limit), dashed grey.
+Series reference_line(const std::string& name, const std::vector<double>& t, double y) {
+  Series r = make_series(name, t, std::vector<double>(t.size(), y), Style::dashed);
+  r.color = kReference;
+  r.width = 1.0;
+  return r;
+}
+
+/// Joint j's limit `key` (lower, upper, velocity, effort) from the series' joint_limits; NaN
+/// where the joint has none.
+double joint_limit(const json& series, std::size_t j, const char* key) {
+  const json& lim = array(series, "joint_limits");
+  return j < lim.size() ? number(at(lim[j], key)) : kNaN;
+}
+
+/// One series per joint into f: joint j's component of the vector column `key`, each value x
+/// mapped by map(x, j); a joint for which has(j) is false (it lacks the limit) is not drawn.
+/// Returns the caption's note naming those joints ("" if none), `what` the missing limit.
+template <class Has, class Map>
+std::string per_joint_series(Figure& f, const TimeContext& c, const json& series, const char* key, const char* symbol,
+                             const char* what, Has has, Map map) {
+  const std::size_t n = c.t.size(), nj = array(series, "joint_limits").size();
+  std::string none;
+  for (std::size_t j = 0; j < nj; ++j) {
+    const std::string joint = std::to_string(j + 1);
+    // append, not " " + …: GCC 12 flags the temporary's concatenation (-Wrestrict, a false positive)
+    if (!has(j)) {
+      none.append(" ").append(joint);
+      continue;
+    }
+    std::vector<double> v = component(series, key, j, n);
+    for (double& x : v) x = map(x, j);
+    f.series.push_back(make_series(std::string(symbol).append("_").append(joint), c.t, std::move(v)));
+  }
+  f.legend = Legend::outside_right;
+  return none.empty() ? none : std::string(" Joints without ").append(what).append(" limit (not drawn):").append(none).append(".");
+}
+
+/// The joint figures (kJointFigureCount) of an arm with limits: τ_i / effort_i, the margin to
+/// the nearer position limit, |q̇_i| / velocity limit_i. A joint without that limit is left
+/// out of the figure and named in its caption.
+void joint_figures(const TimeContext& c, const json& series, std::vector<CertificateFigure>& out) {
+  const bool saturating = at(series, "saturate_torque").is_boolean() && at(series, "saturate_torque").get<bool>();
+  auto limit = [&](const char* key) { return [&series, key](std::size_t j) { return joint_limit(series, j, key); }; };
+  const auto effort = limit("effort"), lower = limit("lower"), upper = limit("upper"), velocity = limit("velocity");
+
+  Figure torque = time_figure(c, "Joint torques against their effort limits", "τ_i / effort_i [1]", false, true);
+  const std::string no_effort = per_joint_series(
+      torque, c, series, "tau", "τ", "an effort", [&](std::size_t j) { return effort(j) > 0; },
+      [&](double x, std::size_t j) { return x / effort(j); });
+  torque.series.push_back(reference_line("±effort", c.t, 1.0));
+  torque.series.push_back(reference_line("", c.t, -1.0));
+  out.push_back({"fig-torques", std::move(torque),
+                 std::string("<b>Joint torques</b> of the law (18), each divided by its joint's effort limit (the "
+                             "URDF's <code>&lt;limit effort&gt;</code>): beyond the dashed lines at ±1 the drives ") +
+                     (saturating ? "saturate (robot.torque_limits: saturate): the plant receives ±effort there, and "
+                                   "the budget carries the difference as r<sub>sat</sub>."
+                                 : "of a real arm would saturate; here (robot.torque_limits: report) the plant "
+                                   "receives the law's torque whatever its size.") +
+                     no_effort});
+
+  Figure margin = time_figure(c, "Joint position margins", "distance to the nearer limit [rad]", false, true);
+  const std::string no_range = per_joint_series(
+      margin, c, series, "q", "q", "a position", [&](std::size_t j) { return !std::isnan(lower(j)) || !std::isnan(upper(j)); },
+      [&](double x, std::size_t j) {
+        const double lo = lower(j), hi = upper(j);
+        return std::isnan(lo) ? hi - x : std::isnan(hi) ? x - lo : std::min(x - lo, hi - x);
+      });
+  margin.series.push_back(reference_line("limit", c.t, 0.0));
+  out.push_back({"fig-joint-margins", std::move(margin),
+                 "<b>Joint position margins</b>: each joint's distance to the nearer of its position limits [rad]; "
+                 "below the dashed line at 0 the joint is outside its range (a joint_position_limit event)." +
+                     no_range});
+
+  Figure speed = time_figure(c, "Joint speeds against their velocity limits", "|q̇_i| / velocity limit_i [1]", false, true);
+  const std::string no_velocity = per_joint_series(
+      speed, c, series, "qd", "q̇", "a velocity", [&](std::size_t j) { return velocity(j) > 0; },
+      [&](double x, std::size_t j) { return std::fabs(x) / velocity(j); });
+  speed.series.push_back(reference_line("velocity limit", c.t, 1.0));
+  out.push_back({"fig-joint-speeds", std::move(speed),
+                 "<b>Joint speeds</b> |q̇<sub>i</sub>| divided by each joint's velocity limit; above the dashed line "
+                 "at 1 a real arm's drive could not follow (a joint_velocity_limit event)." +
+                     no_velocity});
+}
+
 }  // namespace
 
 std::vector<CertificateFigure> certificate_figures(const json& cert, const json& series) {
@@ -197,7 +282,7 @@ std::vector<CertificateFigure> certificate_figures(const json& cert, const json&
                  "the intervals where the certificate finds the identity violated (table above)."});
 
   Figure budget = time_figure(c, "Residual budget of V̇", "|r| [1/s]", true, true);
-  for (const char* key : {"r_est", "r_feas", "r_free", "r_w", "r_model"}) {
+  for (const char* key : {"r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat"}) {
     const std::string k = key;
     budget.series.push_back(make_series("|r_{" + k.substr(2) + "}|", c.t, absolute(column(series, key, n))));
   }
@@ -207,7 +292,7 @@ std::vector<CertificateFigure> certificate_figures(const json& cert, const json&
   budget.legend = Legend::outside_right;
   out.push_back({"fig-budget", std::move(budget),
                  "<b>Residual budget</b> V̇ = −νᵀKν + r<sub>est</sub> + r<sub>feas</sub> + r<sub>free</sub> + "
-                 "r<sub>w</sub> + r<sub>model</sub> (MODEL.md §8): magnitude of each term, log axis, with νᵀKν for "
+                 "r<sub>w</sub> + r<sub>model</sub> + r<sub>sat</sub> (MODEL.md §8): magnitude of each term, log axis, with νᵀKν for "
                  "scale. Grey: contact phases; dashed vertical lines: impacts. A term that is zero throughout "
                  "cannot be drawn on a log axis and is named under the plot."});
 
@@ -215,6 +300,7 @@ std::vector<CertificateFigure> certificate_figures(const json& cert, const json&
                  "<b>Image plane.</b> True features (filled) and the paths of the estimated features "
                  "f(ḡ<sub>co</sub>) (lines, open circles at the first sample), in image coordinates "
                  "(focal length units), equal scales on both axes."});
+  if (!array(series, "joint_limits").empty()) joint_figures(c, series, out);
   return out;
 }
 

@@ -19,7 +19,8 @@ struct CertificateFigure {
   std::string caption_html;
 };
 
-/// The kCertificateFigureCount figures, in page order; absent data gives empty figures.
+/// The kCertificateFigureCount figures, in page order, then the kJointFigureCount joint figures
+/// if the series holds joint_limits; absent data gives empty figures.
 std::vector<CertificateFigure> certificate_figures(const nlohmann::json& cert, const nlohmann::json& series);
 
 }  // namespace vff::reports

@@ -168,6 +168,14 @@ json points_json(const std::vector<std::array<double, 2>>& pts) {
   return a;
 }
 
+/// An n-vector per row of the diagnostics (q, q̇, τ, …).
+json rows_of(const std::vector<Diagnostics>& D, VecNd Diagnostics::*f) {
+  json a = json::array();
+  for (const auto& d : D) a.push_back(std::vector<double>((d.*f).data(), (d.*f).data() + (d.*f).size()));
+  return a;
+}
+
+
 }  // namespace
 
 json certificate_json(const CertificateResult& r) {
@@ -191,6 +199,26 @@ json certificate_json(const CertificateResult& r) {
   C["integrator"] = integrator_json(r);
   C["wall_time_s"] = r.wall_time_s;
   return C;
+}
+
+json certificate_series_json(const CertificateResult& r, const Chain& arm) {
+  json S = certificate_series_json(r);
+  // The joints of an arm with limits (a URDF arm), on loop (B), whose τ is a torque: the
+  // report's torque and limit-margin figures.
+  if (arm.limits.empty() || r.loop != LoopKind::B) return S;
+  const auto& D = r.run.diag;
+  S["q"] = rows_of(D, &Diagnostics::q);
+  S["qd"] = rows_of(D, &Diagnostics::qd);
+  S["tau"] = rows_of(D, &Diagnostics::tau);
+  if (arm.saturate_torque) S["tau_applied"] = rows_of(D, &Diagnostics::tau_applied);
+  S["r_sat"] = column(D, &Diagnostics::r_sat);
+  json lim = json::array();
+  for (const JointLimits& l : arm.limits)
+    lim.push_back({{"lower", finite_or_null(l.lower)}, {"upper", finite_or_null(l.upper)}, {"velocity", finite_or_null(l.velocity)},
+                   {"effort", finite_or_null(l.effort)}});
+  S["joint_limits"] = lim;
+  S["saturate_torque"] = arm.saturate_torque;
+  return S;
 }
 
 json certificate_series_json(const CertificateResult& r) {
@@ -217,6 +245,7 @@ json certificate_series_json(const CertificateResult& r) {
   S["r_free"] = column(D, &Diagnostics::r_free);
   S["r_w"] = column(D, &Diagnostics::r_w);
   S["r_model"] = column(D, &Diagnostics::r_model);
+  S["r_sat"] = column(D, &Diagnostics::r_sat);
   std::vector<double> impacts;
   for (const auto& e : r.run.run.events)
     if (e.kind == EventKind::impact || e.kind == EventKind::contact) impacts.push_back(e.t);
@@ -234,7 +263,7 @@ void write_certificate(const std::string& out_dir, const Model& m, const Certifi
   write_trajectory_csv(out_dir + "/trajectory.csv", m, c.run);
   const json doc = certificate_json(c);
   write_json(out_dir + "/certificate.json", doc);
-  write_certificate_report(out_dir, doc, certificate_series_json(c));
+  write_certificate_report(out_dir, doc, certificate_series_json(c, m.plant.robot));
 }
 
 }  // namespace vff::reports

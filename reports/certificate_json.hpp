@@ -19,6 +19,11 @@ nlohmann::json certificate_json(const CertificateResult& c);
 /// @param c the result of certify().
 /// @return the series document write_certificate_report() takes.
 nlohmann::json certificate_series_json(const CertificateResult& c);
+/// @brief The same, with the joints of `arm` when it has limits and c is loop (B): also q,
+///        qd, tau (the law's), tau_applied (saturating drives), r_sat and joint_limits (per
+///        joint lower, upper, velocity, effort; null where there is none), which the report's
+///        joint figures draw.
+nlohmann::json certificate_series_json(const CertificateResult& c, const Chain& arm);
 
 /// @brief Everything `vff certify` writes to `out_dir` (created if missing): trajectory.csv
 ///        of the certified run, certificate.json and report.html.

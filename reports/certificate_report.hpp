@@ -9,8 +9,11 @@
 
 namespace vff::reports {
 
-/// Number of figures write_certificate_report() draws (each one inline <svg>).
+/// Number of figures write_certificate_report() draws (each one inline <svg>) for every run…
 inline constexpr int kCertificateFigureCount = 8;
+/// … and the joint figures it adds when the series holds the joints of an arm with limits
+/// (joint_limits): torques against their effort limits, position margins, velocity ratios.
+inline constexpr int kJointFigureCount = 3;
 
 /// Write `out_dir`/report.html (directory created if missing): one self-contained page,
 /// readable offline, no scripts, every figure an inline SVG drawn by gnuplot.

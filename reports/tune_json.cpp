@@ -12,6 +12,7 @@ nlohmann::json eval_json(const TuneEval& e) {
           {"constraints", e.constraints},
           {"gradient", e.grad},
           {"peak_tau_Nm", e.peak_tau},
+          {"peak_tau_ratio", e.peak_tau_ratio},
           {"peak_f_n_overshoot", e.peak_overshoot},
           {"level", e.level},
           {"level_binding", e.level_binding},

@@ -81,6 +81,8 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
   cons.rows.push_back({"constraints (≤ 0 is met)", arr(key(key(doc, "before"), "constraints")), arr(key(key(doc, "after"), "constraints"))});
   cons.rows.push_back({"peak |τ_i| on the output grid [N m]", arr(key(key(doc, "before"), "peak_tau_Nm")),
                        arr(key(key(doc, "after"), "peak_tau_Nm"))});
+  cons.rows.push_back({"peak |τ_i| / its bound (tuning.tau_max, or each joint's effort)",
+                       arr(key(key(doc, "before"), "peak_tau_ratio")), arr(key(key(doc, "after"), "peak_tau_ratio"))});
   cons.rows.push_back({"peak f_n overshoot (relative)", arr(key(key(doc, "before"), "peak_f_n_overshoot")),
                        arr(key(key(doc, "after"), "peak_f_n_overshoot"))});
   const json lv = doc.value("level", json());

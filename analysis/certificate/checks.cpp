@@ -16,7 +16,7 @@ namespace vff::certificate_checks {
 namespace {
 
 double residual(const Diagnostics& d, int k) {
-  const double r[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model};
+  const double r[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat};
   return r[k];
 }
 
@@ -80,11 +80,12 @@ Balance balance_of(const SimulationResult& r) {
   const std::vector<double> J = jump_sums(D, n);
   for (size_t i = 0; i < n; ++i) {
     const double* Q = tr.quad(i);
-    const double rhs = -Q[0] + Q[1] + Q[2] + Q[3] + Q[4] + Q[5] + Q[6];
+    double rhs = -Q[ClosedLoop::quad_nuKnu] + Q[ClosedLoop::quad_u_ext];
+    for (int k = ClosedLoop::quad_r_first; k <= ClosedLoop::quad_r_last; ++k) rhs += Q[k];
     b.max_abs = std::max(b.max_abs, std::abs((D[i].V - D[0].V - J[i]) - rhs));
   }
   b.rows = n;
-  b.scale = D[0].V + tr.quad(n - 1)[0];
+  b.scale = D[0].V + tr.quad(n - 1)[ClosedLoop::quad_nuKnu];
   return b;
 }
 
@@ -130,7 +131,7 @@ std::optional<double> fitted_rate(const std::vector<Diagnostics>& D, size_t rows
 /// The residuals of rows [start, end) named: the largest and every other within a factor 10
 /// of it, largest first (ties by name).
 std::vector<Residual> dominant_of(const std::vector<Diagnostics>& D, size_t start, size_t end) {
-  double mx[kResidualCount] = {0, 0, 0, 0, 0}, best = 0;
+  double mx[kResidualCount] = {}, best = 0;
   for (int r = 0; r < kResidualCount; ++r) {
     for (size_t k = start; k < end; ++k) mx[r] = std::max(mx[r], std::abs(residual(D[k], r)));
     best = std::max(best, mx[r]);
@@ -182,7 +183,7 @@ std::vector<IdentityInterval> identity_at(const std::vector<Diagnostics>& D, dou
 
 /// The contact phase on its own (MODEL.md §11: ≈ 1e-3 from r_feas).
 void contact_levels(const std::vector<Diagnostics>& D, double floor, IdentityCheck& c) {
-  double dom_mag[kResidualCount] = {0, 0, 0, 0, 0};
+  double dom_mag[kResidualCount] = {};
   for (const auto& d : D) {
     if (d.mode != Mode::contact || !(d.nuKnu > floor)) continue;
     c.contact_max_ratio = std::max(c.contact_max_ratio.value_or(0.0), identity_ratio(d, floor));
@@ -314,7 +315,7 @@ Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const Cer
   }
   const size_t last = sb.rows - 1;
   c.t_end = X.diag[last].t;
-  c.supply_integral = X.run.traj.quad(last)[7];
+  c.supply_integral = X.run.traj.quad(last)[ClosedLoop::quad_supply];
   c.V0 = X.diag.front().V;
   c.VT = X.diag[last].V;
   c.supply_plus_V0 = *c.supply_integral + *c.V0;
@@ -442,6 +443,12 @@ std::vector<std::optional<double>> event_V_jumps(const SimulationResult& R) {
   const auto& D = R.diag;
   for (const auto& e : R.run.events) {
     std::optional<double> jump;
+    // A mark changes no state: it has no jump of its own, even when it shares the time (and
+    // so the two rows) of an impact, whose jump it must not count a second time.
+    if (is_mark(e.kind)) {
+      out.push_back(jump);
+      continue;
+    }
     for (size_t i = 1; i < D.size(); ++i)
       if (D[i].t == e.t && D[i - 1].t == e.t) {
         if (D[i].evaluated && D[i - 1].evaluated) jump = D[i].V - D[i - 1].V;

@@ -59,7 +59,7 @@ struct ConditionEval {
   std::string failure;
   double J = 0, A_tau = 0, A_f = 0, g_tau0 = 0, g_T = 0;
   std::vector<double> dJ, dA_tau, dA_f, dg_tau0, dg_T;
-  double peak_tau = 0, peak_overshoot = -1;
+  double peak_tau = 0, peak_tau_ratio = 0, peak_overshoot = -1;
   long sens_calls = 0, rhs_evals = 0;
 };
 
@@ -72,13 +72,15 @@ struct ConditionSetup {
   bool gradients, saltation, peaks, tau_constraint, terminal_constraint;
 };
 
-/// The sampled peak |τ_i| and f_n overshoot of a recorded run (for reports).
-void sample_peaks(TunedLoop& sys, const Model& mc, const RunResult& r, ConditionEval& e) {
+/// The sampled peak |τ_i| (and |τ_i| over its bound) and f_n overshoot of a recorded run (for reports).
+void sample_peaks(TunedLoop& sys, const TuningSpec& in_spec, const Model& mc, const RunResult& r, ConditionEval& e) {
   const double f_n_d = mc.ctrl.lambda_d / mc.ctrl.goal_grad_norm;
   for (size_t i = 0; i < r.traj.rows(); ++i) {
     EvalB w;
     if (!sys.loop().evaluate(r.traj.t[i], r.traj.state(i), r.traj.mode[i], w)) continue;
     e.peak_tau = std::max(e.peak_tau, w.tau.cwiseAbs().maxCoeff());
+    if (in_spec.tau_constraint())
+      for (int j = 0; j < w.tau.size(); ++j) e.peak_tau_ratio = std::max(e.peak_tau_ratio, std::abs(w.tau(j)) / in_spec.tau_bound(j));
     if (r.traj.mode[i] == Mode::contact)
       e.peak_overshoot = std::max(e.peak_overshoot, w.lambda / w.cg.grad_norm / f_n_d - 1.0);
   }
@@ -140,7 +142,7 @@ ConditionEval run_condition(const ConditionSetup& in, const Pose<double>& g_ee0)
     e.failure = std::string("loop (B) cannot be evaluated at T: ") + event_name(sys.failure_kind());
     return e;
   }
-  if (in.peaks) sample_peaks(sys, mc, r, e);
+  if (in.peaks) sample_peaks(sys, sp, mc, r, e);
   e.ok = std::isfinite(e.J) && std::isfinite(e.A_tau) && std::isfinite(e.A_f);
   if (!e.ok) e.failure = "non-finite objective";
   return e;
@@ -224,6 +226,7 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
     if (overshoot_constraint()) rows.add_aggregate(e.A_f, e.dA_f, delta, two_p);
     if (terminal_constraint()) rows.add(e.g_T, e.dg_T);
     ev.peak_tau.push_back(e.peak_tau);
+    if (tau_constraint()) ev.peak_tau_ratio.push_back(e.peak_tau_ratio);
     ev.peak_overshoot.push_back(e.peak_overshoot);
   }
   if (level_constraint()) add_level_rows(level_f.get(), gradients, ev, rows.row);

@@ -1,6 +1,9 @@
 // Reader of the tuning section (MODEL.md §10; spec.hpp), with the loader's Reader.
 #include "tune/spec.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "control/gain_layout.hpp"
 #include "scenario/sections.hpp"
 
@@ -75,7 +78,22 @@ nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model
   tun.w_e = r.scalar(us, "w_e", def.w_e, Rule::nonneg);
   tun.w_lambda = r.scalar(us, "w_lambda", def.w_lambda, Rule::nonneg);
   tun.w_tau = r.scalar(us, "w_tau", def.w_tau, Rule::nonneg);
-  tun.tau_max = r.scalar(us, "tau_max", def.tau_max, Rule::nonneg);
+  // tau_max: a number bounds every joint; `effort` bounds each by its own effort limit.
+  const auto tau_node = us.get("tau_max");
+  const bool tau_effort = tau_node && tau_node->IsScalar() && tau_node->Scalar() == "effort";
+  if (tau_effort) {
+    const std::vector<JointLimits>& lim = m.plant.robot.limits;
+    const bool all = !lim.empty() && std::all_of(lim.begin(), lim.end(), [](const JointLimits& l) {
+      return std::isfinite(l.effort);
+    });
+    if (!all)
+      r.fail(us.at("tau_max"), "effort needs an effort limit on every joint (a URDF joint's <limit effort>), and this "
+                               "arm has " + std::string(lim.empty() ? "none" : "joints without one"));
+    for (const JointLimits& l : lim) tun.tau_effort.push_back(l.effort);
+    tun.tau_max = 0;
+  } else {
+    tun.tau_max = r.scalar(us, "tau_max", def.tau_max, Rule::nonneg);
+  }
   tun.overshoot = r.scalar(us, "overshoot", def.overshoot, Rule::any);
   tun.terminal_error = r.scalar(us, "terminal_error", def.terminal_error, Rule::any);
   if (tun.terminal_error == 0)
@@ -100,7 +118,7 @@ nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model
               {"w_e", tun.w_e},
               {"w_lambda", tun.w_lambda},
               {"w_tau", tun.w_tau},
-              {"tau_max", tun.tau_max},
+              {"tau_max", tau_effort ? json("effort") : json(tun.tau_max)},
               {"overshoot", tun.overshoot},
               {"terminal_error", tun.terminal_error},
               {"c_req", tun.c_req},

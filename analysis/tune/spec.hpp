@@ -23,6 +23,12 @@ struct TuningSpec {
   double w_lambda = 1e-3;              ///< weight of e_λ²
   double w_tau = 1e-4;                 ///< weight of |τ|² [1/(N m)²]
   double tau_max = 400;                ///< peak |τ_i| bound [N m]; 0: no torque constraint
+  /// tau_max: effort — each joint's own effort limit (a URDF arm's), one per joint [N m];
+  /// empty: tau_max bounds every joint.
+  std::vector<double> tau_effort;
+  /// The bound on |τ_i| [N m] (tau_constraint() says whether there is one).
+  double tau_bound(int i) const { return tau_effort.empty() ? tau_max : tau_effort[static_cast<size_t>(i)]; }
+  bool tau_constraint() const { return !tau_effort.empty() || tau_max > 0; }
   double overshoot = -1;               ///< allowed relative overshoot of f_n; < 0: no constraint
   /// Bound r on the errors at T: |e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)² ≤ r²; < 0: none.
   double terminal_error = -1;

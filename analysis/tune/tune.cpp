@@ -205,6 +205,8 @@ std::string TuneResult::brief() const {
   s << "objective: " << before.objective << " -> " << after.objective << "\n";
   for (size_t j = 0; j < k.size(); ++j) s << "  " << free_names[j] << ": " << k0[j] << " -> " << k[j] << "\n";
   if (!after.peak_tau.empty()) s << "peak |tau| [N m]: " << before.peak_tau[0] << " -> " << after.peak_tau[0] << "\n";
+  if (!before.peak_tau_ratio.empty() && !after.peak_tau_ratio.empty())
+    s << "peak |tau_i| / bound_i: " << before.peak_tau_ratio[0] << " -> " << after.peak_tau_ratio[0] << "\n";
   if (c_req > 0 && level_before && level_after) {
     s << "c* [c_req " << c_req << "]: " << c_star_before << " -> " << c_star_after;
     if (c_star_after_source == "followed branch")

@@ -76,6 +76,9 @@ struct TuneEval {
   std::vector<double> grad;            ///< ∂objective/∂free gains
   std::vector<double> jac;             ///< row-major, constraints × free gains
   std::vector<double> peak_tau;        ///< per initial condition: max |τ_i| on the output grid [N m]
+  /// per initial condition: max |τ_i| / bound_i on the output grid (tuning.tau_max or the
+  /// joints' efforts); empty without a torque constraint [1]
+  std::vector<double> peak_tau_ratio;
   std::vector<double> peak_overshoot;  ///< per initial condition: max f_n/f_n_d − 1 in contact
   long sens_rhs_evals = 0, rhs_evals = 0;
   double level = -1;                   ///< c(K_e) of g_c (c_req set)
@@ -114,7 +117,7 @@ class TuneProblem final : public GainProblem {
   void bounds(std::vector<double>& lower, std::vector<double>& upper) const override;
   std::string name(int i) const override;
   int num_initial_conditions() const { return static_cast<int>(starts_.size()); }
-  bool tau_constraint() const { return spec_.tau_max > 0; }
+  bool tau_constraint() const { return spec_.tau_constraint(); }
   bool overshoot_constraint() const { return spec_.overshoot >= 0; }
   bool terminal_constraint() const { return spec_.terminal_error > 0; }
   int constraints_per_condition() const {

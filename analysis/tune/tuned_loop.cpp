@@ -38,9 +38,9 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
   for (int i = 0; i < n; ++i) L += w.tau(i) * w.tau(i) * spec_.w_tau;
   out[0] = L;
   S A_tau = S(0.0);
-  if (spec_.tau_max > 0)
+  if (spec_.tau_constraint())
     for (int i = 0; i < n; ++i) {
-      const S u = w.tau(i) / spec_.tau_max;
+      const S u = w.tau(i) / spec_.tau_bound(i);
       A_tau += int_pow<S>(S(u * u), spec_.aggregate_p);
     }
   out[1] = A_tau;
@@ -127,7 +127,7 @@ bool TunedLoop::initial_torque_bound(const double* x0, int mode, double& g, std:
   const int two_p = 2 * spec_.aggregate_p;
   if (!loop_.rhs(0.0, x0, mode, std::vector<double>(size()).data())) return false;
   double sum = 0;
-  for (int i = 0; i < n; ++i) sum += std::pow(loop_.workspace().tau(i) / spec_.tau_max, two_p);
+  for (int i = 0; i < n; ++i) sum += std::pow(loop_.workspace().tau(i) / spec_.tau_bound(i), two_p);
   g = std::log(sum) / two_p;
   if (!std::isfinite(g)) return false;
   if (!dg) return true;
@@ -139,10 +139,10 @@ bool TunedLoop::initial_torque_bound(const double* x0, int mode, double& g, std:
   EvalT<ADp> w;
   return for_lane_blocks(ns, [&](int k0, int nb) {
     if (!loop_.sens_evaluate(0.0, x0, mode, k0, nb, dirs.data(), xa.data(), w, fa.data())) return false;
-    // d/dk ln(Σ u_i^{2p})/(2p) = Σ u_i^{2p−1} du_i / Σ u_i^{2p}, u_i = τ_i/τ_max.
+    // d/dk ln(Σ u_i^{2p})/(2p) = Σ u_i^{2p−1} du_i / Σ u_i^{2p}, u_i = τ_i/τ_max,i.
     for (int i = 0; i < n; ++i) {
-      const double u = w.tau(i).value() / spec_.tau_max;
-      const double c = std::pow(u, two_p - 1) / sum / spec_.tau_max;
+      const double u = w.tau(i).value() / spec_.tau_bound(i);
+      const double c = std::pow(u, two_p - 1) / sum / spec_.tau_bound(i);
       for (int l = 0; l < nb; ++l) (*dg)[k0 + l] += c * w.tau(i).derivatives()(l);
     }
     return true;

@@ -205,6 +205,7 @@ Diagnostics LoopA::diagnose(double t, const double* x, int mode) {
   d.u_ext_nu = w.u_ext_s.dot(s) - alpha * F * w.u_ext_F - w.u_ext_c.dot(w.e_c) - w.u_ext_e.dot(w.e_e);
   d.supply = w.u_s.dot(s) - alpha * F * w.u_F - w.u_c.dot(w.e_c) - w.u_e.dot(w.e_e);
   d.tau = VecNd::Zero(n);
+  d.tau_applied = d.tau;
   d.sigma_min = sigma_min(w.kin.J_b);
   d.quat_norm_err = std::max(std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 4).norm() - 1.0),
                              std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 11).norm() - 1.0));

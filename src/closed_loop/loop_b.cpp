@@ -3,6 +3,7 @@
 // loop_b_ad.cpp).
 #include "closed_loop/loop_b.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vff {
@@ -43,6 +44,14 @@ LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static
       if (std::isfinite(l.upper)) limit_roots_.push_back({j, LimitRoot::upper, l.upper});
       if (std::isfinite(l.velocity)) limit_roots_.push_back({j, LimitRoot::velocity, l.velocity});
     }
+  // Saturating drives: each joint's |τ| reaching its effort is a kink of the right-hand side,
+  // located as a root (the integrator does not step across it blind) and labelled.
+  if (arm.saturate_torque)
+    for (int j = 0; j < static_cast<int>(arm.limits.size()); ++j)
+      if (std::isfinite(arm.limits[static_cast<size_t>(j)].effort))
+        limit_roots_.push_back({j, LimitRoot::effort, arm.limits[static_cast<size_t>(j)].effort});
+  has_effort_roots_ = std::any_of(limit_roots_.begin(), limit_roots_.end(),
+                                  [](const LimitRoot& l) { return l.kind == LimitRoot::effort; });
 }
 
 Pose<double> LoopB::estimate(const double* x) const { return pose_from_state(x + 2 * n_); }
@@ -134,12 +143,25 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
   for_each_depth(model_.ctrl.features, gbar, [&](size_t i, double z) { g[4 + i] = z - zmin; });
   for_each_depth(model_.plant.target.features, g_co_, [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
   g[4 + 2 * m_] = estimate_range() - gbar.p.norm();
+  // The torque roots need the law's τ: in free flight an evaluation of its own (none above).
+  bool have_tau = mode == Mode::contact;
+  bool tau_tried = have_tau;
   for (size_t k = 0; k < limit_roots_.size(); ++k) {
     const LimitRoot& l = limit_roots_[k];
     const double q = x[l.joint], qd = x[n_ + l.joint];
-    g[limit_root_index(k)] = l.kind == LimitRoot::lower   ? q - l.bound
-                             : l.kind == LimitRoot::upper ? l.bound - q
-                                                          : l.bound * l.bound - qd * qd;
+    double& gk = g[limit_root_index(k)];
+    switch (l.kind) {
+      case LimitRoot::lower: gk = q - l.bound; break;
+      case LimitRoot::upper: gk = l.bound - q; break;
+      case LimitRoot::velocity: gk = l.bound * l.bound - qd * qd; break;
+      case LimitRoot::effort:
+        if (!tau_tried) {
+          have_tau = evaluate(t, x, mode, ws_);
+          tau_tried = true;
+        }
+        gk = have_tau ? l.bound * l.bound - ws_.tau(l.joint) * ws_.tau(l.joint) : 1.0;
+        break;
+    }
   }
 }
 
@@ -161,9 +183,41 @@ bool LoopB::check_state(double t, const double* x, int mode, bool at_start, std:
   // A joint limit is watched at the start only: a position does not jump, and a velocity
   // that an impact throws past its limit (or back within) is labelled by on_roots at the impact.
   const int first_limit = limit_root_index(0);
-  return report_violated(t, x, mode, events, [at_start, first_limit](int i) {
+  limit_how_ = at_start ? "start" : "root";
+  const bool stop = report_violated(t, x, mode, events, [at_start, first_limit](int i) {
     return i >= 2 && (i != 3 || at_start) && (i < first_limit || at_start);
   });
+  limit_how_ = "root";
+  return stop;
+}
+
+// A joint limit crossed (out: f < 0, the root is positive inside the limit), at a root, at
+// the start, or across an impact's velocity jump; a drive's saturation on or off. True if the
+// run stops there (robot.joint_limits: stop, a crossing out).
+bool LoopB::label_limit(double t, const double* x, int mode, const LimitRoot& l, bool out, const char* how,
+                        const EvalB* at, std::vector<Event>& events) const {
+  Event e;
+  e.t = t;
+  e.mode_before = e.mode_after = mode;
+  e.data.set("joint", l.joint + 1);  // 1-based, as the q1 … qn columns
+  e.data.set("limit", l.bound);
+  e.data.set("how", how);
+  if (l.kind == LimitRoot::effort) {  // the drives saturate: a mark, never a stop
+    e.kind = EventKind::torque_saturation;
+    e.data.set("crossing", out ? "on" : "off");
+    if (at) e.data.set("tau", at->tau(l.joint));
+    events.push_back(std::move(e));
+    return false;
+  }
+  const bool velocity = l.kind == LimitRoot::velocity;
+  e.kind = velocity ? EventKind::joint_velocity_limit : EventKind::joint_position_limit;
+  e.terminal = out && model_.plant.robot.limit_action == Chain::LimitAction::stop;
+  e.data.set("crossing", out ? "out" : "back_in");
+  e.data.set("side", l.kind == LimitRoot::lower ? "lower" : l.kind == LimitRoot::upper ? "upper" : "velocity");
+  e.data.set(velocity ? "qd" : "q", x[(velocity ? n_ : 0) + l.joint]);
+  const bool stop = e.terminal;
+  events.push_back(std::move(e));
+  return stop;
 }
 
 bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {
@@ -216,22 +270,12 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     }
     e->data.set("eR_norm", eR_norm);
   }
-  // A joint limit crossed (out: f < 0, the root is positive inside the limit), at a root or
-  // across an impact's velocity jump.
-  auto limit_event = [&](const LimitRoot& l, bool out, const char* how) {
-    const bool stop = out && pl.robot.limit_action == Chain::LimitAction::stop;
-    Event* e = add(l.kind == LimitRoot::velocity ? EventKind::joint_velocity_limit : EventKind::joint_position_limit, stop,
-                   mode);
-    e->data.set("joint", l.joint + 1);  // 1-based, as the q1 … qn columns
-    e->data.set("crossing", out ? "out" : "back_in");
-    e->data.set("side", l.kind == LimitRoot::lower ? "lower" : l.kind == LimitRoot::upper ? "upper" : "velocity");
-    e->data.set("limit", l.bound);
-    e->data.set("how", how);
-    e->data.set(l.kind == LimitRoot::velocity ? "qd" : "q", x[(l.kind == LimitRoot::velocity ? n : 0) + l.joint]);
-    return stop;
+  auto limit_event = [&](const LimitRoot& l, bool out, const char* how, const EvalB* at) {
+    return label_limit(t, x, mode, l, out, how, at, events);
   };
   for (size_t k = 0; k < limit_roots_.size(); ++k)
-    if (const int f = found[limit_root_index(k)]) terminal = limit_event(limit_roots_[k], f < 0, "root") || terminal;
+    if (const int f = found[limit_root_index(k)])
+      terminal = limit_event(limit_roots_[k], f < 0, limit_how_, evaluated ? &w : nullptr) || terminal;
   if (terminal || !evaluated) return terminal;
 
   if (found[0] && mode != Mode::contact) {
@@ -262,12 +306,21 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
       mode = after;
       // The impulse changes q̇ at once: a velocity limit it throws the arm past (or back
       // within) is no root crossing, so it is labelled here, at the impact's time.
+      // So does the law's torque, which depends on q̇ (and on the mode).
+      EvalB w_after;
+      const bool after_ok = has_effort_roots_ && evaluate(t, x, mode, w_after);
       bool stop = false;
-      for (const LimitRoot& l : limit_roots_)
+      for (const LimitRoot& l : limit_roots_) {
+        bool was_out = false, is_out = false;
         if (l.kind == LimitRoot::velocity) {
-          const bool was_out = std::abs(qd_minus(l.joint)) > l.bound, is_out = std::abs(qd(l.joint)) > l.bound;
-          if (was_out != is_out) stop = limit_event(l, is_out, "impact") || stop;
+          was_out = std::abs(qd_minus(l.joint)) > l.bound;
+          is_out = std::abs(qd(l.joint)) > l.bound;
+        } else if (l.kind == LimitRoot::effort && after_ok) {
+          was_out = std::abs(w.tau(l.joint)) > l.bound;
+          is_out = std::abs(w_after.tau(l.joint)) > l.bound;
         }
+        if (was_out != is_out) stop = limit_event(l, is_out, "impact", &w_after) || stop;
+      }
       if (stop) return true;
     } else {
       e = add(EventKind::contact, false, Mode::contact);

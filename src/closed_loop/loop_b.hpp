@@ -33,6 +33,7 @@ template <class S> struct EvalT {
   MatN<S> C;
   // closed loop
   VecN<S> s, tau, qdd;
+  VecN<S> tau_applied;       ///< τ clamped to ±effort under robot.torque_limits: saturate, else τ
   S lambda = S(0), e_lambda = S(0), u_F = S(0), f_raw = S(0);
   VecN<S> u_s;
   Vec6<S> u_ext_c = Vec6<S>::Zero(), u_ext_e = Vec6<S>::Zero();
@@ -120,13 +121,20 @@ class LoopB final : public ClosedLoop {
   /// kLimitRoots + 2m + index, positive inside the limit.
   struct LimitRoot {
     int joint;
-    enum Kind { lower, upper, velocity } kind;
-    double bound;  ///< [rad] or [rad/s]
+    enum Kind { lower, upper, velocity, effort } kind;
+    double bound;  ///< [rad], [rad/s] or [N m]
   };
+  /// Label a crossing of limit l (on_roots): the event, true if the run stops there.
+  bool label_limit(double t, const double* x, int mode, const LimitRoot& l, bool out, const char* how, const EvalB* at,
+                   std::vector<Event>& events) const;
   static constexpr int kLimitRoots = 5;  ///< the roots before the features' depths and the limits
   int limit_root_index(size_t k) const { return kLimitRoots + 2 * m_ + static_cast<int>(k); }
   int n_, m_;
   std::vector<LimitRoot> limit_roots_;
+  bool has_effort_roots_ = false;
+  /// How on_roots found a limit crossing: "root" (a root function crossed zero), "start"
+  /// (check_state at the run's start: the state is on the wrong side already).
+  const char* limit_how_ = "root";  ///< some root of limit_roots_ is a drive's effort (saturating drives)
   VecImg<double> f_meas_;
   Pose<double> g_co_;
   EvalB ws_;

@@ -6,6 +6,9 @@
 #pragma once
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <limits>
+#include <vector>
 #include <cmath>
 #include <optional>
 #include <type_traits>
@@ -125,6 +128,20 @@ void controller_torque(const Model& M, const GainsT<S>& G, const Q& q, const Qd&
   tau_lambda = alpha * ((*Mc) * w.J_phi_c);
 }
 
+/// The compliant wall's λ = |∇φ| max(0, k δ + c δ̇) into w (and its unclamped f_raw).
+template <class S, class Qd> void compliant_lambda(const ContactParams& contact, const Qd& qd, EvalT<S>& w) {
+  const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
+  w.f_raw = contact.stiffness * delta + contact.damping * delta_dot;
+  if constexpr (std::is_same_v<S, double>)
+    w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
+  else
+    w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
+}
+
+/// A point of the unbounded piece below `hi` / above `lo` of the saturated contact solve.
+inline double lo_side(double hi) { return hi - std::max(1.0, std::abs(hi)); }
+inline double hi_side(double lo) { return lo + std::max(1.0, std::abs(lo)); }
+
 /// The plant (16), M q̈ = τ0 − C q̇ − g + (J_φ + τ_λ) λ, with λ from the contact model of
 /// `mode`, into w (λ, q̈, e_λ, τ). False (label in fail_kind/fail_detail) if the rigid
 /// contact's solve is singular.
@@ -151,12 +168,7 @@ bool plant_response(const ContactParams& contact, int mode, double lambda_d, con
     w.lambda = (target - w.cg.J_phi.dot(Minv_h)) / den;
     w.qdd = Minv_h + Minv_B * w.lambda;
   } else if (mode == Mode::contact) {
-    const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
-    w.f_raw = contact.stiffness * delta + contact.damping * delta_dot;
-    if constexpr (std::is_same_v<S, double>)
-      w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
-    else
-      w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
+    compliant_lambda<S>(contact, qd, w);
     w.qdd = Minv_h + ldlt.solve(B) * w.lambda;
   } else {
     w.lambda = S(0);
@@ -164,6 +176,97 @@ bool plant_response(const ContactParams& contact, int mode, double lambda_d, con
   }
   w.e_lambda = w.lambda - lambda_d;
   w.tau = tau0 + tau_lambda * w.lambda;
+  w.tau_applied = w.tau;
+  return true;
+}
+
+/// The drives' torque under robot.torque_limits: saturate: τ_i clamped to ±effort_i.
+template <class S> S clamp_torque(const S& tau, double effort) {
+  if (value_of(tau) > effort) return S(effort);
+  if (value_of(tau) < -effort) return S(-effort);
+  return tau;
+}
+
+/// plant_response with saturating drives (robot.torque_limits: saturate): the plant gets
+/// τ_a = sat(τ0 + τ_λ λ) (MODEL.md §6). In free flight and in compliant contact λ does not
+/// depend on τ; the rigid contact's λ solves J_φᵀ M⁻¹ (sat(τ0 + τ_λ λ) − C q̇ − g + J_φ λ) =
+/// target, which is piecewise linear in λ with break points where a joint reaches ±effort:
+/// each piece is solved exactly (on S: the derivative is the piece's), and a λ is taken only
+/// if exactly one piece holds a root. False (labelled) if none does or several do.
+template <class S, class Qd>
+bool saturated_plant_response(const Chain& arm, const ContactParams& contact, int mode, double lambda_d, const Qd& qd,
+                              const VecN<S>& tau0, const VecN<S>& tau_lambda, EvalT<S>& w, EventKind& fail_kind,
+                              std::string& fail_detail) {
+  const int n = static_cast<int>(tau0.size());
+  const VecN<S> h = -(w.C * qd) - w.dyn.g;  // everything but the drives and the wall
+  const SpdSolve<S> ldlt(w.dyn.M);
+  const bool rigid = contact.kind == ContactParams::Kind::rigid;
+  auto effort = [&](int i) { return arm.limits[static_cast<size_t>(i)].effort; };
+  auto applied = [&](const S& lambda) {
+    VecN<S> ta(n);
+    for (int i = 0; i < n; ++i) ta(i) = clamp_torque<S>(tau0(i) + tau_lambda(i) * lambda, effort(i));
+    return ta;
+  };
+  w.f_raw = S(0);
+  if (mode == Mode::contact && rigid) {
+    const VecN<S> y = ldlt.solve(w.cg.J_phi);  // M⁻¹ J_φ: J_φᵀ M⁻¹ v = yᵀ v
+    const S vn = w.cg.J_phi.dot(qd);
+    const double zeta = contact.zeta, wb = contact.omega_b;
+    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+    std::vector<double> breaks;
+    for (int i = 0; i < n; ++i) {
+      const double tl = value_of(tau_lambda(i)), e = effort(i);
+      if (tl == 0.0 || !std::isfinite(e)) continue;
+      for (double bound : {-e, e}) breaks.push_back((bound - value_of(tau0(i))) / tl);
+    }
+    std::sort(breaks.begin(), breaks.end());
+    breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+    // Piece k lies between breaks[k − 1] and breaks[k] (unbounded at the ends); on it each
+    // joint is either free (τ_i = τ0_i + τ_λ,i λ) or held at ±effort_i.
+    std::vector<double> roots;
+    S root_ad = S(0);
+    const size_t pieces = breaks.size() + 1;
+    for (size_t k = 0; k < pieces; ++k) {
+      const double lo = k == 0 ? -std::numeric_limits<double>::infinity() : breaks[k - 1];
+      const double hi = k == breaks.size() ? std::numeric_limits<double>::infinity() : breaks[k];
+      const double mid = breaks.empty() ? 0.0
+                         : k == 0       ? lo_side(hi)
+                         : k == breaks.size() ? hi_side(lo)
+                                              : 0.5 * (lo + hi);
+      S a = y.dot(h) - target, b = y.dot(w.cg.J_phi);  // r(λ) = a + b λ on the piece
+      for (int i = 0; i < n; ++i) {
+        const double ti = value_of(tau0(i)) + value_of(tau_lambda(i)) * mid;
+        if (ti > effort(i)) a += y(i) * effort(i);
+        else if (ti < -effort(i)) a -= y(i) * effort(i);
+        else {
+          a += y(i) * tau0(i);
+          b += y(i) * tau_lambda(i);
+        }
+      }
+      if (value_of(b) == 0.0) continue;
+      const S lam = -a / b;
+      const double lv = value_of(lam), slack = 1e-12 * std::max(1.0, std::abs(lv));
+      if (!(lv >= lo - slack && lv <= hi + slack)) continue;
+      if (!roots.empty() && std::abs(lv - roots.back()) <= slack) continue;  // at a break: found twice
+      roots.push_back(lv);
+      root_ad = lam;
+    }
+    if (roots.size() != 1) {
+      fail_kind = EventKind::contact_solve_singular;
+      fail_detail = "with the drives saturated (robot.torque_limits: saturate) the rigid contact's λ has " +
+                    std::to_string(roots.size()) + " solutions";
+      return false;
+    }
+    w.lambda = root_ad;
+  } else if (mode == Mode::contact) {
+    compliant_lambda<S>(contact, qd, w);
+  } else {
+    w.lambda = S(0);
+  }
+  w.tau = tau0 + tau_lambda * w.lambda;
+  w.tau_applied = applied(w.lambda);
+  w.qdd = ldlt.solve(VecN<S>(w.tau_applied + h + w.cg.J_phi * w.lambda));
+  w.e_lambda = w.lambda - lambda_d;
   return true;
 }
 
@@ -236,8 +339,12 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
 
   VecN<S> tau0, tau_lambda;
   controller_torque<S>(M, G, q, qd, F, M.same_robot ? w.kin.J_b : Mat6N<S>(values(sig.kin.J_b)), w, tau0, tau_lambda);
-  if (!plant_response<S>(M.plant.contact, mode, P.lambda_d, qd, tau0, tau_lambda, w, fail_kind_, fail_detail_))
-    return false;
+  const bool response = M.plant.robot.saturate_torque
+                            ? saturated_plant_response<S>(M.plant.robot, M.plant.contact, mode, P.lambda_d, qd, tau0,
+                                                          tau_lambda, w, fail_kind_, fail_detail_)
+                            : plant_response<S>(M.plant.contact, mode, P.lambda_d, qd, tau0, tau_lambda, w, fail_kind_,
+                                                fail_detail_);
+  if (!response) return false;
   return finite_acceleration<S>(n, w, fail_kind_, fail_detail_);
 }
 

@@ -51,6 +51,7 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   d.qd = qd;
   d.s = w.s;
   d.tau = w.tau;
+  d.tau_applied = w.tau_applied;
   d.phi = w.cg.phi;
   d.lambda = w.lambda;
   d.grad_norm = w.cg.grad_norm;
@@ -89,6 +90,7 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
                          w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_hat_c) - w.cg.J_phi * P.lambda_d + w.u_s +
                          w.cg.J_phi * w.u_F;
   d.r_model = w.s.dot(w.tau - tau_star);
+  d.r_sat = w.s.dot(w.tau_applied - w.tau);  // 0 unless the drives saturate
   // Supplies: ν = (s, −α F_e, −e_c, −e_e).
   d.u_ext_nu = w.u_ext_s.dot(w.s) - alpha * F * w.u_ext_F - w.u_ext_c.dot(d.e_c) - w.u_ext_e.dot(d.e_e);
   d.supply = w.u_s.dot(w.s) - alpha * F * w.u_F - Ad_apply(gd_inv, w.u_h).dot(d.e_c) - w.u_e.dot(d.e_e);

@@ -78,6 +78,24 @@ RunMetrics run_metrics(const Model& m, const SimulationResult& r, double rel_flo
       if ((e.kind == EventKind::joint_position_limit || e.kind == EventKind::joint_velocity_limit) &&
           e.data.find("crossing") && std::get<std::string>(*e.data.find("crossing")) == "out")
         ++mt.joint_limit_crossings;
+    mt.saturating = m.plant.robot.saturate_torque;
+    if (mt.saturating) {
+      for (const auto& e : r.run.events)
+        if (e.kind == EventKind::torque_saturation && e.data.find("crossing") &&
+            std::get<std::string>(*e.data.find("crossing")) == "on")
+          ++mt.torque_saturations;
+      // Between two evaluated rows, the interval counts as saturated where either end is.
+      double sat = 0;
+      bool any = false;
+      for (size_t k = 1; k < r.diag.size(); ++k) {
+        const Diagnostics &a = r.diag[k - 1], &b = r.diag[k];
+        if (!a.evaluated || !b.evaluated) continue;
+        any = true;
+        auto saturated = [](const Diagnostics& d) { return (d.tau_applied - d.tau).cwiseAbs().maxCoeff() > 0.0; };
+        if (saturated(a) || saturated(b)) sat += b.t - a.t;
+      }
+      if (any) mt.saturated_time_s = sat;
+    }
   }
   const Diagnostics& f = r.final;
   if (f.evaluated) {

@@ -75,6 +75,9 @@ struct RunMetrics {
   std::optional<double> max_joint_velocity_ratio;  ///< max |q̇_i| / velocity limit_i [1]
   std::optional<double> max_torque_ratio;          ///< max |τ_i| / effort limit_i, τ the law's torque [1]
   int joint_limit_crossings = 0;                   ///< joint_position_limit and joint_velocity_limit events "out"
+  bool saturating = false;                         ///< robot.torque_limits: saturate
+  int torque_saturations = 0;                      ///< torque_saturation events "on" (saturating drives)
+  std::optional<double> saturated_time_s;          ///< time with some joint's drive saturated (rows' trapezoid) [s]
 };
 
 /// @brief The metrics of a run (MODEL.md §8, §11).

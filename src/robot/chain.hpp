@@ -61,6 +61,9 @@ struct Chain {
   /// What the loops do when a joint crosses a limit of `limits`: label it and go on, end the
   /// run there (as a real arm's safety stop would), or not watch (scenario robot.joint_limits).
   enum class LimitAction { report, stop, ignore } limit_action = LimitAction::report;
+  /// The plant's drives clamp the law's torque to ±effort (scenario robot.torque_limits:
+  /// saturate), else they apply it whatever its size and the run only reports the peak ratio.
+  bool saturate_torque = false;
   int dof() const { return static_cast<int>(joints.size()); }
 };
 

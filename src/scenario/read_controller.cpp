@@ -1,5 +1,6 @@
 // Reader of the controller section and of the controller's own copy of the model
 // (sections.hpp).
+#include "robot/urdf.hpp"
 #include "scenario/sections.hpp"
 
 namespace vff::scenario {
@@ -34,6 +35,7 @@ json read_controller_model(const Reader& r, const Section& gs, const RobotRead& 
   } else {
     cm_keys.insert(cm_keys.end(), {"joints", "tip", "mass_scale"});
     cm_other = {"lengths", "masses"};
+    (robot.kind == "urdf" ? cm_keys : cm_other).push_back("urdf");
   }
   const Section ms = r.child(gs, "model", cm_keys, cm_other, "unknown key for robot.kind " + robot.kind);
   json e = json::object();
@@ -48,6 +50,26 @@ json read_controller_model(const Reader& r, const Section& gs, const RobotRead& 
     if (ms.has("masses")) e["masses"] = jvec(carm.masses);
   }
   if (!planar) {
+    // Another URDF of the same arm (an identified model against the nominal one): the same
+    // base_link, tip_link and tool, so the same joints; its kinematics and inertials are the
+    // controller's. `joints`, `tip` and `mass_scale` then apply on top of it.
+    if (ms.has("urdf")) {
+      const std::string file = r.resolve(r.text(ms, "urdf", ""));
+      UrdfArm ua;
+      try {
+        ua = load_urdf(file, robot.base_link, robot.tip_link, robot.tool);
+      } catch (const std::invalid_argument& ex) {
+        r.fail(ms.at("urdf"), ex.what());
+      }
+      if (ua.chain.dof() != n)
+        r.fail(ms.at("urdf"), "the controller's arm from " + robot.base_link + " to " + robot.tip_link +
+                                  " must have the plant's " + std::to_string(n) + " joints, got " +
+                                  std::to_string(ua.chain.dof()));
+      ctrl.robot.joints = ua.chain.joints;
+      ctrl.robot.tip = ua.chain.tip;
+      ctrl.robot.tip_R = ua.chain.tip_R;
+      e["urdf"] = file;
+    }
     if (const auto nj = ms.get("joints")) {
       ctrl.robot.joints = r.joints(*nj, ms.at("joints"), n);
       e["joints"] = jjoints(ctrl.robot.joints);

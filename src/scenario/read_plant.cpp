@@ -1,4 +1,6 @@
 // Readers of the plant's sections: robot, camera, target, contact (sections.hpp).
+#include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "robot/urdf.hpp"
@@ -11,7 +13,7 @@ constexpr int kPlanarDirections = 3;   ///< x, y and θ_z of a planar arm's hand
 
 RobotRead read_robot(const Reader& r, const Section& top) {
   // Each kind's keys; a key of another kind is named as that kind's ("(chain only)").
-  const std::vector<std::string> common{"kind", "base", "gravity", "singularity_tol", "joint_limits"};
+  const std::vector<std::string> common{"kind", "base", "gravity", "singularity_tol", "joint_limits", "torque_limits"};
   const std::map<std::string, std::vector<std::string>> own{
       {"planar", {"lengths", "masses"}}, {"chain", {"joints", "tip"}}, {"urdf", {"urdf", "base_link", "tip_link", "tool"}}};
   std::vector<std::string> robot_keys = common;
@@ -58,6 +60,9 @@ RobotRead read_robot(const Reader& r, const Section& top) {
       r.fail(rs.at("urdf"), e.what());
     }
     robot = ua.chain;
+    out.base_link = base_link;
+    out.tip_link = tip_link;
+    out.tool = Reader::pose_from(tool_p, tool_rot);
     arm.joints = robot.joints;
     arm.tip = robot.tip;
     out.warnings = ua.warnings;
@@ -88,6 +93,11 @@ RobotRead read_robot(const Reader& r, const Section& top) {
   robot.limit_action = limit_action == "stop"     ? Chain::LimitAction::stop
                        : limit_action == "ignore" ? Chain::LimitAction::ignore
                                                   : Chain::LimitAction::report;
+  const std::string torque_action = r.choice(rs, "torque_limits", "report", {"report", "saturate"});
+  robot.saturate_torque = torque_action == "saturate";
+  if (robot.saturate_torque &&
+      std::none_of(robot.limits.begin(), robot.limits.end(), [](const JointLimits& l) { return std::isfinite(l.effort); }))
+    r.fail(rs.at("torque_limits"), "saturate needs effort limits (a URDF joint's <limit effort>), and this arm has none");
 
   json& jr = out.echo;
   jr["kind"] = out.kind;
@@ -107,6 +117,7 @@ RobotRead read_robot(const Reader& r, const Section& top) {
   jr["gravity"] = jvec(robot.gravity);
   jr["singularity_tol"] = robot.singularity_tol;
   jr["joint_limits"] = limit_action;
+  jr["torque_limits"] = torque_action;
   return out;
 }
 

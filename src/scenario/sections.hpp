@@ -50,6 +50,8 @@ struct RobotRead {
   bool planar = true;
   json echo;
   std::vector<std::string> warnings;     ///< robot.kind urdf: what load_urdf warned of
+  std::string base_link, tip_link;       ///< robot.kind urdf: the chain's ends …
+  Pose<double> tool;                     ///< … and the hand frame in tip_link's (controller.model.urdf reads the same)
 };
 RobotRead read_robot(const Reader& r, const Section& top);
 

@@ -13,7 +13,7 @@ struct KindName {
 };
 
 // In the enum's order (event_name indexes it; a test checks the order and the round trip).
-constexpr std::array<KindName, 19> kNames{{
+constexpr std::array<KindName, 20> kNames{{
     {EventKind::impact, "impact"},
     {EventKind::contact, "contact"},
     {EventKind::separation, "separation"},
@@ -21,6 +21,7 @@ constexpr std::array<KindName, 19> kNames{{
     {EventKind::small_angle_domain_reentered, "small_angle_domain_reentered"},
     {EventKind::joint_position_limit, "joint_position_limit"},
     {EventKind::joint_velocity_limit, "joint_velocity_limit"},
+    {EventKind::torque_saturation, "torque_saturation"},
     {EventKind::kinematic_singularity, "kinematic_singularity"},
     {EventKind::feature_behind_camera, "feature_behind_camera"},
     {EventKind::estimate_diverged, "estimate_diverged"},

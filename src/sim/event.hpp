@@ -22,6 +22,7 @@ enum class EventKind {
   // the arm's limits (robot.joint_limits: report; terminal under stop)
   joint_position_limit,  ///< a joint angle crosses its lower or upper limit (out or back in)
   joint_velocity_limit,  ///< |q̇_i| crosses the joint's velocity limit (above or back below)
+  torque_saturation,     ///< robot.torque_limits: saturate: |τ_i| of the law reaches its effort limit (on or off)
   // terminal conditions of the closed loops
   kinematic_singularity,  ///< σ_min(J_b) below robot.singularity_tol
   feature_behind_camera,  ///< a true or estimated feature's depth below camera.z_min
@@ -43,11 +44,12 @@ enum class EventKind {
 inline constexpr int kMarksPerEvent = 10;
 
 /// A mark: an event that changes neither the state nor the mode (the small-angle domain left
-/// or re-entered, a joint limit crossed). V cannot jump there, and the Zeno bound
+/// or re-entered, a joint limit crossed, a joint's torque saturating or released). V cannot jump there, and the Zeno bound
 /// (max_events) counts it apart, up to kMarksPerEvent · max_events.
 inline bool is_mark(EventKind k) {
   return k == EventKind::small_angle_domain_left || k == EventKind::small_angle_domain_reentered ||
-         k == EventKind::joint_position_limit || k == EventKind::joint_velocity_limit;
+         k == EventKind::joint_position_limit || k == EventKind::joint_velocity_limit ||
+         k == EventKind::torque_saturation;
 }
 
 /// The name of a kind as outputs write it ("impact", "integration_stalled", …).

@@ -165,3 +165,35 @@ TEST_CASE("certificate: the excitation is deterministic in its seed", "[certific
   CHECK_THROWS_WITH(apply_excitation_spec(m, "sead=3"), Catch::Contains("--excite: sead: unknown key"));
   CHECK_THROWS_WITH(apply_excitation_spec(m, "amplitude_c=-1"), Catch::Contains("must be >= 0"));
 }
+
+TEST_CASE("certificate: saturating drives are named r_sat, and marks at an impact are no second V jump",
+          "[certificate][saturation]") {
+  // models/panda_table.yaml with robot.torque_limits: saturate: the impact's impulse throws a
+  // joint past its velocity limit and changes the law's torque, so marks share its time.
+  Study st = load_study(std::string(VFF_SOURCE_DIR) + "/models/panda_table.yaml");
+  nlohmann::json echo = st.model.echo;
+  echo["robot"]["torque_limits"] = "saturate";
+  st = load_study_string(scenario_yaml(echo), "panda_table.yaml with robot.torque_limits: saturate");
+  Integrator integ;
+  const CertificateResult c = certify(st.model, st.cert, integ);
+  REQUIRE(c.run.outcome() == "finished");
+  size_t impacts = 0, marks_at_impact = 0;
+  for (size_t k = 0; k < c.run.run.events.size(); ++k) {
+    const Event& e = c.run.run.events[k];
+    if (e.kind == EventKind::impact) {
+      ++impacts;
+      CHECK(c.event_V_jumps[k].has_value());
+    } else {
+      CHECK(is_mark(e.kind));
+      CHECK_FALSE(c.event_V_jumps[k].has_value());  // a mark has no jump of its own
+      for (const Event& i : c.run.run.events) marks_at_impact += i.kind == EventKind::impact && i.t == e.t;
+    }
+  }
+  REQUIRE(impacts == 1);
+  CHECK(marks_at_impact >= 1);
+  CHECK(c.claims.at(0).text.find("V jumps at the event (") != std::string::npos);
+  // The budget still closes, and the identity's failure is named for the saturation.
+  CHECK(verdict(c, CheckId::budget_closure) == Verdict::pass);
+  CHECK(contains(dominant(c, Phase::free), Residual::r_sat));
+  CHECK(contains(dominant(c, Phase::contact), Residual::r_sat));
+}

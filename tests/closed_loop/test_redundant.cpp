@@ -5,13 +5,14 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <fstream>
-#include <iterator>
+#include <cstdio>
 #include <string>
 
 #include "closed_loop/metrics.hpp"
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
+#include "support/process.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace vff;
 
@@ -19,6 +20,14 @@ namespace {
 Model panda() { return load_scenario(VFF_SOURCE_DIR "/models/panda_table.yaml"); }
 
 std::string text(const Event& e, const char* key) { return std::get<std::string>(*e.data.find(key)); }
+
+/// models/panda_table.yaml with a controller.model section of one key (`key: value`).
+Model panda_with_model(const std::string& entry) {
+  const std::string key = "  project_in_free_flight: false\n";
+  return load_scenario_string(
+      test::source_text_replacing("models/panda_table.yaml", key, key + "  model:\n    " + entry + "\n"), "panda.yaml",
+      nullptr, {}, VFF_SOURCE_DIR "/models");
+}
 }  // namespace
 
 TEST_CASE("redundant arm: the 7-joint scenario converges, its budget closes and its self-motion comes to rest",
@@ -91,16 +100,7 @@ TEST_CASE("joint limits: report labels every crossing with the state's numbers, 
 
 TEST_CASE("controller.model.mass_scale: the law uses the scaled links, the budget closes through r_model",
           "[closed_loop][redundant][model]") {
-  std::ifstream in(VFF_SOURCE_DIR "/models/panda_table.yaml");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string key = "  project_in_free_flight: false\n";
-  const auto at = text.find(key);
-  REQUIRE(at != std::string::npos);
-  const auto with_scale = [&](const std::string& scale) {
-    std::string t = text;
-    t.insert(at + key.size(), "  model:\n    mass_scale: " + scale + "\n");
-    return load_scenario_string(t, "panda.yaml", nullptr, {}, VFF_SOURCE_DIR "/models");
-  };
+  const auto with_scale = [](const std::string& scale) { return panda_with_model("mass_scale: " + scale); };
   const Model unit = with_scale("1");
   CHECK(unit.same_robot);  // a scale of 1 is the plant's model
   const Model m = with_scale("[1.1, 0.9, 1.2, 0.85, 1.15, 0.9, 1.1]");
@@ -118,4 +118,45 @@ TEST_CASE("controller.model.mass_scale: the law uses the scaled links, the budge
   // pose: the hand stops off the goal (measured |e_c(T)| = 1.1e-3).
   CHECK(*mt.final_norm_e_c > 1e-4);
   CHECK(*mt.final_norm_e_c < 1e-2);
+}
+
+TEST_CASE("controller.model.urdf: another URDF of the arm is the controller's, read between the plant's links",
+          "[closed_loop][redundant][model]") {
+  const auto with_urdf = [](const std::string& file) { return panda_with_model("urdf: " + file); };
+  CHECK(with_urdf("robots/panda.urdf").same_robot);  // the plant's own file
+
+  // An "identified" copy: panda_link3 (the body of joint 3) 20 % heavier, everything else equal.
+  std::string urdf = test::source_text("models/robots/panda.urdf");
+  const auto link3 = urdf.find("<link name=\"panda_link3\"");
+  REQUIRE(link3 != std::string::npos);
+  const auto mass = urdf.find("<mass value=\"", link3) + std::string("<mass value=\"").size();
+  const auto end = urdf.find('"', mass);
+  const double m3 = std::stod(urdf.substr(mass, end - mass));
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", 1.2 * m3);
+  urdf.replace(mass, end - mass, buf);
+  const test::TempDir dir("vff_", "ctrl_urdf");
+  const std::string file = dir / "panda_identified.urdf";
+  test::write_file(file, urdf);
+  const Model m = with_urdf(file);
+  CHECK_FALSE(m.same_robot);
+  CHECK(m.ctrl.robot.joints[2].mass == Approx(1.2 * m.plant.robot.joints[2].mass).epsilon(1e-14));
+  for (int j = 0; j < 7; ++j) {
+    if (j != 2) CHECK(m.ctrl.robot.joints[static_cast<size_t>(j)].mass == m.plant.robot.joints[static_cast<size_t>(j)].mass);
+    CHECK(m.ctrl.robot.joints[static_cast<size_t>(j)].axis == m.plant.robot.joints[static_cast<size_t>(j)].axis);
+  }
+  CHECK(m.ctrl.robot.tip == m.plant.robot.tip);  // the plant's tool, read from the same tip link
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE(r.outcome() == "finished");
+  const RunMetrics mt = run_metrics(m, r, 1e-15);
+  CHECK(*mt.budget_closure_max_rel <= 1e-8);
+  double r_model = 0;
+  for (const Diagnostics& d : r.diag) r_model = std::max(r_model, std::abs(d.r_model));
+  CHECK(r_model > 1e-6);  // the model error is in the budget
+
+  // A URDF without the plant's links: one line naming the key.
+  const std::string msg = test::thrown_message([&] { with_urdf("robots/ur5e.urdf"); });
+  CHECK(msg.find("panda.yaml: controller.model.urdf: ") == 0);
+  CHECK(msg.find('\n') == std::string::npos);
 }

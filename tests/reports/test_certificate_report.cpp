@@ -166,3 +166,56 @@ TEST_CASE("certificate report: a spatial arm's error figures show all six compon
                                                        "e_{R,x}(R_{ec}) [1]", "e_{R,y}(R_{ec}) [1]",
                                                        "e_{R,z}(R_{ec}) [1]"});
 }
+
+TEST_CASE("certificate figures: an arm with limits gets its torque, position-margin and speed figures",
+          "[report]") {
+  const json cert = synthetic_certificate();
+  json series = synthetic_series();
+  const std::size_t rows = series["t"].size();
+  CHECK(certificate_figures(cert, series).size() == static_cast<std::size_t>(kCertificateFigureCount));
+  // Two joints: the first with every limit, the second with no velocity limit.
+  json tau = json::array(), q = json::array(), qd = json::array();
+  for (std::size_t i = 0; i < rows; ++i) {
+    const double t = series["t"][i].get<double>();
+    tau.push_back({80.0 * std::cos(t), -10.0 * t});
+    q.push_back({0.5 * t, -1.0});
+    qd.push_back({1.5 * std::sin(t), 0.2});
+  }
+  series["tau"] = tau;
+  series["q"] = q;
+  series["qd"] = qd;
+  series["joint_limits"] = {{{"lower", -2.0}, {"upper", 1.0}, {"velocity", 2.0}, {"effort", 40.0}},
+                            {{"lower", -3.0}, {"upper", nullptr}, {"velocity", nullptr}, {"effort", 20.0}}};
+  const std::vector<CertificateFigure> figs = certificate_figures(cert, series);
+  REQUIRE(figs.size() == static_cast<std::size_t>(kCertificateFigureCount + kJointFigureCount));
+  auto find = [&](const std::string& id) -> const CertificateFigure& {
+    for (const CertificateFigure& f : figs)
+      if (f.id == id) return f;
+    FAIL("no figure " << id);
+    return figs.front();
+  };
+  const std::size_t k = rows / 3;
+  const double t = series["t"][k].get<double>();
+  const CertificateFigure& torque = find("fig-torques");
+  REQUIRE(torque.figure.series.size() >= 2);
+  CHECK(torque.figure.series[0].y[k] == Approx(80.0 * std::cos(t) / 40.0));  // τ_1 / effort_1
+  CHECK(torque.figure.series[1].y[k] == Approx(-10.0 * t / 20.0));
+  const CertificateFigure& margin = find("fig-joint-margins");
+  CHECK(margin.figure.series[0].y[k] == Approx(std::min(0.5 * t + 2.0, 1.0 - 0.5 * t)));  // the nearer limit
+  CHECK(margin.figure.series[1].y[k] == Approx(-1.0 + 3.0));                              // lower only
+  const CertificateFigure& speed = find("fig-joint-speeds");
+  CHECK(speed.figure.series[0].y[k] == Approx(std::abs(1.5 * std::sin(t)) / 2.0));
+  CHECK(speed.figure.series[0].name == "q̇_1");
+  CHECK(speed.figure.series[1].name == "velocity limit");  // joint 2 has none: not drawn …
+  CHECK(speed.caption_html.find("without a velocity limit (not drawn): 2.") != std::string::npos);  // … but named
+  CHECK(torque.caption_html.find("report") != std::string::npos);
+  series["saturate_torque"] = true;
+  for (const CertificateFigure& f : certificate_figures(cert, series))
+    if (f.id == "fig-torques") CHECK(f.caption_html.find("r<sub>sat</sub>") != std::string::npos);
+
+  // The page draws them all.
+  const fs::path dir = fresh_dir("report_certificate_joints");
+  write_certificate_report(dir.string(), cert, series);
+  CHECK(svg_elements(read_file(dir / "report.html")).size() ==
+        static_cast<std::size_t>(kCertificateFigureCount + kJointFigureCount));
+}

@@ -42,7 +42,27 @@ inline std::string source_text(const std::string& rel) {
   REQUIRE(fs::is_regular_file(p));
   return read_file(p);
 }
+
+/// source_text(rel) with the first `key` replaced by `with` (the test fails if there is
+/// none): a variant of a shipped scenario in one call.
+inline std::string source_text_replacing(const std::string& rel, const std::string& key, const std::string& with) {
+  std::string text = source_text(rel);
+  const auto at = text.find(key);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, key.size(), with);
+}
 #endif
+
+/// The message of what `f()` throws; the test fails if it throws nothing.
+template <class F> std::string thrown_message(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  FAIL("no exception thrown");
+  return {};
+}
 
 inline void write_file(const fs::path& p, const std::string& s) {
   std::ofstream f(p, std::ios::binary);

@@ -14,6 +14,7 @@
 #include "scenario/scenario.hpp"
 #include "support/fd.hpp"
 #include "support/matchers.hpp"
+#include "support/process.hpp"
 #include "tune/tune.hpp"
 
 using namespace vff;
@@ -60,7 +61,7 @@ std::vector<double> final_state(const Model& m, double t_end) {
 /// The sensitivity right-hand side of the system `make(model)` builds (all gains as
 /// parameters) against central differences of its rhs along random (s_k, e_k), in both
 /// modes, every component (the loop's state and whatever the system appends to it).
-template <class Make> void check_sens_rhs(const Model& m, Make make) {
+template <class Make> void check_sens_rhs(const Model& m, Make make, double tol = kSensRhsTol) {
   const int n = m.plant.robot.dof();
   const int np = n + 14;
   std::vector<int> all(np);
@@ -112,7 +113,7 @@ template <class Make> void check_sens_rhs(const Model& m, Make make) {
       INFO("mode " << mode << ", parameter " << GainLayout(n).name(k));
       for (int i = 0; i < nx; ++i) {
         INFO("component " << i << " of " << nx << ": AD " << ad(i) << ", FD " << fd(i));
-        CHECK(std::abs(ad(i) - fd(i)) <= kSensRhsTol * std::max(1.0, std::abs(fd(i))));
+        CHECK(std::abs(ad(i) - fd(i)) <= tol * std::max(1.0, std::abs(fd(i))));
       }
     }
   }
@@ -125,6 +126,38 @@ TEST_CASE("sensitivity right-hand side equals central differences of the right-h
     if (!params.empty()) l->set_sensitivity_parameters(std::move(params));
     return l;
   });
+}
+
+TEST_CASE("sensitivity right-hand side through saturating drives equals central differences", "[tune][sens][saturation]") {
+  // models/panda_table.yaml with robot.torque_limits: saturate: at its start joints of the
+  // 7-joint arm are saturated in both modes (checked), so the derivative goes through the
+  // clamp and, in contact, through the piecewise solve of λ.
+  const std::string key = "  gravity: [0, 0, -9.81]\n";
+  const Model m = load_scenario_string(
+      test::source_text_replacing("models/panda_table.yaml", key, key + "  torque_limits: saturate\n"), "panda.yaml",
+      nullptr, {}, VFF_SOURCE_DIR "/models");
+  {
+    LoopB loop(m);
+    int mode = 0;
+    const auto x = loop.initial_state(mode);
+    for (int md : {int(Mode::free_untouched), int(Mode::contact)}) {
+      EvalB w;
+      REQUIRE(loop.evaluate(0.1, x.data(), md, w));
+      INFO("mode " << md);
+      CHECK(w.tau_applied != w.tau);
+    }
+  }
+  // 1e-6: the differences' rounding noise in the 7-joint arm's rigid contact reaches 1.4e-7
+  // relative on one component of 1,099 (measured); a wrong derivative through the clamp or
+  // the piecewise λ is off by O(1) (a clamped joint's τ_i does not move with the gains).
+  check_sens_rhs(
+      m,
+      [](const Model& mk, std::vector<int> params) {
+        auto l = std::make_unique<LoopB>(mk);
+        if (!params.empty()) l->set_sensitivity_parameters(std::move(params));
+        return l;
+      },
+      1e-6);
 }
 
 TEST_CASE("tuning integrands: sensitivity right-hand side equals central differences", "[tune][sens]") {

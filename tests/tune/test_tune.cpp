@@ -12,6 +12,7 @@
 #include "closed_loop/simulate.hpp"
 #include "scenario/scenario.hpp"
 #include "support/matchers.hpp"
+#include "support/process.hpp"
 #include "tune/tune.hpp"
 
 using namespace vff;
@@ -448,4 +449,37 @@ TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it
   const nlohmann::json j = reports::tune_json(r);
   CHECK(j["level"]["met"].get<bool>());
   CHECK(j["level"]["global_after"]["binding"] == r.level_after->binding);
+}
+
+TEST_CASE("a 7-joint URDF arm in 3-D: tuned within each joint's effort limit (tuning.tau_max: effort)", "[tune][urdf]") {
+  // models/panda_table.yaml, whose (the paper's) gains ask for 9.7 times the Panda's effort
+  // limits, with a short tuning section: the law's torque must end within every joint's own
+  // effort, the aggregate (conservative) and the sampled peak alike.
+  nlohmann::json echo = load_study(VFF_SOURCE_DIR "/models/panda_table.yaml").model.echo;  // its URDF path resolved
+  echo["tuning"] = {{"free", {"K_s", "k_F", "K_c"}}, {"t_end", 0.3}, {"tau_max", "effort"}};
+  Study st = load_study_string(scenario_yaml(echo), "panda_table.yaml with a tuning section");
+  const TuningSpec& spec = st.tuning;
+  const std::vector<JointLimits>& lim = st.model.plant.robot.limits;
+  REQUIRE(spec.tau_effort.size() == 7);
+  for (int i = 0; i < 7; ++i) CHECK(spec.tau_bound(i) == lim[static_cast<size_t>(i)].effort);
+  CHECK(st.model.echo["tuning"]["tau_max"] == "effort");
+  TuneOptions opt;
+  opt.max_iterations = 15;
+  opt.gradient_check = false;
+  const TuneResult r = tune(st.model, spec, opt);
+  INFO(r.brief());
+  REQUIRE(r.before.ok);
+  REQUIRE(r.after.ok);
+  CHECK(r.before.peak_tau_ratio.at(0) > 5.0);
+  CHECK(r.after.objective < r.before.objective);
+  REQUIRE(r.after.constraints.size() == 2);  // the torque aggregate over [0, T] and the bound at t = 0
+  for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
+  CHECK(r.after.peak_tau_ratio.at(0) <= std::exp(kConstraintTol));
+
+  // An arm without effort limits: a one-line error naming the key.
+  const std::string paper_text =
+      test::source_text_replacing("models/paper_fig4.yaml", "  tau_max: 400", "  tau_max: effort");
+  const std::string msg = test::thrown_message([&] { load_study_string(paper_text, "fig4.yaml"); });
+  CHECK(msg.find("fig4.yaml: tuning.tau_max: effort needs an effort limit on every joint") == 0);
+  CHECK(msg.find('\n') == std::string::npos);
 }
