@@ -32,6 +32,8 @@ target:
     - [-0.03, 0.03, 0]
     - [-0.03, -0.03, 0]
     - [0.03, -0.03, 0]
+  motion:
+    kind: static              # the paper's target does not move (w = 0, Theorem 1)
 
 contact:
   model: rigid                # MODEL.md §5

@@ -38,6 +38,8 @@ target:
     - [-0.03, 0.03, 0]
     - [-0.03, -0.03, 0]
     - [0.03, -0.03, 0]
+  motion:
+    kind: static              # the paper's target does not move (w = 0, Theorem 1)
 
 contact:
   model: rigid

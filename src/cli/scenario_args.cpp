@@ -46,6 +46,12 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
   sub.add_option("--method", a.method, "bdf or adams");
 }
 
+void require_static_target(const Model& m, const char* command) {
+  if (m.plant.target.motion.moving())
+    throw ScenarioError(m.source + ": target.motion: " + command +
+                        " assumes a static target (the paper's w = 0); vff simulate and vff certify run a moving one");
+}
+
 Study load_with_overrides(const ScenarioArgs& a) {
   Warnings warnings;
   Study st = load_study(a.scenario, &warnings);

@@ -36,6 +36,7 @@ void pose_to_state(const Pose<double>& g, double* x) {
 LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static_cast<int>(m.plant.target.features.size())) {
   g_co_ = m.g_co();
   project_features(m.plant.camera, m.plant.target.features, g_co_, f_meas_);
+  moving_ = m.plant.target.motion.moving();
   const Chain& arm = m.plant.robot;
   if (arm.limit_action != Chain::LimitAction::ignore)
     for (int j = 0; j < static_cast<int>(arm.limits.size()); ++j) {
@@ -55,6 +56,31 @@ LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static
 }
 
 Pose<double> LoopB::estimate(const double* x) const { return pose_from_state(x + 2 * n_); }
+
+Pose<double> LoopB::g_co_at(double t) const {
+  return moving_ ? model_.plant.camera.g_wc.inverse() * model_.plant.target.g_wo_at(t) : g_co_;
+}
+
+const VecImg<double>& LoopB::image_at(double t, const VecImg<double>** fdot) {
+  if (!moving_) {
+    if (fdot) {
+      fdot_t_ = VecImg<double>::Zero(f_meas_.size());
+      *fdot = &fdot_t_;
+    }
+    return f_meas_;
+  }
+  if (!image_cached_ || image_t_ != t) {
+    const Plant& pl = model_.plant;
+    const Pose<double> g = g_co_at(t);
+    project_features(pl.camera, pl.target.features, g, f_t_);
+    // ġ_co = g_co hat(w) (the camera is fixed): ḟ = J(g_co) w, J the image Jacobian of §4.
+    fdot_t_ = image_jacobian(pl.camera, pl.target.features, g) * pl.target.w_at(t);
+    image_t_ = t;
+    image_cached_ = true;
+  }
+  if (fdot) *fdot = &fdot_t_;
+  return f_t_;
+}
 
 std::vector<double> LoopB::initial_state(int& mode) const {
   const InitialState& I = model_.init;
@@ -133,7 +159,7 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
     J_b = &kin.J_b;
     Vec6d e_hat_e;
     LsqInfo info;
-    estimate_error<double>(model_.ctrl, estimate(x), f_meas_, e_hat_e, &info);
+    estimate_error<double>(model_.ctrl, estimate(x), image_at(t), e_hat_e, &info);
     eR_norm2 = e_hat_e.tail<3>().squaredNorm();
   }
   g[2] = sigma_min_sq(*J_b) - model_.plant.robot.singularity_tol * model_.plant.robot.singularity_tol;
@@ -141,7 +167,7 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
   const Pose<double> gbar = estimate(x);
   const double zmin = model_.plant.camera.z_min;
   for_each_depth(model_.ctrl.features, gbar, [&](size_t i, double z) { g[4 + i] = z - zmin; });
-  for_each_depth(model_.plant.target.features, g_co_, [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
+  for_each_depth(model_.plant.target.features, g_co_at(t), [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
   g[4 + 2 * m_] = estimate_range() - gbar.p.norm();
   // The torque roots need the law's τ: in free flight an evaluation of its own (none above).
   bool have_tau = mode == Mode::contact;
@@ -265,7 +291,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     if (!evaluated) {
       Vec6d e_hat_e;
       LsqInfo info;
-      estimate_error<double>(model_.ctrl, estimate(x), f_meas_, e_hat_e, &info);
+      estimate_error<double>(model_.ctrl, estimate(x), image_at(t), e_hat_e, &info);
       eR_norm = e_hat_e.tail<3>().norm();
     }
     e->data.set("eR_norm", eR_norm);

@@ -107,6 +107,11 @@ class LoopB final : public ClosedLoop {
   /// λ the rigid contact would need at x (for the sticking test after an impact).
   double contact_lambda(double t, const double* x);
   const VecImg<double>& measured_image() const { return f_meas_; }
+  /// The true image at t (a moving target's; f_meas_ for a static one) and, into fdot, its
+  /// rate ḟ = J(g_co(t)) w(t) (0 for a static target).
+  const VecImg<double>& image_at(double t, const VecImg<double>** fdot = nullptr);
+  /// g_co(t) = g_wc⁻¹ g_wo(t) of the true target.
+  Pose<double> g_co_at(double t) const;
   Pose<double> estimate(const double* x) const;
   /// [m] distance of the estimate from the camera beyond which it has diverged.
   double estimate_range() const;
@@ -136,7 +141,11 @@ class LoopB final : public ClosedLoop {
   /// (check_state at the run's start: the state is on the wrong side already).
   const char* limit_how_ = "root";  ///< some root of limit_roots_ is a drive's effort (saturating drives)
   VecImg<double> f_meas_;
-  Pose<double> g_co_;
+  Pose<double> g_co_;  ///< at t = 0 (always, if the target is static)
+  bool moving_ = false;  ///< target.motion is not static: g_co, the image and r_w depend on t
+  double image_t_ = 0;   ///< the time of f_t_, fdot_t_ (a moving target's cache)
+  bool image_cached_ = false;
+  VecImg<double> f_t_, fdot_t_;
   EvalB ws_;
   EventKind fail_kind_ = EventKind::rhs_failure;
   std::string fail_detail_;

@@ -305,9 +305,13 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
   const Pose<S> gbar = pose_from_state_t<S>(x + 2 * n);
 
   // Estimator first (u_e is the direction in which ḡ_co moves).
+  // The true image at t: constant for a static target; a moving target's also carries its
+  // rate ḟ, which q̈_r needs (∂q̇_r/∂t through ê_e, MODEL.md §6).
+  const VecImg<double>* fdot = nullptr;
+  const VecImg<double>& f_meas = image_at(t, moving_ ? &fdot : nullptr);
   Vec6<S> e_hat_e;
   LsqQR image_qr;
-  estimate_error<S>(P, gbar, f_meas_, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
+  estimate_error<S>(P, gbar, f_meas, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
   if (!w.image_info.full_rank()) {
     fail_kind_ = EventKind::image_jacobian_rank_drop;
     fail_detail_ = "rank " + std::to_string(w.image_info.rank) + " < 6";
@@ -326,9 +330,16 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
   for (int i = 0; i < 6; ++i) u_c_ad(i) = dual_t<S>(w.u_ext_c(i), S(excited ? u_ext_dot[n + 1 + i] : 0.0));
   std::optional<GainsT<I>> G_inner;  // the double path keeps the law's own gains (P.gains)
   if constexpr (!kDouble) G_inner = G.template cast<I>();
-  const ControlSignals<I> sig =
-      control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f_meas_, project_now(mode), kDouble ? &image_qr : nullptr,
-                     excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
+  auto law = [&](const auto& f) {
+    return control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f, project_now(mode), kDouble ? &image_qr : nullptr,
+                          excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
+  };
+  const ControlSignals<I> sig = [&] {
+    if (!moving_) return law(f_meas);
+    VecImg<I> f_ad(f_meas.size());
+    for (int i = 0; i < f_meas.size(); ++i) f_ad(i) = dual_t<S>(S(f_meas(i)), S((*fdot)(i)));
+    return law(f_ad);
+  }();
   if (!sig.jb_info.full_rank()) {
     fail_kind_ = EventKind::kinematic_singularity;
     fail_detail_ = "J_b lost rank";

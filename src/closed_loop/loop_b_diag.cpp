@@ -12,9 +12,11 @@ template <class S> S make_time_dual(double v, double rate);
 template <> AD1 make_time_dual<AD1>(double v, double rate) { return dual(v, rate); }
 
 /// V(state) of (29) with true errors, on any scalar (the AD route to V̇).
-template <class S>
-S lyapunov_B(const Model& M, const VecImg<double>& f_meas, const Pose<double>& g_co, const VecN<S>& q, const VecN<S>& qd,
-             const Pose<S>& gbar, const S& F, bool project, double t) {
+/// f_meas, g_co, g_wo: the true image and poses at t, double (static target) or on S with
+/// their time derivative (a moving one).
+template <class S, class F, class G>
+S lyapunov_B(const Model& M, const VecImg<F>& f_meas, const Pose<G>& g_co, const Pose<G>& g_wo, const VecN<S>& q,
+             const VecN<S>& qd, const Pose<S>& gbar, const S& F_e, bool project, double t) {
   // q̇_r depends on t through the excitation on Ad_{g_d⁻¹} u_h: seed its rate too.
   const int n = M.plant.robot.dof();
   Vec6<S> u_c;
@@ -24,16 +26,16 @@ S lyapunov_B(const Model& M, const VecImg<double>& f_meas, const Pose<double>& g
     M.ctrl.excitation.eval(t, u, ud);
     for (int i = 0; i < 6; ++i) u_c(i) = make_time_dual<S>(u[n + 1 + i], ud[n + 1 + i]);
   }
-  const ControlSignals<S> sig = control_law<S>(M.ctrl, q, gbar, F, f_meas, project, nullptr, excited ? &u_c : nullptr);
+  const ControlSignals<S> sig = control_law<S>(M.ctrl, q, gbar, F_e, f_meas, project, nullptr, excited ? &u_c : nullptr);
   const VecN<S> s = qd - sig.qd_r;
   const MatN<S> Mq = mass_matrix<S>(M.plant.robot, q);
   const Pose<S> g_wh = hand_pose<S>(M.plant.robot, q);
-  const Pose<S> g_ec = M.ctrl.g_d.inverse().cast<S>() * g_wh.inverse() * M.plant.target.g_wo.cast<S>();
-  const Pose<S> g_ee = gbar.inverse() * g_co.cast<S>();
+  const Pose<S> g_ec = M.ctrl.g_d.inverse().cast<S>() * g_wh.inverse() * g_wo.template cast<S>();
+  const Pose<S> g_ee = gbar.inverse() * g_co.template cast<S>();
   // M s as a vector of its own: the same products and sums as s.dot(Mq * s), without the
   // product evaluator inside the dot that GCC 12 -O3 flags -Wmaybe-uninitialized (a false positive).
   const VecN<S> Mq_s = Mq * s;
-  return S(0.5) * s.dot(Mq_s) + S(0.5 * M.ctrl.gains.alpha) * F * F + energy(g_ec) + energy(g_ee);
+  return S(0.5) * s.dot(Mq_s) + S(0.5 * M.ctrl.gains.alpha) * F_e * F_e + energy(g_ec) + energy(g_ee);
 }
 
 }  // namespace
@@ -63,10 +65,10 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   d.eR_norm = std::sqrt(w.eR_norm2);
   d.quat_norm_err = std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 3).norm() - 1.0);
 
-  // True errors (analysis only).
-  const Pose<double> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo;
+  // True errors (analysis only), with the target where it is at t.
+  const Pose<double> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo_at(d.t);
   const Pose<double> g_ec = P.g_d.inverse() * g_ho;
-  const Pose<double> g_ee = gbar.inverse() * g_co_;
+  const Pose<double> g_ee = gbar.inverse() * g_co_at(d.t);
   d.e_c = err(g_ec);
   d.e_e = err(g_ee);
   d.e_kin = d.e_c;
@@ -84,7 +86,13 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
             d.e_e.dot(G.K_e.cwiseProduct(de));
   d.r_feas = -d.e_c.dot(Ad_apply(gd_inv, Vec6d(w.kin.J_b * w.qd_r - w.u_h)));
   d.r_free = (w.cg.J_phi.dot(w.s) + alpha * F) * (w.e_lambda + w.u_F);
-  d.r_w = 0.0;  // static target: w = V_wo^b = 0
+  // The target's motion: g_ec and g_ee both move on the right with w = V_wo^b (MODEL.md §8).
+  if (moving_) {
+    const Vec6d wt = M.plant.target.w_at(d.t);
+    d.r_w = dE_dVb(g_ec).dot(wt) + dE_dVb(g_ee).dot(wt);
+  } else {
+    d.r_w = 0.0;  // static target: w = 0
+  }
   const VecNd qdd_r = w.a0 + alpha * w.J_phi_c * w.lambda;
   const VecNd tau_star = w.dyn.M * qdd_r + w.C * w.qd_r + w.dyn.g +
                          w.kin.J_b.transpose() * Ad_transpose_apply(gd_inv, w.e_hat_c) - w.cg.J_phi * P.lambda_d + w.u_s +
@@ -131,8 +139,19 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   for (int i = 0; i < 3; ++i) gbar_ad.p(i) = dual(x[2 * n + i], xdot[2 * n + i]);
   for (int i = 0; i < 4; ++i) qt_ad(i) = dual(x[2 * n + 3 + i], xdot[2 * n + 3 + i]);
   gbar_ad.R = R_from_quat<AD1>(qt_ad);
-  const AD1 V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, q_ad, qd_ad, gbar_ad, dual(x[2 * n + 7], xdot[2 * n + 7]),
-                                   project_now(mode), t);
+  const AD1 F_ad = dual(x[2 * n + 7], xdot[2 * n + 7]);
+  AD1 V_ad;
+  if (moving_) {  // V depends on t too: the true image and poses carry their rates
+    const VecImg<double>* fdot = nullptr;
+    const VecImg<double>& f = image_at(t, &fdot);
+    VecImg<AD1> f_ad(f.size());
+    for (int i = 0; i < f.size(); ++i) f_ad(i) = dual(f(i), (*fdot)(i));
+    const Vec6d wt = M.plant.target.w_at(t);
+    V_ad = lyapunov_B<AD1>(M, f_ad, dual_pose<double>(g_co_at(t), wt), dual_pose<double>(M.plant.target.g_wo_at(t), wt),
+                           q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+  } else {
+    V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+  }
   d.Vdot = V_ad.derivatives()(0);
   return d;
 }

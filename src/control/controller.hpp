@@ -112,16 +112,17 @@ template <class S> struct ControlSignals {
   LsqInfo image_info, jb_info;
 };
 
-/// ê_e = J†(ḡ_co)(f − f(ḡ_co)) (7). f_meas: measured image (2m). Returns min estimated depth.
+/// ê_e = J†(ḡ_co)(f − f(ḡ_co)) (7). f_meas: measured image (2m), double or on S (a moving
+/// target's image carries its time derivative). Returns min estimated depth.
 /// image_qr: if given and already factored (by a double call at the same ḡ_co), reused;
 /// a double call with image_qr stores its factorisation there.
-template <class S>
-S estimate_error(const ControllerParams& P, const Pose<S>& gbar_co, const VecImg<double>& f_meas,
-                 Vec6<S>& e_hat_e, LsqInfo* info, LsqQR* image_qr = nullptr) {
+template <class S, class F>
+S estimate_error(const ControllerParams& P, const Pose<S>& gbar_co, const VecImg<F>& f_meas, Vec6<S>& e_hat_e,
+                 LsqInfo* info, LsqQR* image_qr = nullptr) {
   VecImg<S> fbar;
   const S zmin = project_features(P.camera, P.features, gbar_co, fbar);
   const MatImg6<S> J = image_jacobian(P.camera, P.features, gbar_co);
-  const LsqVecR<S> r = f_meas.cast<S>() - fbar;
+  const LsqVecR<S> r = f_meas.template cast<S>() - fbar;
   const LsqMat<S> Jm = J;
   const LsqVecC<S> x = lsq_solve(Jm, r, info, image_qr);
   for (int i = 0; i < 6; ++i) e_hat_e(i) = x(i);
@@ -149,14 +150,14 @@ template <class S> Mat3<S> rotation_from_eR(const Vec3<S>& e_in, double* norm2_o
 }
 
 /// The control law up to q̇_r (§6). q: joint angles; gbar_co: estimate; F_e: force integral;
-/// f_meas: measured image; project: apply Q_φ (false only before the first contact when
+/// f_meas: measured image (double, or on S with its time derivative); project: apply Q_φ (false only before the first contact when
 /// controller.project_in_free_flight is false). Precondition: image Jacobian and J_b of full
 /// column rank (reported in image_info / jb_info, never asserted). image_qr: see estimate_error.
 /// u_c_ext: excitation added to Ad_{g_d⁻¹} u_h = K_c ê_c (MODEL.md §8 check 4).
 /// gains: if given, used instead of P.gains (the tuning passes gains that carry derivatives).
-template <class S>
+template <class S, class F>
 ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const Pose<S>& gbar_co, const S& F_e,
-                              const VecImg<double>& f_meas, bool project, LsqQR* image_qr = nullptr,
+                              const VecImg<F>& f_meas, bool project, LsqQR* image_qr = nullptr,
                               const Vec6<S>* u_c_ext = nullptr, const GainsT<S>* gains = nullptr) {
   ControlSignals<S> c;
   c.kin = forward_kinematics<S>(P.robot, q);

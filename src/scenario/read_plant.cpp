@@ -9,6 +9,7 @@
 namespace vff::scenario {
 namespace {
 constexpr int kPlanarDirections = 3;   ///< x, y and θ_z of a planar arm's hand
+constexpr double kMaxMotionFrequency = 1e3;  ///< [Hz] target.motion.frequency: more is no motion a camera follows
 }  // namespace
 
 RobotRead read_robot(const Reader& r, const Section& top) {
@@ -139,8 +140,44 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   return out;
 }
 
+/// target.motion (MODEL.md §2): static, a constant body twist, or an oscillation along one.
+json read_motion(const Reader& r, const Section& ts, TargetMotion& mo) {
+  const std::vector<std::string> keys{"kind", "velocity", "amplitude", "frequency"};
+  const Section ms = r.child(ts, "motion", keys);
+  const std::string kind = r.choice(ms, "kind", "static", {"static", "twist", "oscillation"});
+  mo.kind = kind == "twist" ? TargetMotion::Kind::twist
+            : kind == "oscillation" ? TargetMotion::Kind::oscillation
+                                    : TargetMotion::Kind::fixed;
+  // Each kind's own keys: another kind's is an error, not ignored.
+  const std::map<std::string, std::vector<std::string>> own{
+      {"static", {}}, {"twist", {"velocity"}}, {"oscillation", {"amplitude", "frequency"}}};
+  for (const std::string k : {"velocity", "amplitude", "frequency"}) {
+    const auto& mine = own.at(kind);
+    if (ms.has(k) && std::find(mine.begin(), mine.end(), k) == mine.end())
+      r.fail(ms.at(k), "is not a key of target.motion.kind " + kind + " (" +
+                           (k == "velocity" ? "twist" : "oscillation") + " only)");
+  }
+  auto six = [&](const char* key) {
+    const auto node = ms.get(key);
+    if (!node) r.fail(ms.at(key), "must be given for target.motion.kind " + kind + ", got nothing");
+    const std::vector<double> v = r.numbers(*node, ms.at(key), 6, 6, "a list of 6 numbers [v_x, v_y, v_z, w_x, w_y, w_z]");
+    return Vec6d(Eigen::Map<const Vec6d>(v.data()));
+  };
+  json e{{"kind", kind}};
+  if (mo.kind == TargetMotion::Kind::twist) {
+    mo.xi = six("velocity");
+    e["velocity"] = jvec(mo.xi);
+  } else if (mo.kind == TargetMotion::Kind::oscillation) {
+    mo.xi = six("amplitude");
+    mo.frequency = r.scalar_up_to(ms, "frequency", 1.0, kMaxMotionFrequency);
+    e["amplitude"] = jvec(mo.xi);
+    e["frequency"] = mo.frequency;
+  }
+  return e;
+}
+
 Read<Target> read_target(const Reader& r, const Section& top) {
-  const Section ts = r.child(top, "target", {"p_wo", "xi_theta_wo", "quat_wo", "features"});
+  const Section ts = r.child(top, "target", {"p_wo", "xi_theta_wo", "quat_wo", "features", "motion"});
   const Vec3d p_wo = r.vec3(ts, "p_wo", paper::kP_wo);
   const Rotation rot_wo = r.rotation(ts, "xi_theta_wo", "quat_wo", Vec3d::Zero());
   Read<Target> out;
@@ -156,6 +193,7 @@ Read<Target> read_target(const Reader& r, const Section& top) {
   json jf = json::array();
   for (const auto& p : target.features) jf.push_back(jvec(p));
   jt["features"] = jf;
+  jt["motion"] = read_motion(r, ts, target.motion);
   return out;
 }
 

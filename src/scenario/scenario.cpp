@@ -157,6 +157,9 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   ContactRead contact = read_contact(r, top);
   ControllerRead ctrl = read_controller(r, top, robot, camera.value, target.value, contact.surface);
   Read<SimOptions> sim = read_simulation(r, top);
+  if (target.value.motion.moving() && sim.value.loop == LoopKind::A)
+    r.fail("target.motion", "the paper's model (A) has a static target (Theorem 1 sets w = 0): a moving target needs "
+                            "simulation.model B");
   Read<Excitation> ex = read_excitation(r, top, n);
   Read<InitialState> init = read_initial(r, top, n, sim.value.loop == LoopKind::A);
   json derived = resolve_goal(r, ctrl, target.value, init.value.q);

@@ -1,6 +1,8 @@
 // Pinhole camera, target features and the image Jacobian (MODEL.md §4).
 #pragma once
 
+#include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "robot/chain.hpp"
@@ -20,10 +22,33 @@ struct Camera {
   double z_min = 1e-3;   ///< depth below which a feature is "behind the camera" [m]
 };
 
+/// How the target moves (scenario target.motion, MODEL.md §2): along the one-parameter
+/// subgroup g_wo(t) = g_wo · exp(s(t) hat(ξ)), with s(t) = t (a constant body twist ξ) or
+/// s(t) = sin(2π f t) (an oscillation of amplitude ξ), so that its body velocity is exactly
+/// w(t) = V_wo^b = ṡ(t) ξ. Static: the paper's w = 0.
+struct TargetMotion {
+  enum class Kind { fixed, twist, oscillation } kind = Kind::fixed;
+  Vec6d xi = Vec6d::Zero();  ///< twist: [v; ω] [m/s, rad/s]; oscillation: amplitude [m, rad]
+  double frequency = 0;      ///< oscillation [Hz]
+  bool moving() const { return kind != Kind::fixed; }
+  double s(double t) const { return kind == Kind::twist ? t : kind == Kind::oscillation ? std::sin(omega() * t) : 0.0; }
+  double s_dot(double t) const {
+    return kind == Kind::twist ? 1.0 : kind == Kind::oscillation ? omega() * std::cos(omega() * t) : 0.0;
+  }
+  double omega() const { return 2 * std::numbers::pi * frequency; }
+};
+
 /// Rigid target carrying m ≥ 3 feature points.
 struct Target {
-  Pose<double> g_wo;               ///< object pose in the world (static)
+  Pose<double> g_wo;               ///< object pose in the world at t = 0 (always, if static)
   std::vector<Vec3d> features;     ///< s_i in the object frame [m]
+  TargetMotion motion;
+  /// g_wo(t) (MODEL.md §2).
+  Pose<double> g_wo_at(double t) const {
+    return motion.moving() ? g_wo * exp_se3<double>(Vec6d(motion.s(t) * motion.xi)) : g_wo;
+  }
+  /// w(t) = V_wo^b, the target's body velocity [m/s, rad/s].
+  Vec6d w_at(double t) const { return motion.s_dot(t) * motion.xi; }
 };
 
 /// Image vector f(g_co): the m projections (λ_f/z)[x; y] of p_co + R_co s_i, stacked (2m).
