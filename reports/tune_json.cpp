@@ -5,6 +5,9 @@
 namespace vff::reports {
 
 namespace {
+/// A number the run measured, null where it has none (never a sentinel).
+nlohmann::json opt_number(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
 nlohmann::json eval_json(const TuneEval& e) {
   return {{"ok", e.ok},
           {"failure", e.failure},
@@ -83,13 +86,14 @@ nlohmann::json tune_json(const TuneResult& r) {
           {"level", level},
           {"gradient_check",
            {{"method", "central differences, relative step per gain, both at the check tolerances"},
-            {"max_relative_error", r.grad_check_error},
+            {"max_relative_error", opt_number(r.grad_check_error)},
+            {"not_done", r.grad_check_not_done},
             {"at_tuning_tolerances",
              {{"sensitivity_gradient_time_s", r.sens_gradient_time},
               {"central_difference_time_s", r.fd_gradient_time},
               {"cost_ratio_fd_over_sens", r.sens_gradient_time > 0 ? r.fd_gradient_time / r.sens_gradient_time : 0.0},
-              {"sensitivity_gradient_error", r.sens_gradient_error},
-              {"central_difference_error", r.fd_gradient_error}}}}},
+              {"sensitivity_gradient_error", opt_number(r.sens_gradient_error)},
+              {"central_difference_error", opt_number(r.fd_gradient_error)}}}}},
           {"wall_time_s", r.wall_time}};
 }
 

@@ -109,9 +109,11 @@ void write_tune_report(const std::string& out_dir, const json& doc, const json& 
 
   const json gc = doc.value("gradient_check", json::object());
   const json at = gc.value("at_tuning_tolerances", json::object());
-  body += "<p>Gradient check at the starting gains, both ways at tight integration tolerances: max relative "
-          "error of the sensitivity gradient against central differences " +
-          num(gc.value("max_relative_error", json())) +
+  const std::string not_done = gc.value("not_done", std::string());
+  body += "<p>Gradient check at the starting gains, both ways at tight integration tolerances: " +
+          (not_done.empty() ? "max relative error of the sensitivity gradient against central differences " +
+                                  num(gc.value("max_relative_error", json()))
+                            : "not done, " + html::escape(not_done)) +
           ".</p>\n<p>One gradient at the tuning tolerances: " + num(at.value("sensitivity_gradient_time_s", json())) +
           " s by sensitivities (relative error " + num(at.value("sensitivity_gradient_error", json())) + "), " +
           num(at.value("central_difference_time_s", json())) + " s by central differences (relative error " +

@@ -105,6 +105,8 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
   // the differences' own error (integration error / step) is below the bound.
   R.before = P.evaluate_ex(R.k0, true, true, true);
   R.sens_gradient_time = R.before.wall_time;
+  if (!opt.gradient_check) R.grad_check_not_done = "not asked (--no-gradient-check)";
+  if (!R.before.ok) R.grad_check_not_done = "the run at the starting gains failed: " + R.before.failure;
   if (opt.gradient_check && R.before.ok) {
     const TuneEval fd = P.central_differences(R.k0, opt.fd_step);
     R.fd_gradient_time = fd.wall_time;
@@ -115,6 +117,9 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
       R.grad_check_error = gradient_error(sens_ref, fd_ref, nf);
       R.sens_gradient_error = gradient_error(R.before, sens_ref, nf);
       if (fd.ok) R.fd_gradient_error = gradient_error(fd, sens_ref, nf);
+    } else {
+      R.grad_check_not_done = "a run at the check tolerances (rtol " + shortest(opt.check_rtol) + ") failed: " +
+                              (sens_ref.ok ? fd_ref.failure : sens_ref.failure);
     }
   }
 
@@ -215,13 +220,20 @@ std::string TuneResult::brief() const {
       s << " (global search, " << level_after->binding << ")";
     s << (level_met ? "" : "  BELOW c_req") << "\n";
   }
-  if (grad_check_error >= 0)
+  if (grad_check_error)
     s << "gradient check (sensitivities vs central differences, tight tolerances): max relative error "
-      << grad_check_error << "\n";
+      << *grad_check_error << "\n";
+  else
+    s << "gradient check: not done, " << grad_check_not_done << "\n";
+  auto err = [](const std::optional<double>& e) {
+    std::ostringstream o;
+    if (e) o << "error " << *e; else o << "error not measured";
+    return o.str();
+  };
   if (sens_gradient_time > 0 && fd_gradient_time > 0)
-    s << "one gradient at the tuning tolerances: sensitivities " << sens_gradient_time << " s (error "
-      << sens_gradient_error << "), central differences " << fd_gradient_time << " s (error " << fd_gradient_error
-      << "); cost ratio FD/sens " << fd_gradient_time / sens_gradient_time << "\n";
+    s << "one gradient at the tuning tolerances: sensitivities " << sens_gradient_time << " s (" << err(sens_gradient_error)
+      << "), central differences " << fd_gradient_time << " s (" << err(fd_gradient_error) << "); cost ratio FD/sens "
+      << fd_gradient_time / sens_gradient_time << "\n";
   s << "wall time " << wall_time << " s\n";
   return s.str();
 }

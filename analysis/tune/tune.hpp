@@ -242,11 +242,12 @@ struct TuneResult {
   long evaluations = 0, gradient_evaluations = 0, failed_evaluations = 0;
   double wall_time = 0;
   // gradient check at k0 (one run each, measured in this process)
-  double grad_check_error = -1;          ///< max relative |sens − FD| at check_rtol (correctness)
+  std::optional<double> grad_check_error;  ///< max relative |sens − FD| at check_rtol (correctness)
+  std::string grad_check_not_done;       ///< why the check has no number (not asked, a run failed); "" if it has
   double sens_gradient_time = 0;         ///< [s] one gradient by sensitivities, tuning tolerances
   double fd_gradient_time = 0;           ///< [s] one by central differences (2 × free simulations), same tolerances
-  double sens_gradient_error = -1;       ///< their errors against the check_rtol sensitivity gradient
-  double fd_gradient_error = -1;
+  std::optional<double> sens_gradient_error;  ///< their errors against the check_rtol sensitivity gradient
+  std::optional<double> fd_gradient_error;
   long best_evaluation = 0;              ///< > 0: the gains are those of that evaluation (better than Ipopt's last)
   /// c_req set: the global estimates of c* (estimate_c_star) at the start and at the tuned
   /// gains, and whether the tuned one meets c_req (the constraint itself is tracked locally).

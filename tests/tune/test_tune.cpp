@@ -475,6 +475,13 @@ TEST_CASE("a 7-joint URDF arm in 3-D: tuned within each joint's effort limit (tu
   REQUIRE(r.after.constraints.size() == 2);  // the torque aggregate over [0, T] and the bound at t = 0
   for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
   CHECK(r.after.peak_tau_ratio.at(0) <= std::exp(kConstraintTol));
+  // No gradient check asked: no number, and the outputs say why (never a sentinel value).
+  CHECK_FALSE(r.grad_check_error.has_value());
+  CHECK(r.grad_check_not_done.rfind("not asked", 0) == 0);
+  const nlohmann::json doc = reports::tune_json(r);
+  CHECK(doc["gradient_check"]["max_relative_error"].is_null());
+  CHECK(doc["gradient_check"]["at_tuning_tolerances"]["central_difference_error"].is_null());
+  CHECK(r.brief().find("gradient check: not done, not asked") != std::string::npos);
 
   // An arm without effort limits: a one-line error naming the key.
   const std::string paper_text =
