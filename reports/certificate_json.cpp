@@ -211,7 +211,6 @@ json certificate_series_json(const CertificateResult& r, const Chain& arm) {
   S["qd"] = rows_of(D, &Diagnostics::qd);
   S["tau"] = rows_of(D, &Diagnostics::tau);
   if (arm.saturate_torque) S["tau_applied"] = rows_of(D, &Diagnostics::tau_applied);
-  S["r_sat"] = column(D, &Diagnostics::r_sat);
   json lim = json::array();
   for (const JointLimits& l : arm.limits)
     lim.push_back({{"lower", finite_or_null(l.lower)}, {"upper", finite_or_null(l.upper)}, {"velocity", finite_or_null(l.velocity)},

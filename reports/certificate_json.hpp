@@ -20,7 +20,7 @@ nlohmann::json certificate_json(const CertificateResult& c);
 /// @return the series document write_certificate_report() takes.
 nlohmann::json certificate_series_json(const CertificateResult& c);
 /// @brief The same, with the joints of `arm` when it has limits and c is loop (B): also q,
-///        qd, tau (the law's), tau_applied (saturating drives), r_sat and joint_limits (per
+///        qd, tau (the law's), tau_applied (saturating drives) and joint_limits (per
 ///        joint lower, upper, velocity, effort; null where there is none), which the report's
 ///        joint figures draw.
 nlohmann::json certificate_series_json(const CertificateResult& c, const Chain& arm);

@@ -52,6 +52,14 @@ template <class S> S compliant_switch(const ContactParams& c, const S& phi, cons
   return value_of(delta) <= value_of(f) ? delta : f;
 }
 
+/// A true image f and its time rate ḟ as one vector of dual numbers (a moving target's
+/// measurement, with the tangent the law's ∂q̇_r/∂t and V̇ need).
+template <class S> VecImg<Dual<S>> dual_image(const VecImg<double>& f, const VecImg<double>& fdot) {
+  VecImg<Dual<S>> out(f.size());
+  for (int i = 0; i < f.size(); ++i) out(i) = dual_t<S>(S(f(i)), S(fdot(i)));
+  return out;
+}
+
 class LoopB final : public ClosedLoop {
  public:
   explicit LoopB(const Model& m);
@@ -136,10 +144,10 @@ class LoopB final : public ClosedLoop {
   int limit_root_index(size_t k) const { return kLimitRoots + 2 * m_ + static_cast<int>(k); }
   int n_, m_;
   std::vector<LimitRoot> limit_roots_;
-  bool has_effort_roots_ = false;
+  bool has_effort_roots_ = false;  ///< some root of limit_roots_ is a drive's effort (saturating drives)
   /// How on_roots found a limit crossing: "root" (a root function crossed zero), "start"
   /// (check_state at the run's start: the state is on the wrong side already).
-  const char* limit_how_ = "root";  ///< some root of limit_roots_ is a drive's effort (saturating drives)
+  const char* limit_how_ = "root";
   VecImg<double> f_meas_;
   Pose<double> g_co_;  ///< at t = 0 (always, if the target is static)
   bool moving_ = false;  ///< target.motion is not static: g_co, the image and r_w depend on t

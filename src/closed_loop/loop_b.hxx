@@ -138,6 +138,13 @@ template <class S, class Qd> void compliant_lambda(const ContactParams& contact,
     w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
 }
 
+/// The rigid contact's J_φᵀq̈ (MODEL.md §5): −2ζω_b J_φᵀq̇ − ω_b² φ/|∇φ| − J̇_φᵀq̇.
+template <class S, class Qd> S baumgarte_target(const ContactParams& contact, const Qd& qd, const EvalT<S>& w) {
+  const S vn = w.cg.J_phi.dot(qd);
+  const double zeta = contact.zeta, wb = contact.omega_b;
+  return -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+}
+
 /// A point of the unbounded piece below `hi` / above `lo` of the saturated contact solve.
 inline double lo_side(double hi) { return hi - std::max(1.0, std::abs(hi)); }
 inline double hi_side(double lo) { return lo + std::max(1.0, std::abs(lo)); }
@@ -162,9 +169,7 @@ bool plant_response(const ContactParams& contact, int mode, double lambda_d, con
       fail_detail = "J_φᵀ M⁻¹ (J_φ + α M̂ Ĵ_φ) = " + std::to_string(value_of(den));
       return false;
     }
-    const S vn = w.cg.J_phi.dot(qd);
-    const double zeta = contact.zeta, wb = contact.omega_b;
-    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+    const S target = baumgarte_target<S>(contact, qd, w);
     w.lambda = (target - w.cg.J_phi.dot(Minv_h)) / den;
     w.qdd = Minv_h + Minv_B * w.lambda;
   } else if (mode == Mode::contact) {
@@ -210,9 +215,7 @@ bool saturated_plant_response(const Chain& arm, const ContactParams& contact, in
   w.f_raw = S(0);
   if (mode == Mode::contact && rigid) {
     const VecN<S> y = ldlt.solve(w.cg.J_phi);  // M⁻¹ J_φ: J_φᵀ M⁻¹ v = yᵀ v
-    const S vn = w.cg.J_phi.dot(qd);
-    const double zeta = contact.zeta, wb = contact.omega_b;
-    const S target = -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+    const S target = baumgarte_target<S>(contact, qd, w);
     std::vector<double> breaks;
     for (int i = 0; i < n; ++i) {
       const double tl = value_of(tau_lambda(i)), e = effort(i);
@@ -334,12 +337,7 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
     return control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f, project_now(mode), kDouble ? &image_qr : nullptr,
                           excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
   };
-  const ControlSignals<I> sig = [&] {
-    if (!moving_) return law(f_meas);
-    VecImg<I> f_ad(f_meas.size());
-    for (int i = 0; i < f_meas.size(); ++i) f_ad(i) = dual_t<S>(S(f_meas(i)), S((*fdot)(i)));
-    return law(f_ad);
-  }();
+  const ControlSignals<I> sig = moving_ ? law(dual_image<S>(f_meas, *fdot)) : law(f_meas);
   if (!sig.jb_info.full_rank()) {
     fail_kind_ = EventKind::kinematic_singularity;
     fail_detail_ = "J_b lost rank";

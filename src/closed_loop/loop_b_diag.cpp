@@ -144,11 +144,10 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   if (moving_) {  // V depends on t too: the true image and poses carry their rates
     const VecImg<double>* fdot = nullptr;
     const VecImg<double>& f = image_at(t, &fdot);
-    VecImg<AD1> f_ad(f.size());
-    for (int i = 0; i < f.size(); ++i) f_ad(i) = dual(f(i), (*fdot)(i));
     const Vec6d wt = M.plant.target.w_at(t);
-    V_ad = lyapunov_B<AD1>(M, f_ad, dual_pose<double>(g_co_at(t), wt), dual_pose<double>(M.plant.target.g_wo_at(t), wt),
-                           q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+    V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot), dual_pose<double>(g_co_at(t), wt),
+                           dual_pose<double>(M.plant.target.g_wo_at(t), wt), q_ad, qd_ad, gbar_ad, F_ad, project_now(mode),
+                           t);
   } else {
     V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
   }
