@@ -43,7 +43,7 @@ struct EstimatorPoint {
   double min_depth_true = 0;  ///< smallest depth of a true feature g_co s_i [m]
   int shallowest_feature = 0; ///< index of the estimated feature at min_depth_est
   int image_rank = 0;         ///< rank of J(ḡ_co) (6 = full)
-  double image_sigma_ratio = 0;  ///< |r_kk|_min/|r_kk|_max of its pivoted QR (≈ 1/cond)
+  double image_sigma_ratio = 0;  ///< ≈ 1/cond of its image Jacobian (LsqInfo::sigma_ratio)
   bool rank_ok = true;        ///< image_rank == 6
   Vec6d e_e = Vec6d::Zero();      ///< e(g_ee), true error
   Vec6d e_hat_e = Vec6d::Zero();  ///< ê_e (7)

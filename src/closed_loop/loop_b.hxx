@@ -313,7 +313,7 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
   const VecImg<double>* fdot = nullptr;
   const VecImg<double>& f_meas = image_at(t, moving_ ? &fdot : nullptr);
   Vec6<S> e_hat_e;
-  LsqQR image_qr;
+  LsqFactor image_qr;
   estimate_error<S>(P, gbar, f_meas, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
   if (!w.image_info.full_rank()) {
     fail_kind_ = EventKind::image_jacobian_rank_drop;

@@ -118,7 +118,7 @@ template <class S> struct ControlSignals {
 /// a double call with image_qr stores its factorisation there.
 template <class S, class F>
 S estimate_error(const ControllerParams& P, const Pose<S>& gbar_co, const VecImg<F>& f_meas, Vec6<S>& e_hat_e,
-                 LsqInfo* info, LsqQR* image_qr = nullptr) {
+                 LsqInfo* info, LsqFactor* image_qr = nullptr) {
   VecImg<S> fbar;
   const S zmin = project_features(P.camera, P.features, gbar_co, fbar);
   const MatImg6<S> J = image_jacobian(P.camera, P.features, gbar_co);
@@ -157,7 +157,7 @@ template <class S> Mat3<S> rotation_from_eR(const Vec3<S>& e_in, double* norm2_o
 /// gains: if given, used instead of P.gains (the tuning passes gains that carry derivatives).
 template <class S, class F>
 ControlSignals<S> control_law(const ControllerParams& P, const VecN<S>& q, const Pose<S>& gbar_co, const S& F_e,
-                              const VecImg<F>& f_meas, bool project, LsqQR* image_qr = nullptr,
+                              const VecImg<F>& f_meas, bool project, LsqFactor* image_qr = nullptr,
                               const Vec6<S>* u_c_ext = nullptr, const GainsT<S>* gains = nullptr) {
   ControlSignals<S> c;
   c.kin = forward_kinematics<S>(P.robot, q);

@@ -1,7 +1,7 @@
 // Levenberg–Marquardt inverse kinematics (see ik.hpp).
 //
-// The least-squares step uses linalg/lsq.hpp's lsq_solve (column-pivoted QR with the
-// rank threshold of MODEL.md §1), the same solve the controller uses: the goal
+// The least-squares step uses linalg/lsq.hpp's lsq_solve (the Gram route, or the
+// column-pivoted QR with the rank threshold of MODEL.md §1), the same solve the controller uses: the goal
 // configuration, and so derived.q_goal in every echo, is reproduced to the last bit.
 #include "robot/ik.hpp"
 

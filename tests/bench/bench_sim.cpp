@@ -179,10 +179,17 @@ void bench_tuning(const Model& m, const TuningSpec& spec, int runs) {
 int main(int argc, char** argv) {
   std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
   int runs = 7;
+  std::string only;  // one section (for a profiler): evaluations, methods, roa, tuning
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else file = argv[i];
   }
+  if (!only.empty() && only != "evaluations" && only != "methods" && only != "roa" && only != "tuning") {
+    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, roa or tuning, got '%s'\n", only.c_str());
+    return 2;
+  }
+  auto section = [&](const char* name) { return only.empty() || only == name; };
   Model m;
   TuningSpec spec;
   try {
@@ -199,9 +206,9 @@ int main(int argc, char** argv) {
   ref_model.sim.rtol = 1e-11;
   ref_model.sim.atol = 1e-13;
   const SimulationResult ref = simulate(ref_model, integ, false);
-  bench_evaluations(m, ref, runs);
-  bench_methods(m, ref, integ, runs);
-  bench_roa_sample(m, runs);
-  bench_tuning(m, spec, runs);
+  if (section("evaluations")) bench_evaluations(m, ref, runs);
+  if (section("methods")) bench_methods(m, ref, integ, runs);
+  if (section("roa")) bench_roa_sample(m, runs);
+  if (section("tuning")) bench_tuning(m, spec, runs);
   return 0;
 }

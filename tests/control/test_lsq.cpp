@@ -145,7 +145,7 @@ TEST_CASE("control: a factorisation stored by the double solve and reused by the
     seed_family(f, 0.0, 0.0, A, b);
     LsqInfo info_fresh, info_double, info_reused;
     const LsqVecC<ADX> x_fresh = lsq_solve(A, b, &info_fresh);
-    LsqQR qr;
+    LsqFactor qr;
     const LsqVecC<double> x_double = lsq_solve(f.A_at(0, 0), f.b_at(0, 0), &info_double, &qr);
     const LsqVecC<ADX> x_reused = lsq_solve(A, b, &info_reused, &qr);
     CAPTURE(trial);
@@ -319,6 +319,68 @@ TEST_CASE("control: lsq_solve on nested AD gives the exact second derivative, ta
       REQUIRE_THAT(dxds, IsNear(Eigen::VectorXd(fd_derivative(x_of_s, s0)), kFd));
       REQUIRE_THAT(d2x, IsNear(Eigen::VectorXd(fd_derivative(first_order_dt, s0)), kFd));
       REQUIRE(rejects(IsSmall(kDetectFactor * kFd), d2x.norm()));
+    }
+  }
+}
+
+namespace {
+/// A = U diag(σ) Vᵀ (m×k, m ≥ k) with random orthonormal U, V and σ log-spaced from 1 to 1/cond.
+Eigen::MatrixXd with_condition(std::mt19937_64& rng, int m, int k, double cond) {
+  const Eigen::MatrixXd U = Eigen::HouseholderQR<Eigen::MatrixXd>(random_vector<Eigen::Dynamic>(rng, 1.0, m * k).reshaped(m, k))
+                                .householderQ() * Eigen::MatrixXd::Identity(m, k);
+  const Eigen::MatrixXd V = Eigen::HouseholderQR<Eigen::MatrixXd>(random_vector<Eigen::Dynamic>(rng, 1.0, k * k).reshaped(k, k))
+                                .householderQ() * Eigen::MatrixXd::Identity(k, k);
+  Eigen::VectorXd s(k);
+  for (int i = 0; i < k; ++i) s(i) = std::pow(cond, -double(i) / std::max(1, k - 1));
+  return U * s.asDiagonal() * V.transpose();
+}
+}  // namespace
+
+TEST_CASE("control: the Gram route of lsq_solve equals the column-pivoted QR solve to rounding, and leaves "
+          "ill-conditioned matrices to the QR",
+          "[control][lsq][gram]") {
+  std::mt19937_64 rng(2026);
+  for (auto [m, k] : {std::pair{8, 6}, std::pair{6, 3}, std::pair{32, 7}, std::pair{7, 6}}) {
+    for (bool wide : {false, true}) {
+      if (wide && m > kLsqMaxCols) continue;  // Aᵀ would not fit LsqMat
+      for (double cond : {10.0, 3e3, 1e6}) {
+        const Eigen::MatrixXd T = with_condition(rng, m, k, cond);
+        const LsqMat<double> A = wide ? Eigen::MatrixXd(T.transpose()) : T;
+        // A consistent b (A x_true): the error of the solve is then ε cond(A) |x| for the
+        // QR and the refined Gram route alike, ε cond(A)² |x| for the plain semi-normal equations.
+        const LsqVecR<double> b = A * LsqVecC<double>(random_vector<Eigen::Dynamic>(rng, 1.0, A.cols()));
+        LsqFactor f;
+        LsqInfo info;
+        lsq_factor(f, A, &info);
+        const LsqVecC<double> x = lsq_apply(f, b);
+        // The reference: the column-pivoted QR of A (tall) or Aᵀ (wide), as lsq.hpp uses it.
+        LsqQR qr(wide ? LsqMat<double>(A.transpose()) : A);
+        qr.setThreshold(std::numeric_limits<double>::epsilon() * std::max(A.rows(), A.cols()));
+        const LsqVecC<double> x_qr = wide ? minnorm_apply(qr, b) : LsqVecC<double>(qr.solve(b));
+        LsqInfo info_qr;
+        lsq_factor_info(qr, static_cast<int>(A.rows()), static_cast<int>(A.cols()), &info_qr);
+        CAPTURE(m, k, wide, cond, f.gram);
+        REQUIRE(f.gram == (cond < 1e4));  // the route: the Gram matrix only for cond ≲ 1e4
+        REQUIRE(info.full_rank());
+        REQUIRE(info.rank == info_qr.rank);
+        if (!f.gram) {
+          REQUIRE(x == x_qr);  // the same solve, bit for bit
+          REQUIRE(info.sigma_ratio == info_qr.sigma_ratio);
+          continue;
+        }
+        // One refinement step: the error is of order ε cond(A), as the QR's; without it the
+        // semi-normal equations are off by ε cond(A)² (3e3: ~1e-9 relative).
+        REQUIRE((x - x_qr).norm() <= 100 * std::numeric_limits<double>::epsilon() * cond * x_qr.norm());
+        // √(d_min/d_max) of the LDLT estimates 1/cond(A), more crudely than the QR's |r_kk|
+        // ratio (Eigen's LDLT pivots on the diagonal it started with): within a factor 30 here.
+        const double inv_cond = 1.0 / cond;
+        REQUIRE(info.sigma_ratio >= inv_cond / 30);
+        REQUIRE(info.sigma_ratio <= 30 * inv_cond);
+        // (BᵀB)⁻¹ y: the same through either route.
+        const LsqVecC<double> y = random_vector<Eigen::Dynamic>(rng, 1.0, k);
+        const LsqVecC<double> g = gram_inverse_apply(f, y), g_qr = gram_inverse_apply(qr, y);
+        REQUIRE((g - g_qr).norm() <= 100 * std::numeric_limits<double>::epsilon() * cond * cond * g_qr.norm());
+      }
     }
   }
 }

@@ -4,6 +4,7 @@
 // too-large c*), and the roa.json summary.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -168,7 +169,10 @@ TEST_CASE("roa: soundness holds at the estimated c* and fires on a deliberately 
   const Soundness bad = check_soundness(r.samples, 10.0, base.sim.t_end, paper_convergence_tol());
   CHECK(bad.inside == 12);
   REQUIRE_FALSE(bad.sound());
-  CHECK(bad.violations.front().what.find("|ê_R|") != std::string::npos);
+  // Among them the wide angles that leave |ê_R| ≤ 1 (which sample comes first depends on the
+  // rounding at the domain's edge θ ≈ π/2, where a run may also end as failed:integrator_failure).
+  CHECK(std::any_of(bad.violations.begin(), bad.violations.end(),
+                    [](const auto& v) { return v.what.find("|ê_R|") != std::string::npos; }));
   // A synthetic row whose E rises beyond the tolerance is a violation, one within it is not.
   Sample s = r.samples.front();
   s.result.extra["E_ee_rise"] = 10 * rise_tolerance(s.result.E_ee0);
