@@ -67,7 +67,7 @@ constexpr double kLsqGramMinRatio = 1e-8;
 /// pivots, like the QR's |r_kk| ratio an estimate of 1/cond(A)) and B itself: solves by the semi-normal
 /// equations with one step of iterative refinement, a few small dense products instead of
 /// Householder reflections (on the paper's scenario the right-hand side went from 3.6 to
-/// 3.1 µs, a sweep from 119 to 198 samples/s). Otherwise the column-pivoted QR of B.
+/// 3.1 µs). Otherwise the column-pivoted QR of B.
 struct LsqFactor {
   bool gram = false;
   bool wide = false;
