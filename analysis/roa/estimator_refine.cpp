@@ -178,6 +178,12 @@ IpoptSolveRecord refine(const Context& c, int cond, const Candidate& start, cons
       // sees its full curvature: every D<=0 and |eR|>1 solve on paper_fig4 stopped at
       // max_iter; with 20 all converge in 12-150 iterations.
       {"limited_memory_max_history", o->SetIntegerValue("limited_memory_max_history", 20)},
+      // The quasi-Newton terms in the factored KKT matrix instead of Sherman-Morrison's two
+      // backsolves per stored pair: MUMPS 5.5 walks its whole structure on every call
+      // (dmumps_compute_memory_save, ~40 µs), which made 40 backsolves per iteration of this
+      // 8×8 system cost 2.7 ms; with the extended system 1 ms (paper_fig4's c*: 1.45 -> 0.78 s,
+      // the same c*, some refinements end at other minima).
+      {"limited_memory_aug_solver", o->SetStringValue("limited_memory_aug_solver", "extended")},
   };
   for (const auto& [name, ok] : settings)
     if (!ok) throw std::runtime_error(std::string("estimator: Ipopt rejected the option ") + name);

@@ -14,19 +14,31 @@ using DerN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
 using ADN = Eigen::AutoDiffScalar<DerN>;
 }  // namespace
 
+namespace {
+/// λ_min of a symmetric positive semi-definite K×K Gram matrix, on a fixed-size type (the
+/// same tridiagonal QR iteration as on a dynamic one, without its bookkeeping: the
+/// singularity root is evaluated once per step).
+template <int K, class G> double lambda_min_fixed(const G& gram) {
+  const Eigen::Matrix<double, K, K> A = gram;
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, K, K>>(A, Eigen::EigenvaluesOnly).eigenvalues()(0);
+}
+}  // namespace
+
 double sigma_min_sq(const Mat6N<double>& J_b) {
   // Eigenvalues of the smaller Gram matrix rather than an SVD of J_b: the loops have always
   // measured the singularity this way, and the root function's bits depend on it. A
   // redundant arm (n > 6) has a null space: its measure is the smallest of the 6 task
   // directions' singular values, λ_min(J_b J_bᵀ).
-  if (J_b.cols() > 6) {
-    const Eigen::Matrix<double, 6, 6> JJt = J_b * J_b.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(JJt, Eigen::EigenvaluesOnly);
-    return es.eigenvalues()(0);
+  if (J_b.cols() > 6) return lambda_min_fixed<6>(J_b * J_b.transpose());
+  switch (J_b.cols()) {
+    case 3: return lambda_min_fixed<3>(J_b.transpose() * J_b);
+    case 6: return lambda_min_fixed<6>(J_b.transpose() * J_b);
+    default: {
+      const MatNd JtJ = J_b.transpose() * J_b;
+      const Eigen::SelfAdjointEigenSolver<MatNd> es(JtJ, Eigen::EigenvaluesOnly);
+      return es.eigenvalues()(0);
+    }
   }
-  const MatNd JtJ = J_b.transpose() * J_b;
-  const Eigen::SelfAdjointEigenSolver<MatNd> es(JtJ, Eigen::EigenvaluesOnly);
-  return es.eigenvalues()(0);
 }
 
 double sigma_min(const Mat6N<double>& J_b) { return std::sqrt(std::max(0.0, sigma_min_sq(J_b))); }

@@ -238,6 +238,17 @@ template <class Impl> class RunLoop {
       throw std::invalid_argument("Integrator::run: an output grid of (t_end - t0)/output_dt = " + std::to_string(grid) +
                                   " points (more than 1e9, or output_dt <= 0)");
     n_grid_ = std::max<long>(1, static_cast<long>(grid));
+    // The grid's rows (and a few events) in one allocation: growing the vectors row by row
+    // copied them again and again (10 % of the paper scenario's 3-s run with 3,001 rows).
+    // A grid longer than kMaxReservedRows grows as before (a run may end long before t_end).
+    if (o_.record) {
+      const size_t rows = std::min<size_t>(static_cast<size_t>(n_grid_) + 1 + kReservedEventRows, kMaxReservedRows);
+      Trajectory& tr = res_.traj;
+      tr.t.reserve(rows);
+      tr.mode.reserve(rows);
+      tr.x.reserve(rows * static_cast<size_t>(nx_));
+      tr.Q.reserve(rows * static_cast<size_t>(nq_));
+    }
     ytmp_ = N_VClone(m_.y);
     qtmp_ = nq_ > 0 ? N_VClone(m_.yQ) : nullptr;
     t_hist_.assign(kStallWindow, -std::numeric_limits<double>::infinity());
@@ -286,6 +297,8 @@ template <class Impl> class RunLoop {
   static constexpr long kStallWindow = 500;  ///< steps over which the time must advance
   static constexpr double kStepHorizon = 1e6;  ///< [s] see run()
   static constexpr double kMaxGrid = 1e9;      ///< output grid points of one run, at most
+  static constexpr size_t kReservedEventRows = 16;       ///< rows reserved beyond the grid (events)
+  static constexpr size_t kMaxReservedRows = 1u << 17;    ///< rows reserved at most (131,072)
 
   /// HybridSystem::check_state at a (re)start; true if a violated condition ends the run.
   bool start_invalid(const double* y, int mode, bool at_start) {
