@@ -106,7 +106,7 @@ tuning:                       # vff tune: gain optimisation (MODEL.md §10); opt
   w_tau: 1.0e-4               # weight of |tau|^2 [1/(N m)^2]
   tau_max: 400                # peak |tau_i| bound [N m] (the paper's gains reach 820 N m at t = 0)
   overshoot: -1               # allowed relative overshoot of f_n; negative: no overshoot constraint
-  terminal_error: 1.0e-4      # |e_c(T)|^2 + |e_e(T)|^2 + (e_lambda(T)/lambda_d)^2 <= r^2; negative: none
+  terminal_error: 1.0e-4      # each of e_c(T), e_e(T), e_lambda(T)/lambda_d within +-r; negative: none
   c_req: 0.1                  # certified estimator level c*(K_e) >= c_req (the paper's K_e: 0.079); negative: none
   aggregate_p: 8              # the aggregates use the 16th power of the ratio
   aggregate_window: 1.0e-4    # delta [s]; a peak wider than delta is bounded conservatively

@@ -20,10 +20,12 @@
 //          paper_fig4 it let a 470 N m spike through a 400 N m bound; x(0) does not depend on
 //          the gains, so its gradient is ∂τ(0)/∂k, by the same AD),
 //   g_f  = ln(A_f/δ + ε)/(2p)  (contact-force overshoot ≤ o),
-//   g_T  = ln((1 + E/r²)/2), E = |e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)²  (terminal_error r: the
-//          errors at T below r; without it a finite-horizon objective trades convergence
-//          after T for a cheaper transient — on paper_fig4 the tuned gains then failed the
-//          certificate's convergence check at 3 s). Its gradient is (∂g_T/∂x) s(T) + ∂g_T/∂k.
+//   g_T  = ±asinh(u_i/r) − asinh(1), u = (e_c(T), e_e(T), e_λ(T)/λ_d)  (terminal_error r:
+//          each of the 13 error components at T within ±r, two rows each; without it a
+//          finite-horizon objective trades convergence after T for a cheaper transient — on
+//          paper_fig4 the tuned gains then failed the certificate's convergence check at 3 s;
+//          TunedLoop::terminal_bound says why not one row on the squared norm). Its gradient
+//          is (∂g_T/∂x) s(T) + ∂g_T/∂k.
 // and, once for all conditions (tuning.c_req set; E(g_ee) < c* certifies the small-angle
 // assumption, MODEL.md §9):
 //   g_c  = 1 − c(K_e)/c_req,  c = min(c_D(K_e), c_fixed, 1),
@@ -57,8 +59,8 @@ namespace {
 struct ConditionEval {
   bool ok = false;
   std::string failure;
-  double J = 0, A_tau = 0, A_f = 0, g_tau0 = 0, g_T = 0;
-  std::vector<double> dJ, dA_tau, dA_f, dg_tau0, dg_T;
+  double J = 0, A_tau = 0, A_f = 0, g_tau0 = 0;
+  std::vector<double> dJ, dA_tau, dA_f, dg_tau0, g_T, dg_T;  ///< g_T, dg_T: TunedLoop::terminal_bound's rows
   double peak_tau = 0, peak_tau_ratio = 0, peak_overshoot = -1;
   long sens_calls = 0, rhs_evals = 0;
 };
@@ -224,7 +226,13 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
       rows.add(e.g_tau0, e.dg_tau0);
     }
     if (overshoot_constraint()) rows.add_aggregate(e.A_f, e.dA_f, delta, two_p);
-    if (terminal_constraint()) rows.add(e.g_T, e.dg_T);
+    auto add_rows = [&](const std::vector<double>& g, const std::vector<double>& dg) {
+      const size_t nfs = static_cast<size_t>(nf);
+      for (int i = 0; i < TunedLoop::kTerminalRows; ++i)
+        rows.add(g[i], gradients ? std::vector<double>(dg.begin() + i * nfs, dg.begin() + (i + 1) * nfs)
+                                 : std::vector<double>{});
+    };
+    if (terminal_constraint()) add_rows(e.g_T, e.dg_T);
     ev.peak_tau.push_back(e.peak_tau);
     if (tau_constraint()) ev.peak_tau_ratio.push_back(e.peak_tau_ratio);
     ev.peak_overshoot.push_back(e.peak_overshoot);

@@ -88,6 +88,16 @@ void TuneProblem::init_level(const roa::EstimatorRoaOptions& o) {
                                 ") and K_e is not in tuning.free: no tuned gain can change c*");
 }
 
+std::vector<double> TuneProblem::row_scales() const {
+  std::vector<double> s;
+  for (int c = 0; c < num_initial_conditions(); ++c) {
+    s.insert(s.end(), 2 * int(tau_constraint()) + int(overshoot_constraint()), 1.0);
+    if (terminal_constraint()) s.insert(s.end(), TunedLoop::kTerminalRows, 1.0 / spec_.terminal_error);
+  }
+  s.resize(static_cast<size_t>(num_constraints()), 1.0);  // the c* rows
+  return s;
+}
+
 TuneProblem::Level TuneProblem::level(const std::vector<double>& k) const {
   if (!level0_) throw std::logic_error("TuneProblem::level: tuning.c_req is not set");
   const Model mk = with_gains(k);

@@ -30,7 +30,7 @@ struct TuningSpec {
   double tau_bound(int i) const { return tau_effort.empty() ? tau_max : tau_effort[static_cast<size_t>(i)]; }
   bool tau_constraint() const { return !tau_effort.empty() || tau_max > 0; }
   double overshoot = -1;               ///< allowed relative overshoot of f_n; < 0: no constraint
-  /// Bound r on the errors at T: |e_c(T)|² + |e_e(T)|² + (e_λ(T)/λ_d)² ≤ r²; < 0: none.
+  /// Bound r on each error component at T (e_c(T), e_e(T), e_λ(T)/λ_d); < 0: none.
   double terminal_error = -1;
   /// Required certified estimator level: c*(K_e) ≥ c_req (MODEL.md §9, §10), in (0, 1]; < 0: none.
   double c_req = -1;

@@ -17,22 +17,27 @@ namespace {
 
 /// Gradient entries below this are integration noise at the check's tolerances, not
 /// derivatives (e.g. of a constraint that is far from active and flat): the relative error
-/// of a row is taken against max(‖b‖∞, this).
+/// of a row is taken against max(‖b‖∞, this × the row's scale, TuneProblem::row_scales).
+/// Without the scale, a terminal row (e_i/r, r = 1e-4) of a component converged to ~1e-13 at
+/// T had central differences of pure noise above the floor (paper_fig4: 2.5e-2 "error").
 constexpr double kGradientFloor = 1e-6;
 
 /// max over the objective and each constraint of ‖a − b‖∞ / max(‖b‖∞, floor) (b: the reference).
-double gradient_error(const TuneEval& a, const TuneEval& b, int nf) {
-  auto rel = [](const double* x, const double* y, int n) {
-    double num = 0, den = kGradientFloor;
+double gradient_error(const TuneEval& a, const TuneEval& b, int nf, const std::vector<double>& row_scales) {
+  auto rel = [](const double* x, const double* y, int n, double floor) {
+    double num = 0, den = floor;
     for (int i = 0; i < n; ++i) {
       num = std::max(num, std::abs(x[i] - y[i]));
       den = std::max(den, std::abs(y[i]));
     }
     return num / den;
   };
-  double e = rel(a.grad.data(), b.grad.data(), nf);
+  double e = rel(a.grad.data(), b.grad.data(), nf, kGradientFloor);
   const int m = nf > 0 ? static_cast<int>(b.jac.size()) / nf : 0;
-  for (int i = 0; i < m; ++i) e = std::max(e, rel(a.jac.data() + i * nf, b.jac.data() + i * nf, nf));
+  for (int i = 0; i < m; ++i) {
+    const double scale = static_cast<size_t>(i) < row_scales.size() ? row_scales[static_cast<size_t>(i)] : 1.0;
+    e = std::max(e, rel(a.jac.data() + i * nf, b.jac.data() + i * nf, nf, kGradientFloor * scale));
+  }
   return e;
 }
 
@@ -114,9 +119,10 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
     const TuneEval sens_ref = PT.evaluate_ex(R.k0, true);
     const TuneEval fd_ref = PT.central_differences(R.k0, opt.fd_step);
     if (sens_ref.ok && fd_ref.ok) {
-      R.grad_check_error = gradient_error(sens_ref, fd_ref, nf);
-      R.sens_gradient_error = gradient_error(R.before, sens_ref, nf);
-      if (fd.ok) R.fd_gradient_error = gradient_error(fd, sens_ref, nf);
+      const std::vector<double> scales = P.row_scales();
+      R.grad_check_error = gradient_error(sens_ref, fd_ref, nf, scales);
+      R.sens_gradient_error = gradient_error(R.before, sens_ref, nf, scales);
+      if (fd.ok) R.fd_gradient_error = gradient_error(fd, sens_ref, nf, scales);
     } else {
       R.grad_check_not_done = "a run at the check tolerances (rtol " + shortest(opt.check_rtol) + ") failed: " +
                               (sens_ref.ok ? fd_ref.failure : sens_ref.failure);

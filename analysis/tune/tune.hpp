@@ -28,6 +28,10 @@ class TunedLoop final : public HybridSystem {
  public:
   TunedLoop(const Model& m, const TuningSpec& spec, std::vector<int> params);
   static constexpr int kExtra = 3;
+  /// The terminal errors bounded component by component: e_c (6), e_e (6), e_λ/λ_d.
+  static constexpr int kTerminalComponents = 13;
+  /// Two rows per component (its upper and its lower bound).
+  static constexpr int kTerminalRows = 2 * kTerminalComponents;
   int size() const override { return loop_.size() + kExtra; }
   int num_roots() const override { return loop_.num_roots(); }
   void root_directions(int* dir) const override { loop_.root_directions(dir); }
@@ -49,16 +53,19 @@ class TunedLoop final : public HybridSystem {
   /// g_τ0 at the state x0 (t = 0) and, if dg, its derivatives with respect to the
   /// sensitivity parameters; false if the loop cannot be evaluated there.
   bool initial_torque_bound(const double* x0, int mode, double& g, std::vector<double>* dg);
-  /// g_T at the final state xT (size()) and, if S (Ns × size(), ∂x(T)/∂p), its total
-  /// derivatives with respect to the sensitivity parameters.
-  bool terminal_bound(double t, const double* xT, int mode, const double* S, double& g, std::vector<double>* dg);
+  /// The kTerminalRows rows g_T at the final state xT (size()) and, if S (Ns × size(),
+  /// ∂x(T)/∂p), their total derivatives with respect to the sensitivity parameters
+  /// (row-major, kTerminalRows × Ns).
+  bool terminal_bound(double t, const double* xT, int mode, const double* S, std::vector<double>& g,
+                      std::vector<double>* dg);
 
   /// The three integrands [L, Σ(τ_i/τ_max)^{2p}, overshoot ratio^{2p}] from an evaluation.
   template <class S> void integrands(const S* x, const EvalT<S>& w, int mode, S* out) const;
   /// The true e_c and e_e (MODEL.md §8) from an evaluation at x.
   template <class S> void true_errors(const S* x, const EvalT<S>& w, Vec6<S>& e_c, Vec6<S>& e_e) const;
-  /// |e_c|² + |e_e|² + (e_λ/λ_d)² from an evaluation (the terminal constraint's argument).
-  template <class S> S terminal_errors(const S* x, const EvalT<S>& w) const;
+  /// The kTerminalComponents errors (e_c, e_e, e_λ/λ_d) from an evaluation (the terminal
+  /// constraint's arguments).
+  template <class S> void terminal_errors(const S* x, const EvalT<S>& w, S* u) const;
 
  private:
   LoopB loop_;
@@ -121,9 +128,14 @@ class TuneProblem final : public GainProblem {
   bool overshoot_constraint() const { return spec_.overshoot >= 0; }
   bool terminal_constraint() const { return spec_.terminal_error > 0; }
   int constraints_per_condition() const {
-    return 2 * int(tau_constraint()) + int(overshoot_constraint()) + int(terminal_constraint());
+    return 2 * int(tau_constraint()) + int(overshoot_constraint()) +
+           TunedLoop::kTerminalRows * int(terminal_constraint());
   }
   bool level_constraint() const { return spec_.c_req > 0; }
+  /// Per constraint row, the factor by which the row scales its argument: 1/terminal_error
+  /// for the terminal rows (±asinh(e_i/r): a derivative of e_i, and its integration noise,
+  /// enter divided by r), 1 for the others. The gradient check's noise floor scales with it.
+  std::vector<double> row_scales() const;
   int num_constraints() const override {
     return constraints_per_condition() * num_initial_conditions() + static_cast<int>(branches_.size());
   }

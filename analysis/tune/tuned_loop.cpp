@@ -52,39 +52,54 @@ template <class S> void TunedLoop::integrands(const S* x, const EvalT<S>& w, int
   out[2] = A_f;
 }
 
-template <class S> S TunedLoop::terminal_errors(const S* x, const EvalT<S>& w) const {
+template <class S> void TunedLoop::terminal_errors(const S* x, const EvalT<S>& w, S* u) const {
   Vec6<S> e_c, e_e;
   true_errors<S>(x, w, e_c, e_e);
-  const S r = w.e_lambda / loop_.model().ctrl.lambda_d;
-  S sum = r * r;
-  for (int i = 0; i < 6; ++i) sum += e_c(i) * e_c(i) + e_e(i) * e_e(i);
-  return sum;
+  for (int i = 0; i < 6; ++i) {
+    u[i] = e_c(i);
+    u[6 + i] = e_e(i);
+  }
+  u[12] = w.e_lambda / loop_.model().ctrl.lambda_d;
 }
 
-bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const double* S, double& g,
+bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const double* S, std::vector<double>& g,
                                std::vector<double>* dg) {
   const int nx = loop_.size(), ns = num_sensitivities(), n_all = size();
   if (!loop_.rhs(t, xT, mode, std::vector<double>(n_all).data())) return false;
-  const double r2 = spec_.terminal_error * spec_.terminal_error;
-  const double sum = terminal_errors<double>(xT, loop_.workspace());
-  // g_T = ln((1 + E/r²)/2), E the squared errors: ≤ 0 exactly where E ≤ r². Not E/r² − 1,
-  // which is quadratic in the errors: on paper_fig4 (r = 1e-4) a trial step that left errors
-  // of 6e-3 at T made it 3.7e3, Ipopt's primal infeasibility jumped from 0 to that and back
-  // through the iterations, and its last iterate violated the row by 4.2. Not ln(E/r²),
-  // whose gradient at converged errors (E ~ 1e-22) is integration noise over 1e-22: this
-  // one's is at most the linear row's, dE/(r² + E).
-  g = std::log1p(sum / r2) - std::log(2.0);
-  if (!std::isfinite(g)) return false;
+  const double r = spec_.terminal_error, a1 = std::asinh(1.0);
+  double u[kTerminalComponents];
+  terminal_errors<double>(xT, loop_.workspace(), u);
+  // Each component within ±r, as two rows ±asinh(u/r) − asinh(1) ≤ 0: nearly linear in the
+  // errors where they are near the bound (asinh(x) ≈ x), logarithmic far from it (a trial
+  // step that leaves errors 60 r is 4.8, not 60). Not a bound on the squared norm: where the
+  // gains cancel a slow mode's excitation the norm's feasible set is a valley 1 % wide in
+  // ln K_s (docs/tuning.md) whose curvature a quasi-Newton model does not see; bounds on the
+  // signed components make that valley a slab between two nearly parallel, nearly flat rows.
+  g.assign(kTerminalRows, 0.0);
+  for (int i = 0; i < kTerminalComponents; ++i) {
+    const double s = std::asinh(u[i] / r);
+    g[2 * i] = s - a1;
+    g[2 * i + 1] = -s - a1;
+    if (!std::isfinite(s)) return false;
+  }
   if (!dg) return true;
-  dg->assign(ns, 0.0);
+  dg->assign(static_cast<size_t>(kTerminalRows) * ns, 0.0);
   std::vector<const double*> dirs(ns);
   for (int k = 0; k < ns; ++k) dirs[k] = S + static_cast<size_t>(k) * n_all;  // the loop's part of s_k(T)
   std::vector<ADp> xa(nx), fa(nx);
   EvalT<ADp> w;
   return for_lane_blocks(ns, [&](int k0, int nb) {
     if (!loop_.sens_evaluate(t, xT, mode, k0, nb, dirs.data(), xa.data(), w, fa.data())) return false;
-    const ADp e = terminal_errors<ADp>(xa.data(), w);
-    for (int l = 0; l < nb; ++l) (*dg)[k0 + l] = e.derivatives()(l) / (r2 + sum);
+    ADp ua[kTerminalComponents];
+    terminal_errors<ADp>(xa.data(), w, ua);
+    for (int i = 0; i < kTerminalComponents; ++i) {
+      const double scale = 1.0 / (r * std::sqrt(1.0 + (u[i] / r) * (u[i] / r)));
+      for (int l = 0; l < nb; ++l) {
+        const double d = ua[i].derivatives()(l) * scale;
+        (*dg)[static_cast<size_t>(2 * i) * ns + k0 + l] = d;
+        (*dg)[static_cast<size_t>(2 * i + 1) * ns + k0 + l] = -d;
+      }
+    }
     return true;
   });
 }
@@ -163,7 +178,7 @@ bool TunedLoop::event_derivatives(double t, const double* x_minus, int mode_minu
 
 template void TunedLoop::integrands<double>(const double*, const EvalT<double>&, int, double*) const;
 template void TunedLoop::integrands<ADp>(const ADp*, const EvalT<ADp>&, int, ADp*) const;
-template double TunedLoop::terminal_errors<double>(const double*, const EvalT<double>&) const;
-template ADp TunedLoop::terminal_errors<ADp>(const ADp*, const EvalT<ADp>&) const;
+template void TunedLoop::terminal_errors<double>(const double*, const EvalT<double>&, double*) const;
+template void TunedLoop::terminal_errors<ADp>(const ADp*, const EvalT<ADp>&, ADp*) const;
 
 }  // namespace vff

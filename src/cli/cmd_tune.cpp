@@ -53,9 +53,14 @@ int run_tune(const TuneArgs& a) {
   reports::write_json(a.out + "/tune.json", doc);
   reports::write_tune_report(a.out, doc, reports::tune_series_json(v.before), reports::tune_series_json(v.after));
   std::fputs(r.brief().c_str(), stdout);
-  if (!a.no_certify)
-    std::printf("certificate: before %s, after %s\n", v.certificates->before_pass ? "pass" : "fail",
-                v.certificates->after_pass ? "pass" : "fail");
+  if (!a.no_certify) {
+    std::string lost;  // the checks the original passes and the tuned gains do not
+    for (const CertificateComparison::Row& row : v.certificates->rows)
+      if (row.before == Verdict::pass && row.after != Verdict::pass) lost += std::string(lost.empty() ? "" : ", ") + name(row.id);
+    std::printf("certificate: before %s, after %s%s%s\n", v.certificates->before_pass ? "pass" : "fail",
+                v.certificates->after_pass ? "pass" : "fail", lost.empty() ? "" : "; the tuned gains fail what the original passes: ",
+                lost.c_str());
+  }
   std::printf("\nwrote %s/tuned.yaml, %s/tune.json, %s/tune.html\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
   return r.success() ? kExitOk : kExitCheckFailed;
 }

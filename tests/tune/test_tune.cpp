@@ -289,36 +289,6 @@ TEST_CASE("objective and constraint gradients through the paper scenario's impac
   CHECK(test::rel_inf_error(no_jump.grad, fd.grad) >= kNoJumpError);
 }
 
-TEST_CASE("terminal row: ln((1 + E/r^2)/2) of the errors E at T, zero exactly at E = r^2", "[tune]") {
-  // E from the §8 diagnostics of a plain run (true errors, λ), the row from TunedLoop: a
-  // wrong offset, power or error term moves g away from the formula and its zero off E = r².
-  Study st = paper_study();
-  Model m = st.model;
-  m.sim.t_end = 0.35;  // in contact after the impact, errors not yet small
-  Integrator integ;
-  const SimulationResult r = simulate(m, integ, false);
-  REQUIRE(!r.failed());
-  const Diagnostics& f = r.final;
-  const double e_lam = (f.lambda - m.ctrl.lambda_d) / m.ctrl.lambda_d;
-  const double E = f.e_c.squaredNorm() + f.e_e.squaredNorm() + e_lam * e_lam;
-  REQUIRE(E > 0);
-  std::vector<double> xT = r.run.x_final;
-  xT.resize(xT.size() + TunedLoop::kExtra, 0.0);
-  for (const double scale : {0.5, 1.0, 2.0}) {
-    TuningSpec spec = st.tuning;
-    spec.terminal_error = scale * std::sqrt(E);
-    TunedLoop sys(m, spec, {});
-    double g = 0;
-    REQUIRE(sys.terminal_bound(r.run.t_final, xT.data(), r.run.mode_final, nullptr, g, nullptr));
-    const double r2 = spec.terminal_error * spec.terminal_error;
-    CAPTURE(scale, E, g);
-    CHECK(std::abs(g - (std::log1p(E / r2) - std::log(2.0))) <= 1e-9);
-    if (scale == 1.0) CHECK(std::abs(g) <= 1e-9);
-    if (scale == 0.5) CHECK(g > 0.5);   // E = 4 r²: ln(5/2)
-    if (scale == 2.0) CHECK(g < -0.4);  // E = r²/4: ln(5/8)
-  }
-}
-
 TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and keep the certificate", "[tune]") {
   Study st = paper_study();
   Model& m = st.model;
@@ -339,7 +309,7 @@ TEST_CASE("paper scenario: tuned gains lower the objective within tau_max and ke
   CHECK(r.after.objective < r.before.objective);
   // τ_max: the smooth aggregate (conservative) and the sampled peak both within the bound.
   // The torque aggregate over [0, T], the exact torque bound at t = 0, the terminal errors.
-  REQUIRE(r.after.constraints.size() == 3);
+  REQUIRE(r.after.constraints.size() == 2 + TunedLoop::kTerminalRows);
   for (double g : r.after.constraints) CHECK(g <= kConstraintTol);
   CHECK(r.after.peak_tau[0] <= spec.tau_max * std::exp(kConstraintTol));
   // tuned.yaml loads, and certify passes on it every check the original passes.
