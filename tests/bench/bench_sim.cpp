@@ -174,19 +174,40 @@ void bench_tuning(const Model& m, const TuningSpec& spec, int runs) {
   }
 }
 
+/// The whole optimisation of the scenario's tuning section, as `vff tune --no-gradient-check
+/// --no-certify` runs it (minutes: only with --only tune-run).
+void bench_tune_run(const Model& m, const TuningSpec& spec) {
+  if (!spec.present) return;
+  TuneOptions opt;
+  opt.max_iterations = spec.max_iterations;
+  opt.tol = spec.tol;
+  opt.gradient_check = false;
+  const TuneResult r = tune(m, spec, opt);
+  char kkt[160] = "KKT unknown (no iterate)";
+  if (r.ipopt_final.known)
+    std::snprintf(kkt, sizeof kkt, "NLP error %.3g (dual infeasibility %.3g, constraint violation %.3g)",
+                  r.ipopt_final.nlp_error, r.ipopt_final.dual_infeasibility, r.ipopt_final.constraint_violation);
+  std::printf("\ntuning run (%d gains): Ipopt %s after %d iterations, %ld evaluations (%ld with gradients), %s, "
+              "objective %.6g -> %.6g, wall %.1f s\n",
+              static_cast<int>(r.k.size()), r.status_name.c_str(), r.iterations, r.evaluations, r.gradient_evaluations,
+              kkt, r.before.objective, r.after.objective, r.wall_time);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
   int runs = 7;
-  std::string only;  // one section (for a profiler): evaluations, methods, roa, tuning
+  std::string only;  // one section (for a profiler): evaluations, methods, roa, tuning; or tune-run
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else file = argv[i];
   }
-  if (!only.empty() && only != "evaluations" && only != "methods" && only != "roa" && only != "tuning") {
-    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, roa or tuning, got '%s'\n", only.c_str());
+  if (!only.empty() && only != "evaluations" && only != "methods" && only != "roa" && only != "tuning" &&
+      only != "tune-run") {
+    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, roa, tuning or tune-run, got '%s'\n",
+                 only.c_str());
     return 2;
   }
   auto section = [&](const char* name) { return only.empty() || only == name; };
@@ -210,5 +231,6 @@ int main(int argc, char** argv) {
   if (section("methods")) bench_methods(m, ref, integ, runs);
   if (section("roa")) bench_roa_sample(m, runs);
   if (section("tuning")) bench_tuning(m, spec, runs);
+  if (only == "tune-run") bench_tune_run(m, spec);
   return 0;
 }
