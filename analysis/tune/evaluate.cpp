@@ -226,13 +226,11 @@ TuneEval TuneProblem::evaluate_ex(const std::vector<double>& k, bool gradients, 
       rows.add(e.g_tau0, e.dg_tau0);
     }
     if (overshoot_constraint()) rows.add_aggregate(e.A_f, e.dA_f, delta, two_p);
-    auto add_rows = [&](const std::vector<double>& g, const std::vector<double>& dg) {
-      const size_t nfs = static_cast<size_t>(nf);
-      for (int i = 0; i < TunedLoop::kTerminalRows; ++i)
-        rows.add(g[i], gradients ? std::vector<double>(dg.begin() + i * nfs, dg.begin() + (i + 1) * nfs)
-                                 : std::vector<double>{});
-    };
-    if (terminal_constraint()) add_rows(e.g_T, e.dg_T);
+    if (terminal_constraint())
+      for (size_t i = 0; i < static_cast<size_t>(TunedLoop::kTerminalRows); ++i) {
+        const auto row = e.dg_T.begin() + static_cast<std::ptrdiff_t>(i * nf);
+        rows.add(e.g_T[i], gradients ? std::vector<double>(row, row + nf) : std::vector<double>{});
+      }
     ev.peak_tau.push_back(e.peak_tau);
     if (tau_constraint()) ev.peak_tau_ratio.push_back(e.peak_tau_ratio);
     ev.peak_overshoot.push_back(e.peak_overshoot);

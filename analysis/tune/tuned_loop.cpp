@@ -71,10 +71,10 @@ bool TunedLoop::terminal_bound(double t, const double* xT, int mode, const doubl
   terminal_errors<double>(xT, loop_.workspace(), u);
   // Each component within ±r, as two rows ±asinh(u/r) − asinh(1) ≤ 0: nearly linear in the
   // errors where they are near the bound (asinh(x) ≈ x), logarithmic far from it (a trial
-  // step that leaves an error of 60 r gives 3.9, not 59). Not a bound on the squared norm: where the
-  // gains cancel a slow mode's excitation the norm's feasible set is a valley 1 % wide in
-  // ln K_s (docs/tuning.md) whose curvature a quasi-Newton model does not see; bounds on the
-  // signed components make that valley a slab between two nearly parallel, nearly flat rows.
+  // step that leaves an error of 60 r gives 3.9, not 59). Not a bound on the squared norm:
+  // where the gains cancel a slow mode's excitation the norm's feasible set is a valley 1 %
+  // wide in ln K_s (docs/tuning.md) whose curvature a quasi-Newton model does not see; bounds
+  // on the signed components make that valley a slab between two nearly parallel, flat rows.
   g.assign(kTerminalRows, 0.0);
   for (int i = 0; i < kTerminalComponents; ++i) {
     const double s = std::asinh(u[i] / r);

@@ -12,9 +12,7 @@ namespace vff {
 namespace {
 using DerN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
 using ADN = Eigen::AutoDiffScalar<DerN>;
-}  // namespace
 
-namespace {
 /// λ_min of a symmetric positive semi-definite K×K Gram matrix, on a fixed-size type (the
 /// same tridiagonal QR iteration as on a dynamic one, without its bookkeeping: the
 /// singularity root is evaluated once per step).
