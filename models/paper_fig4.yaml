@@ -23,6 +23,11 @@ camera:
   xi_theta_wc: [pi, 0, 0]     # Rx(pi): the paper's 0 puts the target behind a +z camera (MODEL.md §11)
   focal: 1.0                  # lambda_f; not in the paper (MODEL.md §11)
   z_min: 1.0e-3               # "feature behind camera" below this depth [m] (MODEL.md §4)
+  rate: 0                     # frames per second [Hz]; 0: continuous, the paper's camera (MODEL.md §4)
+  latency: 0                  # [s] from taking a frame (or the image) to the controller using it
+  pixel_noise: 0              # Gaussian noise per image coordinate and frame [image units]; needs rate > 0
+  dropout: 0                  # probability that a frame is lost (the previous one is held)
+  noise_seed: 1               # of the noise and the lost frames
 
 target:
   p_wo: [0.47, 0.05, 0]       # [m] (paper §IV)

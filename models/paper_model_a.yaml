@@ -29,6 +29,11 @@ camera:
   xi_theta_wc: [pi, 0, 0]     # Rx(pi), MODEL.md §11
   focal: 1.0
   z_min: 1.0e-3
+  rate: 0                     # model (A) has the paper's continuous camera
+  latency: 0
+  pixel_noise: 0
+  dropout: 0
+  noise_seed: 1
 
 target:
   p_wo: [0.47, 0.05, 0]

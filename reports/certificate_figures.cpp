@@ -282,7 +282,7 @@ std::vector<CertificateFigure> certificate_figures(const json& cert, const json&
                  "the intervals where the certificate finds the identity violated (table above)."});
 
   Figure budget = time_figure(c, "Residual budget of V̇", "|r| [1/s]", true, true);
-  for (const char* key : {"r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat"}) {
+  for (const char* key : {"r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat", "r_meas"}) {
     const std::string k = key;
     budget.series.push_back(make_series("|r_{" + k.substr(2) + "}|", c.t, absolute(column(series, key, n))));
   }

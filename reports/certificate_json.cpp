@@ -245,6 +245,7 @@ json certificate_series_json(const CertificateResult& r) {
   S["r_w"] = column(D, &Diagnostics::r_w);
   S["r_model"] = column(D, &Diagnostics::r_model);
   S["r_sat"] = column(D, &Diagnostics::r_sat);
+  S["r_meas"] = column(D, &Diagnostics::r_meas);
   std::vector<double> impacts;
   for (const auto& e : r.run.run.events)
     if (e.kind == EventKind::impact || e.kind == EventKind::contact) impacts.push_back(e.t);

@@ -89,7 +89,7 @@ std::vector<std::string> trajectory_columns(const Model& m) {
   for (const char* name : {"e_c", "e_e", "ehat_c", "ehat_e"})
     for (int k = 0; k < 6; ++k) c.push_back(std::string(name) + "_" + kAxes[k] + (k < 3 ? " [m]" : " [1]"));
   for (const char* name : {"V [1]", "nuKnu [1/s]", "r_est [1/s]", "r_feas [1/s]", "r_free [1/s]", "r_w [1/s]",
-                           "r_model [1/s]", "r_sat [1/s]", "Vdot [1/s]"})
+                           "r_model [1/s]", "r_sat [1/s]", "r_meas [1/s]", "Vdot [1/s]"})
     c.push_back(name);
   for (int i = 1; i <= n; ++i) c.push_back("tau" + std::to_string(i) + " [N m]");
   if (m.plant.robot.saturate_torque)  // what the saturating drives apply
@@ -129,7 +129,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Simulat
       for (int i = 0; i < d.s.size(); ++i) put(d.s(i));
       for (const Vec6d* e : {&d.e_c, &d.e_e, &d.e_hat_c, &d.e_hat_e})
         for (int k = 0; k < 6; ++k) put((*e)(k));
-      for (double v : {d.V, d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.Vdot}) put(v);
+      for (double v : {d.V, d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.r_meas, d.Vdot}) put(v);
       for (int i = 0; i < d.tau.size(); ++i) put(d.tau(i));
       if (m.plant.robot.saturate_torque)
         for (int i = 0; i < d.tau_applied.size(); ++i) put(d.tau_applied(i));

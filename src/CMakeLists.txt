@@ -5,6 +5,7 @@ add_library(vff_core STATIC
   robot/ik.cpp
   robot/urdf.cpp
   control/excitation.cpp
+  vision/sampling.cpp
   closed_loop/loop_a.cpp
   closed_loop/loop_b.cpp
   closed_loop/loop_b_double.cpp

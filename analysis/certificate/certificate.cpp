@@ -38,7 +38,7 @@ constexpr const char* kVerdictNames[] = {"pass", "fail", "not applicable", "not 
 constexpr const char* kHoldsNames[] = {"yes", "no", "partly", "not applicable", "not assessed"};
 constexpr const char* kBoundSymbols[] = {"≤", "≥", ">"};
 constexpr const char* kIntervalNames[] = {"holds", "fails", "not assessed"};
-constexpr const char* kResidualNames[kResidualCount] = {"r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat"};
+constexpr const char* kResidualNames[kResidualCount] = {"r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat", "r_meas"};
 
 /// s padded with spaces to `width` displayed characters (UTF-8 code points, not bytes).
 std::string pad(const std::string& s, size_t width) {

@@ -52,9 +52,9 @@ enum class Holds { yes, no, partly, not_applicable, not_assessed };
 const char* name(Holds h);
 
 /// The residual terms of the budget V̇ = −νᵀKν + Σ r (MODEL.md §8).
-enum class Residual { r_est, r_feas, r_free, r_w, r_model, r_sat };
-inline constexpr int kResidualCount = 6;
-/// "r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat".
+enum class Residual { r_est, r_feas, r_free, r_w, r_model, r_sat, r_meas };
+inline constexpr int kResidualCount = 7;
+/// "r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat", "r_meas".
 const char* name(Residual r);
 
 /// Free flight (modes free_untouched, free_touched) or contact.

@@ -16,7 +16,7 @@ namespace vff::certificate_checks {
 namespace {
 
 double residual(const Diagnostics& d, int k) {
-  const double r[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat};
+  const double r[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.r_meas};
   return r[k];
 }
 

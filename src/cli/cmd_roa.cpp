@@ -80,7 +80,7 @@ void check_sweep_output_dt(const Model& m, double output_dt) {
 
 roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
   const Model& m = st.model;
-  require_static_target(m, "vff roa sweep");
+  require_paper_world(m, "vff roa sweep");
   roa::RegionSweepOptions o = a.o;
   o.convergence_tol = st.cert.convergence_tol;
   check_sweep_output_dt(m, o.output_dt);
@@ -115,7 +115,7 @@ int exit_status(const roa::RegionSweepResult& r) {
 
 int run_estimator(const RoaArgs& a) {
   const Model m = load_with_overrides(loop_b(a.sc)).model;
-  require_static_target(m, "vff roa estimator");
+  require_paper_world(m, "vff roa estimator");
   if (auto e = a.o.level.validate(); !e.empty()) throw ScenarioError(e);
   prepare_out(a.o.out_dir);
   const roa::EstimatorRoa r = roa::estimate_c_star(m, a.o.level);

@@ -28,7 +28,7 @@ struct TuneArgs {
 int run_tune(const TuneArgs& a) {
   const Study st = load_with_overrides(a.sc);
   const Model& m = st.model;
-  require_static_target(m, "vff tune");
+  require_paper_world(m, "vff tune");
   if (!st.tuning.present) throw ScenarioError(m.source + ": tuning: the scenario has no tuning section (models/README.md)");
   if (m.sim.loop != LoopKind::B) throw ScenarioError(m.source + ": simulation.model: tuning needs B, got A");
   TuneOptions opt;

@@ -44,9 +44,9 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a);
 /// The scenario with the command-line overrides applied and validated again, so that an
 /// override is checked exactly like a key in the file and the echo stays a valid scenario.
 Study load_with_overrides(const ScenarioArgs& a);
-/// Throws ScenarioError (one line) if m's target moves: `command` (its analyses) assumes the
-/// paper's static target.
-void require_static_target(const Model& m, const char* command);
+/// Throws ScenarioError (one line) if m's target moves or its camera is sampled, delayed or
+/// noisy: `command` (its analyses) assumes the paper's static target and continuous camera.
+void require_paper_world(const Model& m, const char* command);
 
 /// The value of a flag that number_in accepted (it reads back the shortest form it wrote).
 double flag_number(const std::string& s);

@@ -34,6 +34,7 @@ struct Diagnostics {
   double V = 0, nuKnu = 0;
   double r_est = 0, r_feas = 0, r_free = 0, r_w = 0, r_model = 0;
   double r_sat = 0;        ///< sᵀ(τ_applied − τ): the drives' saturation (0 unless robot.torque_limits: saturate)
+  double r_meas = 0;       ///< what the camera's measurement (frames, latency, noise) adds to r_est (0 for the paper's camera)
   double Vdot = 0;         ///< forward-mode derivative of V(state) along ẋ, independent of the r's
   double u_ext_nu = 0;     ///< u_extᵀν, the excitation's supply (0 without excitation)
   double supply = 0;       ///< uᵀν with the actual u = (u_s, u_F, Ad_{g_d⁻¹}u_h, u_e) and the true ν
@@ -43,7 +44,7 @@ struct Diagnostics {
   /// False where the loop cannot be evaluated (the state of a failed run): then t, mode and
   /// the state's own q (and, in (B), q̇) are set, and every other number is NaN.
   bool evaluated = true;
-  double r_sum() const { return r_est + r_feas + r_free + r_w + r_model + r_sat; }
+  double r_sum() const { return r_est + r_feas + r_free + r_w + r_model + r_sat + r_meas; }
   /// What the budget says V̇ is: −νᵀKν + Σ r + u_extᵀν (MODEL.md §8).
   double budget_Vdot() const { return -nuKnu + r_sum() + u_ext_nu; }
 };
@@ -62,7 +63,7 @@ inline Diagnostics unevaluated_diagnostics(double t, int mode, const VecNd& q, c
   d.phi = d.lambda = d.f_n = d.F_e = d.drift = d.grad_norm = nan;
   d.e_c = d.e_e = d.e_hat_c = d.e_hat_e = d.e_kin = Vec6d::Constant(nan);
   d.V = d.nuKnu = d.Vdot = nan;
-  d.r_est = d.r_feas = d.r_free = d.r_w = d.r_model = d.r_sat = nan;
+  d.r_est = d.r_feas = d.r_free = d.r_w = d.r_model = d.r_sat = d.r_meas = nan;
   d.u_ext_nu = d.supply = d.eR_norm = d.quat_norm_err = d.sigma_min = nan;
   return d;
 }
@@ -79,16 +80,17 @@ class ClosedLoop : public HybridSystem {
   /// Names of the state components (for reports).
   virtual std::vector<std::string> state_names() const = 0;
   /// Integrate the §8 quantities as CVODES quadratures: [νᵀKν, r_est, r_feas, r_free,
-  /// r_w, r_model, r_sat, u_extᵀν, uᵀν] (for the certificate's integral balance).
+  /// r_w, r_model, r_sat, r_meas, u_extᵀν, uᵀν] (for the certificate's integral balance).
   void enable_quadratures(bool on) { quadratures_ = on; }
   int num_quadratures() const override { return quadratures_ ? kQuadratures : 0; }
   /// The quadratures' indices: νᵀKν, the residuals r_est … r_sat (Diagnostics' order),
   /// u_extᵀν, uᵀν.
-  enum Quadrature : int { quad_nuKnu = 0, quad_r_first = 1, quad_r_last = 6, quad_u_ext = 7, quad_supply = 8 };
-  static constexpr int kQuadratures = 9;
+  enum Quadrature : int { quad_nuKnu = 0, quad_r_first = 1, quad_r_last = 7, quad_u_ext = 8, quad_supply = 9 };
+  static constexpr int kQuadratures = 10;
   bool quadrature_rhs(double t, const double* x, int mode, double* qdot) override {
     const Diagnostics d = budget(t, x, mode);
-    const double v[kQuadratures] = {d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.u_ext_nu, d.supply};
+    const double v[kQuadratures] = {d.nuKnu, d.r_est,   d.r_feas,   d.r_free, d.r_w,
+                                    d.r_model, d.r_sat, d.r_meas, d.u_ext_nu, d.supply};
     for (int i = 0; i < kQuadratures; ++i) qdot[i] = v[i];
     return std::isfinite(d.nuKnu);
   }

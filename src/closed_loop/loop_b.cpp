@@ -37,6 +37,12 @@ LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static
   g_co_ = m.g_co();
   project_features(m.plant.camera, m.plant.target.features, g_co_, f_meas_);
   moving_ = m.plant.target.motion.moving();
+  // With a static target the true image is constant: frames and latency change nothing,
+  // and only noise makes the measurement differ from it (MODEL.md §4).
+  const CameraSampling& cs = m.plant.camera.sampling;
+  ticking_ = cs.sampled() && (moving_ || cs.pixel_noise > 0);
+  delayed_ = !cs.sampled() && cs.latency > 0 && moving_;
+  fdot_zero_ = VecImg<double>::Zero(f_meas_.size());
   const Chain& arm = m.plant.robot;
   if (arm.limit_action != Chain::LimitAction::ignore)
     for (int j = 0; j < static_cast<int>(arm.limits.size()); ++j) {
@@ -80,6 +86,44 @@ const VecImg<double>& LoopB::image_at(double t, const VecImg<double>** fdot) {
   }
   if (fdot) *fdot = &fdot_t_;
   return f_t_;
+}
+
+VecImg<double> LoopB::frame_image(long k) const {
+  const Plant& pl = model_.plant;
+  const CameraSampling& cs = pl.camera.sampling;
+  VecImg<double> f;
+  project_features(pl.camera, pl.target.features, g_co_at(cs.taken(k)), f);
+  if (cs.pixel_noise > 0)
+    for (int i = 0; i < f.size(); ++i) f(i) += cs.noise(k, i);
+  return f;
+}
+
+const VecImg<double>& LoopB::measurement(double t, const VecImg<double>** fdot) {
+  if (ticking_) {
+    const long k = model_.plant.camera.sampling.held(frame_);
+    if (!held_valid_ || held_k_ != k) {
+      f_held_ = frame_image(k);
+      held_k_ = k;
+      held_valid_ = true;
+    }
+    if (fdot) *fdot = &fdot_zero_;
+    return f_held_;
+  }
+  return image_at(delayed_ ? t - model_.plant.camera.sampling.latency : t, fdot);
+}
+
+void LoopB::start_clock(double t0) { frame_ = ticking_ ? model_.plant.camera.sampling.frame_at(t0) : 0; }
+
+double LoopB::next_clock_time(double) const {
+  return ticking_ ? model_.plant.camera.sampling.delivered(frame_ + 1) : kNoClock;
+}
+
+bool LoopB::advance_clock(double t, const double*, int) {
+  if (!ticking_) return false;
+  const CameraSampling& cs = model_.plant.camera.sampling;
+  const long before = cs.held(frame_);
+  frame_ = cs.frame_at(t);
+  return cs.held(frame_) != before;  // a lost frame keeps the one before: nothing changes
 }
 
 std::vector<double> LoopB::initial_state(int& mode) const {
@@ -159,7 +203,7 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
     J_b = &kin.J_b;
     Vec6d e_hat_e;
     LsqInfo info;
-    estimate_error<double>(model_.ctrl, estimate(x), image_at(t), e_hat_e, &info);
+    estimate_error<double>(model_.ctrl, estimate(x), measurement(t), e_hat_e, &info);
     eR_norm2 = e_hat_e.tail<3>().squaredNorm();
   }
   g[2] = sigma_min_sq(*J_b) - model_.plant.robot.singularity_tol * model_.plant.robot.singularity_tol;
@@ -291,7 +335,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     if (!evaluated) {
       Vec6d e_hat_e;
       LsqInfo info;
-      estimate_error<double>(model_.ctrl, estimate(x), image_at(t), e_hat_e, &info);
+      estimate_error<double>(model_.ctrl, estimate(x), measurement(t), e_hat_e, &info);
       eR_norm = e_hat_e.tail<3>().norm();
     }
     e->data.set("eR_norm", eR_norm);

@@ -71,6 +71,13 @@ class LoopB final : public ClosedLoop {
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
   bool check_state(double t, const double* x, int mode, bool at_start, std::vector<Event>& events) override;
   void project(double* x) override;
+  // The sampled camera's frames as the integrator's clock (MODEL.md §4): the state is the
+  // index of the last frame delivered; inactive unless frames change the measurement.
+  double next_clock_time(double t) const override;
+  bool advance_clock(double t, const double* x, int mode) override;
+  long clock_state() const override { return frame_; }
+  void set_clock_state(long k) override { frame_ = k; }
+  void start_clock(double t0) override;
   EventKind failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }
 
@@ -118,6 +125,14 @@ class LoopB final : public ClosedLoop {
   /// The true image at t (a moving target's; f_meas_ for a static one) and, into fdot, its
   /// rate ḟ = J(g_co(t)) w(t) (0 for a static target).
   const VecImg<double>& image_at(double t, const VecImg<double>** fdot = nullptr);
+  /// The image the controller uses at t (MODEL.md §4): the true image at t, at t − latency
+  /// (a continuous camera with latency), or the frame held since the clock's last time,
+  /// with its noise (a sampled one); into fdot its rate (0 for a held frame).
+  const VecImg<double>& measurement(double t, const VecImg<double>** fdot = nullptr);
+  /// Whether the measurement moves with t between clock times (then the law carries ḟ).
+  bool measurement_moves() const { return moving_ && !ticking_; }
+  /// The image frame k delivers: f(g_co(τ_k)) plus frame k's noise.
+  VecImg<double> frame_image(long k) const;
   /// g_co(t) = g_wc⁻¹ g_wo(t) of the true target.
   Pose<double> g_co_at(double t) const;
   Pose<double> estimate(const double* x) const;
@@ -126,7 +141,7 @@ class LoopB final : public ClosedLoop {
 
  private:
   /// The budget part of diagnose() from an evaluation w at (t, x).
-  void fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d) const;
+  void fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d);
   bool project_now(int mode) const {
     return model_.ctrl.project_in_free_flight || mode != Mode::free_untouched;
   }
@@ -154,6 +169,13 @@ class LoopB final : public ClosedLoop {
   double image_t_ = 0;   ///< the time of f_t_, fdot_t_ (a moving target's cache)
   bool image_cached_ = false;
   VecImg<double> f_t_, fdot_t_;
+  // The camera's measurement (MODEL.md §4).
+  bool ticking_ = false;  ///< frames change the measurement (sampled, and a moving target or noise)
+  bool delayed_ = false;  ///< a continuous camera with latency on a moving target
+  long frame_ = 0;        ///< the last frame delivered (ticking_)
+  long held_k_ = 0;       ///< the frame f_held_ holds, if held_valid_
+  bool held_valid_ = false;
+  VecImg<double> f_held_, fdot_zero_;
   EvalB ws_;
   EventKind fail_kind_ = EventKind::rhs_failure;
   std::string fail_detail_;

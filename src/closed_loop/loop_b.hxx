@@ -311,7 +311,8 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
   // The true image at t: constant for a static target; a moving target's also carries its
   // rate ḟ, which q̈_r needs (∂q̇_r/∂t through ê_e, MODEL.md §6).
   const VecImg<double>* fdot = nullptr;
-  const VecImg<double>& f_meas = image_at(t, moving_ ? &fdot : nullptr);
+  const bool f_moves = measurement_moves();
+  const VecImg<double>& f_meas = measurement(t, f_moves ? &fdot : nullptr);
   Vec6<S> e_hat_e;
   LsqFactor image_qr;
   estimate_error<S>(P, gbar, f_meas, e_hat_e, &w.image_info, kDouble ? &image_qr : nullptr);
@@ -337,7 +338,7 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
     return control_law<I>(P, q_ad, gbar_ad, dual_t<S>(F, S(0.0)), f, project_now(mode), kDouble ? &image_qr : nullptr,
                           excited ? &u_c_ad : nullptr, G_inner ? &*G_inner : nullptr);
   };
-  const ControlSignals<I> sig = moving_ ? law(dual_image<S>(f_meas, *fdot)) : law(f_meas);
+  const ControlSignals<I> sig = f_moves ? law(dual_image<S>(f_meas, *fdot)) : law(f_meas);
   if (!sig.jb_info.full_rank()) {
     fail_kind_ = EventKind::kinematic_singularity;
     fail_detail_ = "J_b lost rank";

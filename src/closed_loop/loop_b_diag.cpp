@@ -40,7 +40,7 @@ S lyapunov_B(const Model& M, const VecImg<F>& f_meas, const Pose<G>& g_co, const
 
 }  // namespace
 
-void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d) const {
+void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d) {
   const Model& M = model_;
   const ControllerParams& P = M.ctrl;
   const int n = n_;
@@ -81,9 +81,20 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   // Residual budget (§8) with the plant's true J_b, J_φ, M, C, g. r_est assumes (33)'s
   // u = −K ν̂: a controller that does not implement it breaks the closure (check 1).
   const Pose<double> gd_inv = P.g_d.inverse();
-  const Vec6d dc = w.e_hat_c - d.e_c, de = w.e_hat_e - d.e_e;
-  d.r_est = Ad_apply(gd_inv, Vec6d(w.kin.J_b * w.s)).dot(dc) - d.e_c.dot(G.K_c.cwiseProduct(dc)) -
-            d.e_e.dot(G.K_e.cwiseProduct(de));
+  const Vec6d Jbs_c = Ad_apply(gd_inv, Vec6d(w.kin.J_b * w.s));
+  auto est_term = [&](const Vec6d& dc, const Vec6d& de) {
+    return Jbs_c.dot(dc) - d.e_c.dot(G.K_c.cwiseProduct(dc)) - d.e_e.dot(G.K_e.cwiseProduct(de));
+  };
+  if (ticking_ || delayed_) {
+    // The errors the controller would measure from the true image at t, ê⁰: r_est is the
+    // small-angle linearisation's share ê⁰ − e, r_meas the camera's ê − ê⁰ (MODEL.md §8).
+    const ControlSignals<double> now = control_law<double>(P, q, gbar, F, image_at(d.t), project_now(mode));
+    d.r_est = est_term(now.e_hat_c - d.e_c, now.e_hat_e - d.e_e);
+    d.r_meas = est_term(w.e_hat_c - now.e_hat_c, w.e_hat_e - now.e_hat_e);
+  } else {
+    d.r_est = est_term(w.e_hat_c - d.e_c, w.e_hat_e - d.e_e);
+    d.r_meas = 0.0;
+  }
   d.r_feas = -d.e_c.dot(Ad_apply(gd_inv, Vec6d(w.kin.J_b * w.qd_r - w.u_h)));
   d.r_free = (w.cg.J_phi.dot(w.s) + alpha * F) * (w.e_lambda + w.u_F);
   // The target's motion: g_ec and g_ee both move on the right with w = V_wo^b (MODEL.md §8).
@@ -141,15 +152,19 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   gbar_ad.R = R_from_quat<AD1>(qt_ad);
   const AD1 F_ad = dual(x[2 * n + 7], xdot[2 * n + 7]);
   AD1 V_ad;
-  if (moving_) {  // V depends on t too: the true image and poses carry their rates
-    const VecImg<double>* fdot = nullptr;
-    const VecImg<double>& f = image_at(t, &fdot);
+  // The controller's measurement (a copy: image_at's cache serves the true image below).
+  const bool f_moves = measurement_moves();
+  const VecImg<double>* fdot_p = nullptr;
+  const VecImg<double> f = measurement(t, f_moves ? &fdot_p : nullptr);
+  if (moving_) {  // V depends on t too: the true poses carry their rates, and so may the image
     const Vec6d wt = M.plant.target.w_at(t);
-    V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot), dual_pose<double>(g_co_at(t), wt),
-                           dual_pose<double>(M.plant.target.g_wo_at(t), wt), q_ad, qd_ad, gbar_ad, F_ad, project_now(mode),
-                           t);
+    const Pose<AD1> g_co = dual_pose<double>(g_co_at(t), wt), g_wo = dual_pose<double>(M.plant.target.g_wo_at(t), wt);
+    if (f_moves)
+      V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot_p), g_co, g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+    else
+      V_ad = lyapunov_B<AD1>(M, f, g_co, g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
   } else {
-    V_ad = lyapunov_B<AD1>(M, f_meas_, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+    V_ad = lyapunov_B<AD1>(M, f, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
   }
   d.Vdot = V_ad.derivatives()(0);
   return d;

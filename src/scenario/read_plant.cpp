@@ -1,6 +1,7 @@
 // Readers of the plant's sections: robot, camera, target, contact (sections.hpp).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 
 #include "robot/urdf.hpp"
@@ -9,6 +10,10 @@
 namespace vff::scenario {
 namespace {
 constexpr int kPlanarDirections = 3;   ///< x, y and θ_z of a planar arm's hand
+constexpr double kMaxFrameRate = 1e5;   ///< [Hz] camera.rate (a frame every 10 µs at most)
+constexpr double kMaxLatency = 10.0;    ///< [s] camera.latency
+constexpr double kMaxPixelNoise = 1e3;  ///< [image units] camera.pixel_noise
+constexpr double kMaxDropout = 0.9;     ///< camera.dropout: a probability below 1 (a frame arrives now and then)
 constexpr double kMaxMotionFrequency = 1e3;  ///< [Hz] target.motion.frequency: more is no motion a camera follows
 }  // namespace
 
@@ -123,7 +128,8 @@ RobotRead read_robot(const Reader& r, const Section& top) {
 }
 
 Read<Camera> read_camera(const Reader& r, const Section& top) {
-  const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "z_min"});
+  const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "z_min", "rate", "latency",
+                                             "pixel_noise", "dropout", "noise_seed"});
   const Camera def;
   const Vec3d p_wc = r.vec3(cs, "p_wc", paper::kP_wc);
   const Rotation rot_wc = r.rotation(cs, "xi_theta_wc", "quat_wc", paper::kXi_wc);
@@ -132,11 +138,26 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   camera.g_wc = Reader::pose_from(p_wc, rot_wc);
   camera.focal = r.scalar(cs, "focal", def.focal, Rule::positive);
   camera.z_min = r.scalar(cs, "z_min", def.z_min, Rule::positive);
+  // The measurement process (MODEL.md §4): frames, latency, noise, lost frames.
+  CameraSampling& sa = camera.sampling;
+  sa.rate = r.scalar_up_to(cs, "rate", def.sampling.rate, kMaxFrameRate, true);
+  sa.latency = r.scalar_up_to(cs, "latency", def.sampling.latency, kMaxLatency, true);
+  sa.pixel_noise = r.scalar_up_to(cs, "pixel_noise", def.sampling.pixel_noise, kMaxPixelNoise, true);
+  sa.dropout = r.scalar_up_to(cs, "dropout", def.sampling.dropout, kMaxDropout, true);
+  sa.seed = static_cast<std::uint64_t>(r.integer(cs, "noise_seed", static_cast<long>(def.sampling.seed), 0, kMaxExactInteger));
+  for (const char* k : {"pixel_noise", "dropout"})
+    if (cs.has(k) && (k[0] == 'p' ? sa.pixel_noise : sa.dropout) > 0 && !sa.sampled())
+      r.fail(cs.at(k), "is drawn per frame: it needs camera.rate > 0 (frames per second), and the camera is continuous");
   json& jc = out.echo;
   jc["p_wc"] = jvec(p_wc);
   rot_wc.echo(jc, "xi_theta_wc", "quat_wc");
   jc["focal"] = camera.focal;
   jc["z_min"] = camera.z_min;
+  jc["rate"] = sa.rate;
+  jc["latency"] = sa.latency;
+  jc["pixel_noise"] = sa.pixel_noise;
+  jc["dropout"] = sa.dropout;
+  jc["noise_seed"] = sa.seed;
   return out;
 }
 

@@ -160,6 +160,10 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   if (target.value.motion.moving() && sim.value.loop == LoopKind::A)
     r.fail("target.motion", "the paper's model (A) has a static target (Theorem 1 sets w = 0): a moving target needs "
                             "simulation.model B");
+  if (!camera.value.sampling.ideal() && sim.value.loop == LoopKind::A)
+    r.fail(camera.value.sampling.sampled() ? "camera.rate" : "camera.latency",
+           "the paper's model (A) has a continuous camera without latency: a sampled or delayed camera needs "
+           "simulation.model B");
   Read<Excitation> ex = read_excitation(r, top, n);
   Read<InitialState> init = read_initial(r, top, n, sim.value.loop == LoopKind::A);
   json derived = resolve_goal(r, ctrl, target.value, init.value.q);

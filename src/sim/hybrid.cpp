@@ -1,10 +1,5 @@
 #include "sim/hybrid.hpp"
 
-#include <cvodes/cvodes.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -12,202 +7,10 @@
 #include <limits>
 #include <stdexcept>
 
+#include "sim/integrator_impl.hpp"
 #include "sim/saltation.hpp"
 
 namespace vff {
-
-struct Integrator::Impl {
-  SUNContext ctx = nullptr;
-  void* mem = nullptr;
-  N_Vector y = nullptr, yQ = nullptr;
-  SUNMatrix A = nullptr;
-  SUNLinearSolver LS = nullptr;
-  int n = -1, nroots = -1, nquad = -1, nsens = 0;
-  N_Vector* yS = nullptr;  ///< nsens sensitivity vectors (only when a run asks for them)
-  long sens_calls = 0;
-  bool adams = false;
-  int creations = 0;
-  std::vector<double> scales;
-  bool own_jacobian = false;
-  long jac_rhs_evals = 0;
-  // per run
-  HybridSystem* sys = nullptr;
-  int mode = 0;
-  std::string last_error;
-
-  Impl() {
-    if (SUNContext_Create(nullptr, &ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
-  }
-  ~Impl() {
-    release();
-    if (ctx) SUNContext_Free(&ctx);
-  }
-  void release() {
-    if (mem) CVodeFree(&mem);
-    if (LS) SUNLinSolFree(LS);
-    if (A) SUNMatDestroy(A);
-    if (y) N_VDestroy(y);
-    if (yQ) N_VDestroy(yQ);
-    if (yS) N_VDestroyVectorArray(yS, nsens);
-    mem = nullptr; LS = nullptr; A = nullptr; y = nullptr; yQ = nullptr; yS = nullptr; nsens = 0;
-  }
-
-  static int f(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
-    auto* self = static_cast<Impl*>(ud);
-    return self->sys->rhs(t, N_VGetArrayPointer(y), self->mode, N_VGetArrayPointer(ydot)) ? 0 : -1;
-  }
-  static int fQ(sunrealtype t, N_Vector y, N_Vector qdot, void* ud) {
-    auto* self = static_cast<Impl*>(ud);
-    return self->sys->quadrature_rhs(t, N_VGetArrayPointer(y), self->mode, N_VGetArrayPointer(qdot)) ? 0 : -1;
-  }
-  static int fS(int Ns, sunrealtype t, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot, void* ud, N_Vector,
-                N_Vector) {
-    auto* self = static_cast<Impl*>(ud);
-    std::vector<const double*> S(Ns);
-    std::vector<double*> Sd(Ns);
-    for (int k = 0; k < Ns; ++k) {
-      S[k] = N_VGetArrayPointer(yS[k]);
-      Sd[k] = N_VGetArrayPointer(ySdot[k]);
-    }
-    ++self->sens_calls;
-    return self->sys->sens_rhs(t, N_VGetArrayPointer(y), self->mode, S.data(), Sd.data()) ? 0 : 1;
-  }
-  static int g(sunrealtype t, N_Vector y, sunrealtype* gout, void* ud) {
-    auto* self = static_cast<Impl*>(ud);
-    self->sys->roots(t, N_VGetArrayPointer(y), self->mode, gout);
-    return 0;
-  }
-  /// Forward-difference Jacobian with increments h_j = √ε · max(|y_j|, scale_j).
-  /// CVODES's built-in quotient uses √ε · max(|y_j|, rtol |y_j| + atol): once a velocity
-  /// has decayed to the atol level its increment is ~1e-18 and the column is round-off,
-  /// which on the paper scenario costs hundreds of Newton failures after convergence.
-  static int jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* ud, N_Vector tmp1, N_Vector, N_Vector) {
-    auto* self = static_cast<Impl*>(ud);
-    const int n = self->n;
-    double* yv = N_VGetArrayPointer(y);
-    const double* f0 = N_VGetArrayPointer(fy);
-    double* f1 = N_VGetArrayPointer(tmp1);
-    const double sqrt_eps = std::sqrt(std::numeric_limits<double>::epsilon());
-    for (int j = 0; j < n; ++j) {
-      const double yj = yv[j];
-      const double h = sqrt_eps * std::max(std::abs(yj), self->scales[j]);
-      yv[j] = yj + h;
-      const double hh = yv[j] - yj;  // the increment actually represented
-      const bool ok = self->sys->rhs(t, yv, self->mode, f1);
-      yv[j] = yj;
-      if (!ok) return 1;  // recoverable: CVODES retries with a smaller step
-      double* col = SUNDenseMatrix_Column(J, j);
-      for (int i = 0; i < n; ++i) col[i] = (f1[i] - f0[i]) / hh;
-    }
-    self->jac_rhs_evals += n;
-    return 0;
-  }
-
-  static void err_handler(int, const char*, const char* function, char* msg, void* ud) {
-    static_cast<Impl*>(ud)->last_error = std::string(function) + ": " + msg;
-  }
-
-  void check(int flag, const char* what) {
-    if (flag < 0) throw std::runtime_error(std::string("CVODES set-up failed in ") + what + ": " + last_error);
-  }
-
-  /// (Re)initialise for this system and start point: create only when sizes or method change.
-  /// S0: ns × nx sensitivities at t0 (ns = 0: none; the CVODES memory of a run without
-  /// sensitivities never sees a sensitivity call).
-  void start(HybridSystem& s, const IntegratorOptions& o, double t0, const double* x0, int ns = 0,
-             const double* S0 = nullptr) {
-    sys = &s;
-    const int nx = s.size(), nr = s.num_roots(), nq = s.num_quadratures();
-    if (!mem || nx != n || nr != nroots || nq != nquad || o.adams != adams || ns != nsens) {
-      release();
-      n = nx; nroots = nr; nquad = nq; adams = o.adams;
-      y = N_VNew_Serial(n, ctx);
-      std::copy(x0, x0 + n, N_VGetArrayPointer(y));
-      mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx);
-      if (!mem) throw std::runtime_error("CVodeCreate failed");
-      check(CVodeSetErrHandlerFn(mem, err_handler, this), "CVodeSetErrHandlerFn");
-      check(CVodeInit(mem, f, t0, y), "CVodeInit");
-      check(CVodeSetUserData(mem, this), "CVodeSetUserData");
-      A = SUNDenseMatrix(n, n, ctx);
-      LS = SUNLinSol_Dense(y, A, ctx);
-      check(CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver");
-      if (nroots > 0) {
-        check(CVodeRootInit(mem, nroots, g), "CVodeRootInit");
-        std::vector<int> dir(nroots);
-        s.root_directions(dir.data());
-        check(CVodeSetRootDirection(mem, dir.data()), "CVodeSetRootDirection");
-        check(CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn");
-      }
-      if (nquad > 0) {
-        yQ = N_VNew_Serial(nquad, ctx);
-        N_VConst(0.0, yQ);
-        check(CVodeQuadInit(mem, fQ, yQ), "CVodeQuadInit");
-      }
-      if (ns > 0) {
-        nsens = ns;
-        yS = N_VCloneVectorArray(ns, y);
-        for (int k = 0; k < ns; ++k) std::copy(S0 + k * n, S0 + (k + 1) * n, N_VGetArrayPointer(yS[k]));
-        check(CVodeSensInit(mem, ns, CV_STAGGERED, fS, yS), "CVodeSensInit");
-      }
-      ++creations;
-    } else {
-      std::copy(x0, x0 + n, N_VGetArrayPointer(y));
-      check(CVodeReInit(mem, t0, y), "CVodeReInit");
-      if (nquad > 0) {
-        N_VConst(0.0, yQ);
-        check(CVodeQuadReInit(mem, yQ), "CVodeQuadReInit");
-      }
-      if (ns > 0) {
-        for (int k = 0; k < ns; ++k) std::copy(S0 + k * n, S0 + (k + 1) * n, N_VGetArrayPointer(yS[k]));
-        check(CVodeSensReInit(mem, CV_STAGGERED, yS), "CVodeSensReInit");
-      }
-    }
-    if (ns > 0) {
-      std::vector<double> pbar(ns, 1.0);
-      for (int k = 0; k < ns && k < static_cast<int>(o.sens_scale.size()); ++k)
-        pbar[k] = std::max(std::abs(o.sens_scale[k]), 1e-300);
-      check(CVodeSetSensParams(mem, nullptr, pbar.data(), nullptr), "CVodeSetSensParams");
-      if (o.sens_error_components < 0 || o.sens_error_components >= n) {
-        check(CVodeSensEEtolerances(mem), "CVodeSensEEtolerances");
-      } else {
-        // As CVodeSensEEtolerances (atol / |p̄_k|), with the excluded components' weights ~0.
-        N_Vector* abs_tol = N_VCloneVectorArray(ns, y);
-        for (int k = 0; k < ns; ++k) {
-          double* a = N_VGetArrayPointer(abs_tol[k]);
-          for (int j = 0; j < n; ++j) a[j] = j < o.sens_error_components ? o.atol / pbar[k] : 1e300;
-        }
-        const int flag = CVodeSensSVtolerances(mem, o.rtol, abs_tol);
-        N_VDestroyVectorArray(abs_tol, ns);
-        check(flag, "CVodeSensSVtolerances");
-      }
-      check(CVodeSetSensErrCon(mem, SUNTRUE), "CVodeSetSensErrCon");
-    }
-    scales.assign(n, 1.0);
-    own_jacobian = s.state_scales(scales.data());
-    check(CVodeSetJacFn(mem, own_jacobian ? jac : nullptr), "CVodeSetJacFn");
-    check(CVodeSStolerances(mem, o.rtol, o.atol), "CVodeSStolerances");
-    if (nquad > 0) {
-      check(CVodeQuadSStolerances(mem, o.rtol, o.atol), "CVodeQuadSStolerances");
-      check(CVodeSetQuadErrCon(mem, SUNTRUE), "CVodeSetQuadErrCon");
-    }
-    check(CVodeSetMaxNumSteps(mem, o.max_steps), "CVodeSetMaxNumSteps");
-    check(CVodeSetStopTime(mem, o.t_end), "CVodeSetStopTime");
-  }
-
-  void accumulate(IntegratorStats& st) {
-    long v = 0;
-    CVodeGetNumSteps(mem, &v); st.steps += v;
-    CVodeGetNumRhsEvals(mem, &v); st.rhs_evals += v;
-    CVodeGetNumLinRhsEvals(mem, &v); st.rhs_evals_jac += v + jac_rhs_evals;
-    jac_rhs_evals = 0;
-    CVodeGetNumJacEvals(mem, &v); st.jac_evals += v;
-    CVodeGetNumLinSolvSetups(mem, &v); st.lin_setups += v;
-    CVodeGetNumGEvals(mem, &v); st.root_evals += v;
-    CVodeGetNumErrTestFails(mem, &v); st.err_test_fails += v;
-    CVodeGetNumNonlinSolvIters(mem, &v); st.nonlin_iters += v;
-    CVodeGetNumNonlinSolvConvFails(mem, &v); st.nonlin_conv_fails += v;
-  }
-};
 
 namespace {
 
@@ -231,7 +34,9 @@ template <class Impl> class RunLoop {
       S_ = o.sens0;
     }
     m_.sens_calls = 0;
+    sys_.start_clock(o_.t0);
     m_.start(sys_, o_, o_.t0, x_.data(), ns_, S_.data());
+    set_stop();
     record(o_.t0, x_.data(), mode0);
     const double grid = std::ceil((o_.t_end - o_.t0) / o_.output_dt - 1e-9);
     if (!(o_.output_dt > 0) || !(grid <= kMaxGrid))
@@ -246,6 +51,7 @@ template <class Impl> class RunLoop {
       Trajectory& tr = res_.traj;
       tr.t.reserve(rows);
       tr.mode.reserve(rows);
+      tr.clock.reserve(rows);
       tr.x.reserve(rows * static_cast<size_t>(nx_));
       tr.Q.reserve(rows * static_cast<size_t>(nq_));
     }
@@ -288,6 +94,10 @@ template <class Impl> class RunLoop {
         if (!handle_roots(y)) break;
         continue;
       }
+      if (flag == CV_TSTOP_RETURN && t_ < o_.t_end) {  // a clock time, not the horizon
+        if (!handle_clock(y)) break;
+        continue;
+      }
       done = flag == CV_TSTOP_RETURN || t_ >= o_.t_end;
     }
     return finish();
@@ -321,6 +131,7 @@ template <class Impl> class RunLoop {
     Trajectory& tr = res_.traj;
     tr.t.push_back(t);
     tr.mode.push_back(mode);
+    tr.clock.push_back(sys_.clock_state());
     tr.x.insert(tr.x.end(), xs, xs + nx_);
     for (int i = 0; i < nq_; ++i) tr.Q.push_back(q_offset_[i] + qv_[i]);
   }
@@ -406,17 +217,21 @@ template <class Impl> class RunLoop {
       throw std::runtime_error("Integrator::run: right-hand side failed at an event it had just passed");
   }
   /// A root return: the system's reset and events, the Zeno bound, the restart. False: the
-  /// run ends here.
-  bool handle_roots(double* y) {
-    record(t_, y, m_.mode);
+  /// run ends here. From a clock time (handle_clock): `clock_found` are the root functions
+  /// that the clock's change took across zero, the row before it is recorded already, and
+  /// the run restarts even where the roots change nothing (the right-hand side did).
+  bool handle_roots(double* y, const std::vector<int>* clock_found = nullptr) {
+    const bool at_clock = clock_found != nullptr;
+    if (!at_clock) record(t_, y, m_.mode);
     std::vector<int> found(sys_.num_roots());
-    CVodeGetRootInfo(m_.mem, found.data());
+    if (at_clock) found = *clock_found;
+    else CVodeGetRootInfo(m_.mem, found.data());
     const size_t before = res_.events.size();
     int mode = m_.mode;
     const std::vector<double> y_before(y, y + nx_);
     const int mode_minus = m_.mode;
     std::vector<double> x_minus, f_minus;
-    if (ns_ > 0) capture_before_event(y, x_minus, f_minus);
+    if (ns_ > 0 && !at_clock) capture_before_event(y, x_minus, f_minus);
     bool terminal = sys_.on_roots(t_, y, mode, found.data(), res_.events);
     for (size_t k = before; k < res_.events.size(); ++k) ++(is_mark(res_.events[k].kind) ? n_marks_ : n_events_);
     if (!terminal && (n_events_ > o_.max_events || n_marks_ > kMarksPerEvent * o_.max_events)) {
@@ -430,22 +245,87 @@ template <class Impl> class RunLoop {
     // An event that changes neither the state nor the mode (e.g. the small-angle domain
     // left) needs no restart: CVODES goes on from its own state past the root. A restart
     // there would start on the root's zero, where round-off can report it again and again.
-    if (!terminal && mode == m_.mode && std::equal(y_before.begin(), y_before.end(), y)) return true;
+    if (!at_clock && !terminal && mode == m_.mode && std::equal(y_before.begin(), y_before.end(), y)) return true;
     m_.mode = mode;
     sys_.project(y);
     record(t_, y, m_.mode);
-    if (ns_ > 0 && !terminal)
+    // At a clock time the event's time is fixed (it does not move with the parameters) and a
+    // mode switch there leaves x continuous: the sensitivities pass unchanged.
+    if (ns_ > 0 && !terminal && !at_clock)
       apply_saltation(sys_, o_, t_, x_minus, mode_minus, found.data(), f_minus, y, mode, S_, res_);
     if (terminal) {
       fail_by_terminal_event();
       return false;
     }
-    m_.accumulate(res_.stats);
     ++res_.stats.restarts;
+    restart(y);
+    return !start_invalid(N_VGetArrayPointer(m_.y), m_.mode, false);
+  }
+  /// CVODES from (t_, y) again: counters summed, quadratures carried, the next stop set.
+  void restart(const double* y) {
+    m_.accumulate(res_.stats);
     for (int i = 0; i < nq_; ++i) q_offset_[i] += qv_[i];
     std::fill(qv_.begin(), qv_.end(), 0.0);
     m_.start(sys_, o_, t_, y, ns_, S_.data());
+    set_stop();
+  }
+  /// The horizon or the next clock time, whichever comes first, as CVODES's stop time.
+  void set_stop() {
+    const double tc = sys_.next_clock_time(t_);
+    if (tc < o_.t_end) CVodeSetStopTime(m_.mem, tc);
+    else CVodeSetStopTime(m_.mem, o_.t_end);
+  }
+  /// A clock time (a stop time before the horizon): advance the system's clock; where the
+  /// right-hand side changed, the rows on both sides, the root functions that the change
+  /// took across zero (handled as found there, with the system's events), the restart.
+  /// False: the run ends here.
+  bool handle_clock(double* y) {
+    ++res_.stats.clock_ticks;
+    const int nr = sys_.num_roots();
+    std::vector<double> g0(static_cast<size_t>(nr)), g1(static_cast<size_t>(nr));
+    if (nr > 0) sys_.roots(t_, y, m_.mode, g0.data());
+    Trajectory& tr = res_.traj;
+    // The row before the change (unless the grid put one at this very time already).
+    const bool pre_row = o_.record && (tr.t.empty() || tr.t.back() != t_);
+    if (pre_row) record(t_, y, m_.mode);
+    if (!sys_.advance_clock(t_, y, m_.mode)) {
+      if (pre_row) drop_last_row();
+      set_stop();
+      return true;
+    }
+    ++res_.stats.clock_restarts;
+    std::vector<int> found(static_cast<size_t>(nr), 0), dir(static_cast<size_t>(nr), 0);
+    bool any = false;
+    if (nr > 0) {
+      sys_.roots(t_, y, m_.mode, g1.data());
+      sys_.root_directions(dir.data());
+      for (int i = 0; i < nr; ++i) {
+        const int s = g0[i] >= 0 && g1[i] < 0 ? -1 : g0[i] < 0 && g1[i] >= 0 ? 1 : 0;
+        if (s != 0 && (dir[i] == 0 || dir[i] == s)) {
+          found[i] = s;
+          any = true;
+        }
+      }
+    }
+    if (ns_ > 0) {
+      sunrealtype ts;
+      CVodeGetSens(m_.mem, &ts, m_.yS);
+      for (int kk = 0; kk < ns_; ++kk)
+        std::copy(N_VGetArrayPointer(m_.yS[kk]), N_VGetArrayPointer(m_.yS[kk]) + nx_, S_.begin() + kk * nx_);
+    }
+    if (any) return handle_roots(y, &found);
+    sys_.project(y);
+    record(t_, y, m_.mode);
+    restart(y);
     return !start_invalid(N_VGetArrayPointer(m_.y), m_.mode, false);
+  }
+  void drop_last_row() {
+    Trajectory& tr = res_.traj;
+    tr.t.pop_back();
+    tr.mode.pop_back();
+    tr.clock.pop_back();
+    tr.x.resize(tr.x.size() - static_cast<size_t>(nx_));
+    tr.Q.resize(tr.Q.size() - static_cast<size_t>(nq_));
   }
   /// Final state, sensitivities and counters.
   RunResult finish() {
@@ -455,6 +335,7 @@ template <class Impl> class RunLoop {
     const double* y = N_VGetArrayPointer(m_.y);
     res_.x_final.assign(y, y + nx_);
     res_.mode_final = m_.mode;
+    res_.clock_final = sys_.clock_state();
     if (ns_ > 0) {
       sunrealtype ts;
       if (CVodeGetSens(m_.mem, &ts, m_.yS) >= 0) {

@@ -42,6 +42,21 @@ class HybridSystem {
   virtual bool state_scales(double*) const { return false; }
   /// Projection onto the state manifold (e.g. unit quaternions) before every (re)start.
   virtual void project(double*) {}
+  // A discrete clock (optional): a state that changes only at times fixed in advance (a
+  // sampled camera's frame index, MODEL.md §4), not found by root finding. The integrator
+  // stops at each clock time exactly (a CVODES stop time), records the rows on both sides
+  // where the right-hand side changed and restarts there; the state x does not jump.
+  /// The next clock time > t, or +∞ (no clock).
+  virtual double next_clock_time(double) const { return kNoClock; }
+  /// Advance the clock at its time t (x, mode: the state there). True if the right-hand side
+  /// changed (the integrator restarts); false if nothing did (it goes on without a restart).
+  virtual bool advance_clock(double, const double*, int) { return false; }
+  /// The clock's state (recorded per output row; diagnostics at a stored row restore it).
+  virtual long clock_state() const { return 0; }
+  virtual void set_clock_state(long) {}
+  /// The clock's state at the start of a run at t0 (called before anything else).
+  virtual void start_clock(double) {}
+  static constexpr double kNoClock = 1e300;
   // Forward sensitivities (optional; MODEL.md §10, DEPENDENCIES.md pitfall 6). Ns
   // parameters p_k of the system's own choosing; s_k = ∂x/∂p_k.
   virtual int num_sensitivities() const { return 0; }
@@ -118,6 +133,8 @@ struct IntegratorStats {
   long steps = 0, rhs_evals = 0, rhs_evals_jac = 0, jac_evals = 0, lin_setups = 0;
   long root_evals = 0, err_test_fails = 0, nonlin_iters = 0, nonlin_conv_fails = 0;
   int restarts = 0;
+  long clock_ticks = 0;     ///< clock times passed (camera frames delivered)
+  long clock_restarts = 0;  ///< of them, where the right-hand side changed (a restart)
   double wall_time = 0;  ///< [s]
 };
 
@@ -126,6 +143,7 @@ struct Trajectory {
   int nx = 0, nq = 0;
   std::vector<double> t;
   std::vector<int> mode;
+  std::vector<long> clock;  ///< the system's clock state per row (HybridSystem::clock_state)
   std::vector<double> x;  ///< row-major, t.size() × nx
   std::vector<double> Q;  ///< quadratures, t.size() × nq
   size_t rows() const { return t.size(); }
@@ -143,6 +161,7 @@ struct RunResult {
   double t_final = 0;
   std::vector<double> x_final;
   int mode_final = 0;
+  long clock_final = 0;
   IntegratorStats stats;
   std::vector<double> sens_final;               ///< Ns × size(), row k = ∂x(t_final)/∂p_k
   std::vector<std::vector<double>> event_dtau;  ///< per event with a jump: dτ/dp_k (Ns)

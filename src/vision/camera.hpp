@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "robot/chain.hpp"
+#include "vision/sampling.hpp"
 
 namespace vff {
 
@@ -20,6 +21,7 @@ struct Camera {
   Pose<double> g_wc;     ///< camera pose in the world
   double focal = 1.0;    ///< λ_f (normalised image units per unit of x/z)
   double z_min = 1e-3;   ///< depth below which a feature is "behind the camera" [m]
+  CameraSampling sampling;  ///< frames, latency, noise (the plant's camera; the paper's: none)
 };
 
 /// How the target moves (scenario target.motion, MODEL.md §2): along the one-parameter

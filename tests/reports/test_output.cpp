@@ -63,9 +63,9 @@ TEST_CASE("output: trajectory.csv has the named columns and one row per output r
   const std::vector<std::string> cols = reports::trajectory_columns(run.m);
   CHECK(split(header) == cols);
   const int n = run.m.plant.robot.dof();
-  // t, q, qd, mode, phi, lambda, f_n, F_e, s, 4 × 6 errors, 9 budget terms (V, νᵀKν, the six
-  // r, V̇), tau, eR, drift, e_kin (no tau_applied: the paper's arm has no effort limits)
-  CHECK(cols.size() == static_cast<std::size_t>(1 + 3 * n + 5 + n + 24 + 9 + 2 + 6));
+  // t, q, qd, mode, phi, lambda, f_n, F_e, s, 4 × 6 errors, 10 budget terms (V, νᵀKν, the
+  // seven r, V̇), tau, eR, drift, e_kin (no tau_applied: the paper's arm has no effort limits)
+  CHECK(cols.size() == static_cast<std::size_t>(1 + 3 * n + 5 + n + 24 + 10 + 2 + 6));
   CHECK(cols.front() == "t [s]");
   CHECK(cols[1] == "q1 [rad]");
   CHECK(cols.back() == "e_kin_wz [1]");

@@ -1,0 +1,247 @@
+// A sampled, delayed, noisy camera (camera.rate, latency, pixel_noise, dropout; MODEL.md §4):
+// frames as the integrator's clock, the held frame is the true image of the target where it
+// was when the frame was taken, the noise is a function of (seed, frame, coordinate) only, a
+// static target is insensitive to frames and latency bit for bit, and the budget closes
+// through r_meas — which it needs.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "closed_loop/loop_b.hpp"
+#include "closed_loop/simulate.hpp"
+#include "common/study.hpp"
+#include "scenario/scenario.hpp"
+
+using namespace vff;
+
+namespace {
+
+/// A shipped scenario with camera keys set (a JSON object merged into its camera section)
+/// and, optionally, a shorter horizon.
+Model with_camera(const char* file, const std::string& camera, double t_end = 0) {
+  nlohmann::json echo = load_study(std::string(VFF_SOURCE_DIR "/models/") + file).model.echo;
+  echo["camera"].update(nlohmann::json::parse(camera));
+  if (t_end > 0) echo["simulation"]["t_end"] = t_end;
+  return load_study_string(scenario_yaml(echo), std::string(file) + " with camera " + camera).model;
+}
+
+/// max over evaluated rows of |V̇ − budget| / νᵀKν (floored as the certificate's closure),
+/// and the same without r_meas.
+std::pair<double, double> closure(const SimulationResult& r) {
+  double scale = 0;
+  for (const Diagnostics& d : r.diag)
+    if (d.evaluated) scale = std::max(scale, d.nuKnu);
+  double with = 0, without = 0;
+  for (const Diagnostics& d : r.diag) {
+    if (!d.evaluated) continue;
+    const double den = std::max(d.nuKnu, 1e-15 * scale);
+    with = std::max(with, std::abs(d.Vdot - d.budget_Vdot()) / den);
+    without = std::max(without, std::abs(d.Vdot - (d.budget_Vdot() - d.r_meas)) / den);
+  }
+  return {with, without};
+}
+
+bool same_run(const SimulationResult& a, const SimulationResult& b) {
+  return a.run.traj.t == b.run.traj.t && a.run.traj.x == b.run.traj.x && a.run.traj.mode == b.run.traj.mode;
+}
+
+double max_abs_q_difference_at_end(const SimulationResult& a, const SimulationResult& b, int n) {
+  double d = 0;
+  for (int i = 0; i < 2 * n; ++i) d = std::max(d, std::abs(a.run.x_final[i] - b.run.x_final[i]));
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("camera sampling: frame times, held frames and seeded draws", "[vision][sampling]") {
+  CameraSampling cs;
+  cs.rate = 30;
+  cs.latency = 0.05;
+  for (long k = -3; k < 200; ++k) {
+    // At a delivery time itself the frame is the one just delivered; just before, the last.
+    CHECK(cs.frame_at(cs.delivered(k)) == k);
+    CHECK(cs.frame_at(std::nextafter(cs.delivered(k), -1.0)) == k - 1);
+  }
+  CHECK(cs.frame_at(0.0) == -2);  // at t = 0 the controller holds the frame taken at −1/15 s
+  cs.pixel_noise = 0.5;
+  cs.seed = 7;
+  // Order independence: a frame's draws are the same whatever was drawn before.
+  const double a = cs.noise(12, 3);
+  for (long k = 0; k < 50; ++k) (void)cs.noise(k, 0);
+  CHECK(cs.noise(12, 3) == a);
+  CHECK(cs.noise(12, 4) != a);
+  CHECK(cs.noise(13, 3) != a);
+  CameraSampling other = cs;
+  other.seed = 8;
+  CHECK(other.noise(12, 3) != a);
+  // Mean and variance of 20,000 draws: N(0, 0.25) to within 5 standard errors.
+  double sum = 0, sum2 = 0;
+  const int N = 20000;
+  for (int k = 0; k < N / 8; ++k)
+    for (int i = 0; i < 8; ++i) {
+      const double z = cs.noise(k, i);
+      sum += z;
+      sum2 += z * z;
+    }
+  const double mean = sum / N, var = sum2 / N - mean * mean;
+  CHECK(std::abs(mean) <= 5 * 0.5 / std::sqrt(N));
+  CHECK(std::abs(var - 0.25) <= 5 * 0.25 * std::sqrt(2.0 / N));
+  // Lost frames: about `dropout` of them, and held() goes back to the last one that arrived.
+  cs.dropout = 0.3;
+  int lost = 0;
+  for (long k = 0; k < 10000; ++k) {
+    lost += cs.lost(k);
+    const long h = cs.held(k);
+    CHECK(h <= k);
+    CHECK(!cs.lost(h));
+    for (long j = h + 1; j <= k; ++j) CHECK(cs.lost(j));
+  }
+  CHECK(std::abs(lost / 10000.0 - 0.3) <= 5 * std::sqrt(0.3 * 0.7 / 10000));
+}
+
+TEST_CASE("camera sampling: on a static target frames and latency change nothing, bit for bit",
+          "[closed_loop][sampling]") {
+  // The features sit on the object and the camera is fixed: with a static target the true
+  // image is constant, so a held or delayed copy of it is the same numbers (MODEL.md §4).
+  Integrator integ;
+  const SimulationResult paper = simulate(with_camera("paper_fig4.yaml", "{}", 1.0), integ);
+  for (const char* cam : {R"({"rate": 30})", R"({"rate": 30, "latency": 0.05})", R"({"latency": 0.01})",
+                          R"({"rate": 1000, "latency": 0.002, "dropout": 0.5})"}) {
+    INFO(cam);
+    const SimulationResult r = simulate(with_camera("paper_fig4.yaml", cam, 1.0), integ);
+    CHECK(same_run(r, paper));
+    CHECK(r.run.stats.clock_ticks == 0);
+  }
+  // Noise is the one thing that acts on a static target: it moves the run.
+  const SimulationResult noisy =
+      simulate(with_camera("paper_fig4.yaml", R"({"rate": 30, "pixel_noise": 1e-4})", 1.0), integ);
+  CHECK(noisy.outcome() == "finished");
+  CHECK(!same_run(noisy, paper));
+  CHECK(noisy.run.stats.clock_restarts >= 29);
+}
+
+TEST_CASE("camera sampling: the held frame is the true image of the target at the frame's time",
+          "[closed_loop][sampling]") {
+  const Model m = with_camera("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.04})", 0.5);
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE(r.outcome() == "finished");
+  const CameraSampling& cs = m.plant.camera.sampling;
+  LoopB loop(m);
+  const Trajectory& tr = r.run.traj;
+  long frames_seen = 0;
+  for (size_t i = 0; i < tr.rows(); ++i) {
+    const long k = tr.clock[i];
+    // The row's frame was delivered at or before it, and the next one not before it (the
+    // row before a delivery still holds the previous frame).
+    CHECK(cs.delivered(k) <= tr.t[i]);
+    CHECK(cs.delivered(k + 1) >= tr.t[i]);
+    if (i > 0 && k != tr.clock[i - 1]) ++frames_seen;
+    loop.set_clock_state(k);
+    const VecImg<double> f = loop.measurement(tr.t[i]);
+    VecImg<double> truth;
+    const Pose<double> g_co = m.plant.camera.g_wc.inverse() * m.plant.target.g_wo_at(cs.taken(k));
+    project_features(m.plant.camera, m.plant.target.features, g_co, truth);
+    CHECK((f - truth).cwiseAbs().maxCoeff() == 0.0);
+  }
+  CHECK(frames_seen == cs.frame_at(0.5) - cs.frame_at(0.0));
+  CHECK(r.run.stats.clock_restarts == frames_seen);
+  // A continuous camera with latency sees the image of t − latency exactly.
+  const Model md = with_camera("paper_conveyor.yaml", R"({"latency": 0.04})", 0.5);
+  LoopB delayed(md), now(md);
+  for (double t : {0.0, 0.013, 0.25}) {
+    const VecImg<double> f = delayed.measurement(t);
+    CHECK((f - now.image_at(t - 0.04)).cwiseAbs().maxCoeff() == 0.0);
+  }
+}
+
+TEST_CASE("camera sampling: the budget closes through r_meas on sampled, delayed and noisy cameras",
+          "[closed_loop][sampling]") {
+  for (const char* cam : {R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4})", R"({"latency": 0.02})",
+                          R"({"rate": 100, "pixel_noise": 1e-4, "dropout": 0.2})"}) {
+    INFO(cam);
+    const Model m = with_camera("paper_conveyor.yaml", cam, 1.0);
+    Integrator integ;
+    const SimulationResult r = simulate(m, integ);
+    INFO(r.outcome());
+    REQUIRE(r.outcome() == "finished");
+    const auto [with, without] = closure(r);
+    CAPTURE(with, without);
+    CHECK(with <= 1e-8);
+    CHECK(without >= 1e-4);  // r_meas is what closes it
+  }
+}
+
+TEST_CASE("camera sampling: the same seed gives the same run, σ = 0 the noiseless one", "[closed_loop][sampling]") {
+  Integrator i1, i2;
+  const char* noisy = R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4, "dropout": 0.1, "noise_seed": 5})";
+  const SimulationResult a = simulate(with_camera("paper_conveyor.yaml", noisy, 0.5), i1);
+  const SimulationResult b = simulate(with_camera("paper_conveyor.yaml", noisy, 0.5), i2);
+  CHECK(same_run(a, b));
+  const SimulationResult c = simulate(
+      with_camera("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4, "dropout": 0.1, "noise_seed": 6})", 0.5),
+      i1);
+  CHECK(!same_run(a, c));
+  const SimulationResult quiet =
+      simulate(with_camera("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.033, "pixel_noise": 0})", 0.5), i1);
+  const SimulationResult plain = simulate(with_camera("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.033})", 0.5), i2);
+  CHECK(same_run(quiet, plain));
+}
+
+TEST_CASE("camera sampling: short latencies approach the continuous camera, fast frames converge to the "
+          "controller without the image-rate feedforward",
+          "[closed_loop][sampling]") {
+  const int n = 3;
+  Integrator integ;
+  const SimulationResult cont = simulate(with_camera("paper_conveyor.yaml", "{}", 0.5), integ);
+  REQUIRE(cont.outcome() == "finished");
+  double prev = 1e300;
+  for (double lat : {1e-2, 1e-4, 1e-6}) {
+    const SimulationResult r =
+        simulate(with_camera("paper_conveyor.yaml", "{\"latency\": " + std::to_string(lat) + "}", 0.5), integ);
+    REQUIRE(r.outcome() == "finished");
+    const double d = max_abs_q_difference_at_end(r, cont, n);
+    CAPTURE(lat, d);
+    WARN("latency " << lat << " s: max |x(T) - x_continuous(T)| " << d);
+    CHECK(d <= 0.2 * prev);  // first order in the latency
+    prev = d;
+  }
+  CHECK(prev <= 1e-6);
+  // A held frame has no rate: between frames q̈_r lacks the ∂q̇_r/∂t that a moving image
+  // gives the continuous law (MODEL.md §4), so as the rate grows the runs converge (first
+  // order in 1/rate) to a limit that is not the continuous camera's run.
+  std::vector<SimulationResult> runs;
+  for (double rate : {100.0, 1000.0, 10000.0})
+    runs.push_back(simulate(with_camera("paper_conveyor.yaml", "{\"rate\": " + std::to_string(rate) + "}", 0.5), integ));
+  for (const SimulationResult& r : runs) REQUIRE(r.outcome() == "finished");
+  const double d01 = max_abs_q_difference_at_end(runs[0], runs[1], n);
+  const double d12 = max_abs_q_difference_at_end(runs[1], runs[2], n);
+  // The limit by Richardson extrapolation (error ∝ 1/rate): x∞ ≈ x₁₀ₖ − (x₁ₖ − x₁₀ₖ)/9.
+  double gap = 0;
+  for (int i = 0; i < 2 * n; ++i) {
+    const double x_inf = runs[2].run.x_final[i] - (runs[1].run.x_final[i] - runs[2].run.x_final[i]) / 9.0;
+    gap = std::max(gap, std::abs(x_inf - cont.run.x_final[i]));
+  }
+  CAPTURE(d01, d12, gap);
+  WARN("rate 100 -> 1 kHz: " << d01 << ", 1 -> 10 kHz: " << d12 << "; the limit against the continuous camera: " << gap);
+  CHECK(d12 <= 0.2 * d01);
+  CHECK(gap >= 5 * d12 / 9);  // the limit is farther from the continuous run than 10 kHz is from it
+}
+
+TEST_CASE("camera sampling: bad camera keys are one-line errors naming the key", "[scenario][sampling]") {
+  auto message = [](const std::string& cam) {
+    try {
+      (void)with_camera("paper_fig4.yaml", cam);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK_THAT(message(R"({"pixel_noise": 0.1})"), Catch::Contains("camera.pixel_noise") && Catch::Contains("camera.rate"));
+  CHECK_THAT(message(R"({"rate": -1})"), Catch::Contains("camera.rate"));
+  CHECK_THAT(message(R"({"rate": 30, "dropout": 1})"), Catch::Contains("camera.dropout"));
+  CHECK_THAT(message(R"({"latency": 100})"), Catch::Contains("camera.latency"));
+  for (const char* cam : {R"({"pixel_noise": 0.1})", R"({"rate": -1})"})
+    CHECK(message(cam).find('\n') == std::string::npos);
+}
