@@ -160,6 +160,8 @@ std::string integrator_table(const json& cert) {
       {"nonlinear_iterations", "nonlinear iterations"},
       {"nonlinear_convergence_failures", "nonlinear convergence failures"},
       {"restarts", "restarts (after events)"},
+      {"camera_frames", "camera frames delivered (camera.rate)"},
+      {"camera_frame_restarts", "restarts at frames that changed the measurement"},
       {"output_rows", "output rows"},
       {"wall_time_s", "wall time [s]"},
   };

@@ -30,6 +30,8 @@ nlohmann::json stats_json(const IntegratorStats& s) {
           {"nonlinear_iterations", s.nonlin_iters},
           {"nonlinear_convergence_failures", s.nonlin_conv_fails},
           {"restarts", s.restarts},
+          {"camera_frames", s.clock_ticks},
+          {"camera_frame_restarts", s.clock_restarts},
           {"wall_time_s", s.wall_time}};
 }
 

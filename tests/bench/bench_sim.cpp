@@ -4,7 +4,8 @@
 // Reports medians over N runs (default 7) of: one loop-(B) right-hand side (free flight and
 // contact), one root-function and one §8 diagnostics evaluation, and whole simulations with
 // BDF and Adams (3 s, rtol from the scenario, output every 1 ms) with their step and
-// evaluation counts, and the accuracy of each against an rtol = 1e-11 reference; one
+// evaluation counts, and the accuracy of each against an rtol = 1e-11 reference; the moving
+// target's run with a continuous camera and with frames at 30 Hz and 1 kHz; one
 // tuning gradient both ways, and the c* constraint at a new K_e (scenarios with tuning:).
 #include <algorithm>
 #include <chrono>
@@ -103,6 +104,30 @@ void bench_methods(const Model& m, const SimulationResult& ref, Integrator& inte
   std::printf("\nreference rtol 1e-11: %ld steps, %s\n", ref.run.stats.steps, ref.outcome().c_str());
 }
 
+/// The paper's conveyor (models/paper_conveyor.yaml, a moving target) for 3 s with the
+/// continuous camera and with frames at 30 Hz and 1 kHz: what the frames' restarts cost.
+void bench_camera(Integrator& integ, int runs) {
+  nlohmann::json echo = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_conveyor.yaml").model.echo;
+  std::printf("\n%-26s %10s %8s %8s %9s %9s\n", "camera (paper_conveyor)", "wall [ms]", "steps", "rhs", "frames",
+              "restarts");
+  for (double rate : {0.0, 30.0, 1000.0}) {
+    echo["camera"]["rate"] = rate;
+    const Model m = load_study_string(scenario_yaml(echo), "paper_conveyor.yaml").model;
+    std::vector<double> wall;
+    SimulationResult last;
+    for (int r = 0; r < runs; ++r) {
+      const auto t0 = Clock::now();
+      last = simulate(m, integ, false);
+      wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    const auto& s = last.run.stats;
+    char name[64];
+    std::snprintf(name, sizeof name, rate > 0 ? "%g Hz" : "continuous", rate);
+    std::printf("%-26s %10.2f %8ld %8ld %9ld %9ld   %s\n", name, 1e3 * median(wall), s.steps, s.rhs_evals,
+                s.clock_ticks, s.clock_restarts, last.outcome().c_str());
+  }
+}
+
 /// One sample of `vff roa sweep` at the scenario's own start, and its parts: the loop-(B)
 /// run on the sweep's 10 ms grid, the estimator-only run, and the whole runner call (both
 /// runs plus the per-row checks).
@@ -198,15 +223,15 @@ void bench_tune_run(const Model& m, const TuningSpec& spec) {
 int main(int argc, char** argv) {
   std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
   int runs = 7;
-  std::string only;  // one section (for a profiler): evaluations, methods, roa, tuning; or tune-run
+  std::string only;  // one section (for a profiler): evaluations, methods, camera, roa, tuning; or tune-run
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else file = argv[i];
   }
-  if (!only.empty() && only != "evaluations" && only != "methods" && only != "roa" && only != "tuning" &&
-      only != "tune-run") {
-    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, roa, tuning or tune-run, got '%s'\n",
+  if (!only.empty() && only != "evaluations" && only != "methods" && only != "camera" && only != "roa" &&
+      only != "tuning" && only != "tune-run") {
+    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, camera, roa, tuning or tune-run, got '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -229,6 +254,7 @@ int main(int argc, char** argv) {
   const SimulationResult ref = simulate(ref_model, integ, false);
   if (section("evaluations")) bench_evaluations(m, ref, runs);
   if (section("methods")) bench_methods(m, ref, integ, runs);
+  if (section("camera")) bench_camera(integ, runs);
   if (section("roa")) bench_roa_sample(m, runs);
   if (section("tuning")) bench_tuning(m, spec, runs);
   if (only == "tune-run") bench_tune_run(m, spec);
