@@ -14,6 +14,17 @@ namespace {
 template <class F> void for_each_depth(const std::vector<Vec3d>& s, const Pose<double>& g_co, F&& fn) {
   for (size_t i = 0; i < s.size(); ++i) fn(i, g_co.act(s[i])(2));
 }
+/// Append an event at t that moves the mode from `before` to `after`; the new event.
+Event* add_event(std::vector<Event>& events, double t, EventKind kind, bool terminal, int before, int after) {
+  Event e;
+  e.t = t;
+  e.kind = kind;
+  e.terminal = terminal;
+  e.mode_before = before;
+  e.mode_after = after;
+  events.push_back(e);
+  return &events.back();
+}
 }  // namespace
 
 void quaternion_rate(const double* quat, const Vec3d& w_body, double* quat_dot) {
@@ -173,6 +184,8 @@ void LoopB::root_directions(int* dir) const {
   for (int i = 0; i < 2 * m_; ++i) dir[4 + i] = -1;
   dir[4 + 2 * m_] = -1;
   for (size_t k = 0; k < limit_roots_.size(); ++k) dir[limit_root_index(k)] = 0;  // out and back in
+  if (model_.plant.camera.bounded())
+    for (int i = 0; i < m_; ++i) dir[image_root_index(i)] = -1;
 }
 
 void LoopB::roots(double t, const double* x, int mode, double* g) {
@@ -212,6 +225,10 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
   const double zmin = model_.plant.camera.z_min;
   for_each_depth(model_.ctrl.features, gbar, [&](size_t i, double z) { g[4 + i] = z - zmin; });
   for_each_depth(model_.plant.target.features, g_co_at(t), [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
+  if (model_.plant.camera.bounded()) {
+    const VecImg<double>& f = image_at(t);
+    for (int i = 0; i < m_; ++i) g[image_root_index(i)] = model_.plant.camera.inside(f(2 * i), f(2 * i + 1));
+  }
   g[4 + 2 * m_] = estimate_range() - gbar.p.norm();
   // The torque roots need the law's τ: in free flight an evaluation of its own (none above).
   bool have_tau = mode == Mode::contact;
@@ -290,25 +307,13 @@ bool LoopB::label_limit(double t, const double* x, int mode, const LimitRoot& l,
   return stop;
 }
 
-bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {
+// The terminal conditions' events at a root (σ_min, a feature behind the camera or out of
+// the image, the estimate out of range); true if any was found.
+bool LoopB::label_terminal(double t, const double* x, int mode, const int* found, const Kinematics<double>& kin,
+                           std::vector<Event>& events) {
   const Plant& pl = model_.plant;
-  const int n = n_;
   bool terminal = false;
-  auto add = [&](EventKind kind, bool term, int after) {
-    Event e;
-    e.t = t;
-    e.kind = kind;
-    e.terminal = term;
-    e.mode_before = mode;
-    e.mode_after = after;
-    events.push_back(e);
-    return &events.back();
-  };
-  // At a start where the loop cannot be evaluated (check_state) a full evaluation stops
-  // before filling w: the events' numbers then come from the kinematics and the estimator.
-  EvalB w;
-  const bool evaluated = evaluate(t, x, mode, w);
-  const Kinematics<double> kin = forward_kinematics<double>(pl.robot, Eigen::Map<const VecNd>(x, n));
+  auto add = [&](EventKind kind, bool term, int after) { return add_event(events, t, kind, term, mode, after); };
   if (found[2]) {
     Event* e = add(EventKind::kinematic_singularity, true, mode);
     e->data.set("sigma_min", sigma_min(kin.J_b));
@@ -322,12 +327,35 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
       e->data.set("which", i < m_ ? "estimated" : "true");
       terminal = true;
     }
+  if (pl.camera.bounded())
+    for (int i = 0; i < m_; ++i)
+      if (found[image_root_index(i)]) {
+        const VecImg<double>& f = image_at(t);
+        Event* e = add(EventKind::feature_out_of_image, true, mode);
+        e->data.set("feature", i);
+        e->data.set("u", f(2 * i));
+        e->data.set("v", f(2 * i + 1));
+        terminal = true;
+      }
   if (found[4 + 2 * m_]) {
     Event* e = add(EventKind::estimate_diverged, true, mode);
     e->data.set("p_bar_co_norm", estimate(x).p.norm());
     e->data.set("range", estimate_range());
     terminal = true;
   }
+  return terminal;
+}
+
+bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) {
+  const Plant& pl = model_.plant;
+  const int n = n_;
+  auto add = [&](EventKind kind, bool term, int after) { return add_event(events, t, kind, term, mode, after); };
+  // At a start where the loop cannot be evaluated (check_state) a full evaluation stops
+  // before filling w: the events' numbers then come from the kinematics and the estimator.
+  EvalB w;
+  const bool evaluated = evaluate(t, x, mode, w);
+  const Kinematics<double> kin = forward_kinematics<double>(pl.robot, Eigen::Map<const VecNd>(x, n));
+  bool terminal = label_terminal(t, x, mode, found, kin, events);
   if (found[3]) {
     const bool leaving = found[3] < 0;
     Event* e = add(leaving ? EventKind::small_angle_domain_left : EventKind::small_angle_domain_reentered, false, mode);

@@ -6,7 +6,9 @@
 //   0 impact φ↓ (free), 1 separation λ↓ (rigid contact) or f_n↓ (compliant contact),
 //   2 singularity σ_min(J_b)² − tol² ↓, 3 small-angle domain 1 − |ê_R|² (both ways),
 //   4.. each estimated feature's depth − z_min ↓, then each true feature's depth − z_min ↓,
-//   4 + 2m estimate_range(g_co) − |p̄_co| ↓ (terminal "estimate_diverged", closed_loop.hpp).
+//   4 + 2m estimate_range(g_co) − |p̄_co| ↓ (terminal "estimate_diverged", closed_loop.hpp),
+//   then the joint limits' roots, then (camera.image_size given) each true feature's distance
+//   inside the image ↓ (terminal "feature_out_of_image").
 #pragma once
 
 #include "closed_loop/ad.hpp"
@@ -64,7 +66,9 @@ class LoopB final : public ClosedLoop {
  public:
   explicit LoopB(const Model& m);
   int size() const override { return 2 * n_ + 8; }
-  int num_roots() const override { return kLimitRoots + 2 * m_ + static_cast<int>(limit_roots_.size()); }
+  int num_roots() const override {
+    return kLimitRoots + 2 * m_ + static_cast<int>(limit_roots_.size()) + (model_.plant.camera.bounded() ? m_ : 0);
+  }
   void root_directions(int* dir) const override;
   bool rhs(double t, const double* x, int mode, double* xdot) override;
   void roots(double t, const double* x, int mode, double* g) override;
@@ -140,6 +144,10 @@ class LoopB final : public ClosedLoop {
   double estimate_range() const;
 
  private:
+  /// on_roots()'s terminal conditions (σ_min, features, the estimate's range): their events;
+  /// true if one was found.
+  bool label_terminal(double t, const double* x, int mode, const int* found, const Kinematics<double>& kin,
+                      std::vector<Event>& events);
   /// The budget part of diagnose() from an evaluation w at (t, x).
   void fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& d);
   bool project_now(int mode) const {
@@ -157,6 +165,8 @@ class LoopB final : public ClosedLoop {
                    std::vector<Event>& events) const;
   static constexpr int kLimitRoots = 5;  ///< the roots before the features' depths and the limits
   int limit_root_index(size_t k) const { return kLimitRoots + 2 * m_ + static_cast<int>(k); }
+  /// Root of true feature i inside the image (camera.image_size; after the limits' roots).
+  int image_root_index(int i) const { return limit_root_index(limit_roots_.size()) + i; }
   int n_, m_;
   std::vector<LimitRoot> limit_roots_;
   bool has_effort_roots_ = false;  ///< some root of limit_roots_ is a drive's effort (saturating drives)

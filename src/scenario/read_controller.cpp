@@ -27,7 +27,7 @@ json read_controller_model(const Reader& r, const Section& gs, const RobotRead& 
                            const Target& target, ControllerParams& ctrl) {
   const bool planar = robot.planar;
   const int n = robot.chain.dof();
-  const std::vector<std::string> cam_keys{"p_wc", "xi_theta_wc", "quat_wc", "focal", "features"};
+  const std::vector<std::string> cam_keys{"p_wc", "xi_theta_wc", "quat_wc", "focal", "intrinsics", "features"};
   std::vector<std::string> cm_keys = cam_keys, cm_other;
   if (planar) {
     cm_keys.insert(cm_keys.end(), {"lengths", "masses"});
@@ -100,10 +100,7 @@ json read_controller_model(const Reader& r, const Section& gs, const RobotRead& 
     ctrl.camera.g_wc.R = rot.R();
     rot.echo(e, "xi_theta_wc", "quat_wc");
   }
-  if (ms.has("focal")) {
-    ctrl.camera.focal = r.scalar(ms, "focal", camera.focal, Rule::positive);
-    e["focal"] = ctrl.camera.focal;
-  }
+  read_projection(r, ms, false, ctrl.camera, e);  // calibration error in f_x, f_y, c_x, c_y
   if (const auto nf = ms.get("features")) {
     ctrl.features = r.features(*nf, ms.at("features"), static_cast<int>(target.features.size()));
     json fs = json::array();

@@ -127,16 +127,47 @@ RobotRead read_robot(const Reader& r, const Section& top) {
   return out;
 }
 
+void read_projection(const Reader& r, const Section& s, bool with_size, Camera& cam, json& e) {
+  if (s.has("focal") && s.has("intrinsics"))
+    r.fail(s.at("intrinsics"), "and " + s.at("focal") + " both give the focal length: give one of them");
+  if (const auto n = s.get("intrinsics")) {
+    const std::vector<double> v = r.numbers(*n, s.at("intrinsics"), 4, 4, "a list of 4 numbers [f_x, f_y, c_x, c_y] (pixels)");
+    if (!(v[0] > 0 && v[1] > 0))
+      r.fail(s.at("intrinsics"), "f_x and f_y must be > 0, got [" + shortest(v[0]) + ", " + shortest(v[1]) + "]");
+    cam.fx = v[0];
+    cam.fy = v[1];
+    cam.cx = v[2];
+    cam.cy = v[3];
+    e["intrinsics"] = v;
+  } else if (s.has("focal")) {
+    cam.fx = cam.fy = r.scalar(s, "focal", cam.fx, Rule::positive);
+    cam.cx = cam.cy = 0.0;
+    e["focal"] = cam.fx;
+  }
+  if (!with_size) return;
+  if (const auto n = s.get("image_size")) {
+    if (!s.has("intrinsics"))
+      r.fail(s.at("image_size"), "needs " + s.at("intrinsics") + " (pixels, the origin at the image's corner)");
+    const std::vector<double> v = r.numbers(*n, s.at("image_size"), 2, 2, "a list of 2 numbers [width, height] (pixels)",
+                                            Rule::positive);
+    cam.width = v[0];
+    cam.height = v[1];
+    e["image_size"] = v;
+  }
+}
+
 Read<Camera> read_camera(const Reader& r, const Section& top) {
-  const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "z_min", "rate", "latency",
-                                             "pixel_noise", "dropout", "noise_seed"});
+  const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "intrinsics", "image_size", "z_min",
+                                             "rate", "latency", "pixel_noise", "dropout", "noise_seed"});
   const Camera def;
   const Vec3d p_wc = r.vec3(cs, "p_wc", paper::kP_wc);
   const Rotation rot_wc = r.rotation(cs, "xi_theta_wc", "quat_wc", paper::kXi_wc);
   Read<Camera> out;
   Camera& camera = out.value;
   camera.g_wc = Reader::pose_from(p_wc, rot_wc);
-  camera.focal = r.scalar(cs, "focal", def.focal, Rule::positive);
+  json projection;
+  read_projection(r, cs, true, camera, projection);
+  if (projection.empty()) projection["focal"] = camera.fx;  // the default: the paper's λ_f = 1
   camera.z_min = r.scalar(cs, "z_min", def.z_min, Rule::positive);
   // The measurement process (MODEL.md §4): frames, latency, noise, lost frames.
   CameraSampling& sa = camera.sampling;
@@ -151,7 +182,7 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   json& jc = out.echo;
   jc["p_wc"] = jvec(p_wc);
   rot_wc.echo(jc, "xi_theta_wc", "quat_wc");
-  jc["focal"] = camera.focal;
+  jc.update(projection);
   jc["z_min"] = camera.z_min;
   jc["rate"] = sa.rate;
   jc["latency"] = sa.latency;

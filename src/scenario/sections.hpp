@@ -57,6 +57,11 @@ RobotRead read_robot(const Reader& r, const Section& top);
 
 /// camera (§4).
 Read<Camera> read_camera(const Reader& r, const Section& top);
+/// A camera's projection from section s (camera, or controller.model): `focal` (λ_f) or
+/// `intrinsics` [f_x, f_y, c_x, c_y] (pixels), not both, and with intrinsics an optional
+/// `image_size` [width, height] (only if with_size). Keys absent keep cam's values; the
+/// keys read are echoed into e.
+void read_projection(const Reader& r, const Section& s, bool with_size, Camera& cam, json& e);
 
 /// target (§4).
 Read<Target> read_target(const Reader& r, const Section& top);

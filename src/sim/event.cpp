@@ -13,7 +13,7 @@ struct KindName {
 };
 
 // In the enum's order (event_name indexes it; a test checks the order and the round trip).
-constexpr std::array<KindName, 20> kNames{{
+constexpr std::array<KindName, 21> kNames{{
     {EventKind::impact, "impact"},
     {EventKind::contact, "contact"},
     {EventKind::separation, "separation"},
@@ -24,6 +24,7 @@ constexpr std::array<KindName, 20> kNames{{
     {EventKind::torque_saturation, "torque_saturation"},
     {EventKind::kinematic_singularity, "kinematic_singularity"},
     {EventKind::feature_behind_camera, "feature_behind_camera"},
+    {EventKind::feature_out_of_image, "feature_out_of_image"},
     {EventKind::estimate_diverged, "estimate_diverged"},
     {EventKind::rhs_failure, "rhs_failure"},
     {EventKind::contact_solve_singular, "contact_solve_singular"},

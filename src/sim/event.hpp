@@ -26,6 +26,7 @@ enum class EventKind {
   // terminal conditions of the closed loops
   kinematic_singularity,  ///< σ_min(J_b) below robot.singularity_tol
   feature_behind_camera,  ///< a true or estimated feature's depth below camera.z_min
+  feature_out_of_image,   ///< a true feature leaves camera.image_size (the camera loses it)
   estimate_diverged,      ///< the estimate left the range the features allow
   // a right-hand side that cannot be evaluated
   rhs_failure,                   ///< a system without a label of its own

@@ -1,6 +1,7 @@
 // Pinhole camera, target features and the image Jacobian (MODEL.md §4).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -16,11 +17,22 @@ constexpr int kMaxImage = 2 * kMaxFeatures;
 template <class S> using VecImg = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxImage, 1>;
 template <class S> using MatImg6 = Eigen::Matrix<S, Eigen::Dynamic, 6, 0, kMaxImage, 6>;
 
-/// Fixed pinhole camera; optical axis +z_c.
+/// Fixed pinhole camera; optical axis +z_c. A point (x, y, z) in the camera frame is seen at
+/// (f_x x/z + c_x, f_y y/z + c_y): the paper's λ_f is f_x = f_y = λ_f, c = 0 (camera.focal);
+/// camera.intrinsics gives them in pixels, with the image's corner at the origin.
 struct Camera {
   Pose<double> g_wc;     ///< camera pose in the world
-  double focal = 1.0;    ///< λ_f (normalised image units per unit of x/z)
+  double fx = 1.0, fy = 1.0;  ///< focal lengths [image units per unit of x/z]
+  double cx = 0.0, cy = 0.0;  ///< principal point [image units]
+  double width = 0, height = 0;  ///< the image [0, width] × [0, height]; 0: unbounded (focal)
   double z_min = 1e-3;   ///< depth below which a feature is "behind the camera" [m]
+  bool bounded() const { return width > 0 && height > 0; }
+  /// How far image point (u, v) is inside the image (negative outside): the smallest distance
+  /// to an edge [image units]. Unbounded images: +∞.
+  double inside(double u, double v) const {
+    if (!bounded()) return 1e300;
+    return std::min(std::min(u, width - u), std::min(v, height - v));
+  }
   CameraSampling sampling;  ///< frames, latency, noise (the plant's camera; the paper's: none)
 };
 
@@ -53,7 +65,7 @@ struct Target {
   Vec6d w_at(double t) const { return motion.s_dot(t) * motion.xi; }
 };
 
-/// Image vector f(g_co): the m projections (λ_f/z)[x; y] of p_co + R_co s_i, stacked (2m).
+/// Image vector f(g_co): the m projections (f_x x/z + c_x, f_y y/z + c_y) of p_co + R_co s_i, stacked (2m).
 /// Returns the smallest depth z_i [m] so callers can detect "behind the camera".
 template <class S>
 S project_features(const Camera& cam, const std::vector<Vec3d>& s, const Pose<S>& g_co, VecImg<S>& f) {
@@ -62,14 +74,16 @@ S project_features(const Camera& cam, const std::vector<Vec3d>& s, const Pose<S>
   S zmin = S(1e300);
   for (int i = 0; i < m; ++i) {
     const Vec3<S> c = g_co.act(Vec3<S>(s[i].cast<S>()));
-    f(2 * i) = S(cam.focal) * c(0) / c(2);
-    f(2 * i + 1) = S(cam.focal) * c(1) / c(2);
+    f(2 * i) = S(cam.fx) * c(0) / c(2);
+    f(2 * i + 1) = S(cam.fy) * c(1) / c(2);
+    if (cam.cx != 0.0) f(2 * i) += S(cam.cx);
+    if (cam.cy != 0.0) f(2 * i + 1) += S(cam.cy);
     if (value_of(c(2)) < value_of(zmin)) zmin = c(2);
   }
   return zmin;
 }
 
-/// Image Jacobian at the estimate (§4): J_i = (λ_f/z̄)[[1,0,−x̄/z̄],[0,1,−ȳ/z̄]] R̄_co [I, −hat(s_i)],
+/// Image Jacobian at the estimate (§4): J_i = (1/z̄)[[f_x,0,−f_x x̄/z̄],[0,f_y,−f_y ȳ/z̄]] R̄_co [I, −hat(s_i)],
 /// stacked (2m×6), so that f(ḡ_co exp(hat(ξ))) ≈ f(ḡ_co) + J ξ for ξ = [v; ω].
 template <class S> MatImg6<S> image_jacobian(const Camera& cam, const std::vector<Vec3d>& s, const Pose<S>& gbar_co) {
   const int m = static_cast<int>(s.size());
@@ -77,9 +91,9 @@ template <class S> MatImg6<S> image_jacobian(const Camera& cam, const std::vecto
   for (int i = 0; i < m; ++i) {
     const Vec3<S> si = s[i].cast<S>();
     const Vec3<S> c = gbar_co.act(si);
-    const S iz = S(cam.focal) / c(2);
+    const S ix = S(cam.fx) / c(2), iy = S(cam.fy) / c(2);
     Eigen::Matrix<S, 2, 3> P;
-    P << iz, S(0), -iz * c(0) / c(2), S(0), iz, -iz * c(1) / c(2);
+    P << ix, S(0), -ix * c(0) / c(2), S(0), iy, -iy * c(1) / c(2);
     const Eigen::Matrix<S, 2, 3> PR = P * gbar_co.R;
     J.template block<2, 3>(2 * i, 0) = PR;
     J.template block<2, 3>(2 * i, 3) = -PR * hat(si);

@@ -245,3 +245,55 @@ TEST_CASE("camera sampling: bad camera keys are one-line errors naming the key",
   for (const char* cam : {R"({"pixel_noise": 0.1})", R"({"rate": -1})"})
     CHECK(message(cam).find('\n') == std::string::npos);
 }
+
+TEST_CASE("camera intrinsics: a feature that leaves the image ends the run there", "[closed_loop][sampling]") {
+  // The conveyor's camera with the principal point near the image's lower edge: the features
+  // (at v = c_y ∓ 18 px) move down at 12 px/s and the lowest reaches v = 0 at about 1 s.
+  nlohmann::json echo = load_study(VFF_SOURCE_DIR "/models/paper_conveyor.yaml").model.echo;
+  echo["camera"].erase("focal");
+  echo["camera"]["intrinsics"] = {600, 600, 320, 30};
+  echo["camera"]["image_size"] = {640, 480};
+  echo["simulation"]["t_end"] = 1.5;
+  const Model m = load_study_string(scenario_yaml(echo), "paper_conveyor.yaml, cropped image").model;
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE(r.outcome() == "failed:feature_out_of_image");
+  // Where the true image leaves [0, 640] × [0, 480], by bisection on the closed form.
+  LoopB loop(m);
+  auto inside = [&](double t) {
+    const VecImg<double>& f = loop.image_at(t);
+    double d = 1e300;
+    for (int i = 0; i < f.size(); i += 2) d = std::min(d, m.plant.camera.inside(f(i), f(i + 1)));
+    return d;
+  };
+  double lo = 0.5, hi = 1.5;
+  REQUIRE(inside(lo) > 0);
+  REQUIRE(inside(hi) < 0);
+  for (int k = 0; k < 60; ++k) (inside(0.5 * (lo + hi)) > 0 ? lo : hi) = 0.5 * (lo + hi);
+  CHECK(r.run.t_final == Approx(lo).margin(1e-9));
+  CHECK(r.run.events.back().kind == EventKind::feature_out_of_image);
+  // The controller's ε is the same with pixel intrinsics: up to the event, the run is the
+  // normalised camera's (ê_e = J†(f − f̄) does not change when f and J are scaled).
+  const SimulationResult unit = simulate(with_camera("paper_conveyor.yaml", "{}", 0.9), integ);
+  size_t row = 0;
+  while (row + 1 < r.run.traj.rows() && r.run.traj.t[row] < 0.9) ++row;
+  REQUIRE(r.run.traj.t[row] == 0.9);
+  double worst = 0;
+  for (int i = 0; i < 6; ++i) worst = std::max(worst, std::abs(unit.run.x_final[i] - r.run.traj.state(row)[i]));
+  CHECK(worst <= 1e-6);
+}
+
+TEST_CASE("camera intrinsics: a principal point the controller has wrong leaves an offset at rest",
+          "[closed_loop][sampling]") {
+  nlohmann::json echo = load_study(VFF_SOURCE_DIR "/models/paper_fig4.yaml").model.echo;
+  echo["camera"].erase("focal");
+  echo["camera"]["intrinsics"] = {600, 600, 320, 240};
+  echo["controller"]["model"] = {{"intrinsics", {600, 600, 325, 240}}};  // 5 px off in c_x
+  const Model m = load_study_string(scenario_yaml(echo), "paper_fig4.yaml, c_x off by 5 px").model;
+  Integrator integ;
+  const SimulationResult r = simulate(m, integ);
+  REQUIRE(r.outcome() == "finished");
+  CAPTURE(r.final.e_hat_e.transpose(), r.final.e_e.transpose(), r.final.e_c.transpose());
+  CHECK(r.final.e_hat_e.norm() <= 1e-6);  // the controller believes it has converged
+  CHECK(r.final.e_e.norm() >= 1e-3);      // and it has not: the estimate is off by the calibration
+}

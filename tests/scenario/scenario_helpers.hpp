@@ -51,7 +51,8 @@ inline void key_paths(const nlohmann::json& j, const std::string& path, std::set
 }
 
 inline const std::vector<std::string> kModelFiles{"models/paper_fig4.yaml", "models/paper_text_estimate.yaml",
-                                           "models/paper_model_a.yaml"};
+                                           "models/paper_model_a.yaml", "models/paper_conveyor.yaml",
+                                           "models/paper_conveyor_camera.yaml", "models/paper_fig4_camera.yaml"};
 
 // A spatial-chain scenario exercising the alternative spellings: quaternions, 3×3 inertia,
 // scalar gains, f_n_d, compliant contact and a controller model that differs from the plant.

@@ -155,7 +155,7 @@ TEST_CASE("defaults: a missing key takes the in-class value of its struct", "[sc
   const vff::Surface s;
   CHECK((m.plant.surface.n == s.n && m.plant.surface.d == s.d));
   const vff::Camera cam;
-  CHECK((m.plant.camera.focal == cam.focal && m.plant.camera.z_min == cam.z_min));
+  CHECK((m.plant.camera.fx == cam.fx && m.plant.camera.fy == cam.fy && m.plant.camera.z_min == cam.z_min));
   const vff::Chain ch;
   CHECK((m.plant.robot.gravity == ch.gravity && m.plant.robot.singularity_tol == ch.singularity_tol));
   const vff::SimOptions so;

@@ -115,7 +115,7 @@ TEST_CASE("scenario: paper_fig4 is the scenario of MODEL.md §11", "[scenario]")
   CHECK(m.plant.camera.g_wc.p.isApprox(Vec3d(0.47, 0.05, 1.0), kTight));
   const vff::Mat3d Rx_pi = Vec3d(1, -1, -1).asDiagonal();
   CHECK((m.plant.camera.g_wc.R - Rx_pi).cwiseAbs().maxCoeff() <= kExactRot);
-  CHECK(m.plant.camera.focal == 1.0);
+  CHECK((m.plant.camera.fx == 1.0 && m.plant.camera.fy == 1.0));
 
   // target, features (±0.03, ±0.03, 0)
   CHECK(m.plant.target.g_wo.p.isApprox(Vec3d(0.47, 0.05, 0), kTight));

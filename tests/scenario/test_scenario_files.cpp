@@ -26,8 +26,8 @@ TEST_CASE("scenario: the controller's own model overrides the plant's key by key
   CHECK(m.plant.robot.joints[1].offset.x() == 0.2);
   CHECK(m.ctrl.robot.joints[1].offset.x() == 0.21);
   CHECK(m.ctrl.robot.joints[1].mass == m.plant.robot.joints[1].mass);
-  CHECK(m.ctrl.camera.focal == 1.1);
-  CHECK(m.plant.camera.focal == 1.0);
+  CHECK((m.ctrl.camera.fx == 1.1 && m.ctrl.camera.fy == 1.1));
+  CHECK((m.plant.camera.fx == 1.0 && m.plant.camera.fy == 1.0));
   CHECK(m.ctrl.camera.g_wc.p == m.plant.camera.g_wc.p);
   const json& cm = m.echo["controller"]["model"];
   CHECK(cm.size() == 2);

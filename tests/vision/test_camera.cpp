@@ -29,7 +29,7 @@ Camera paper_camera() {
   Camera cam;
   cam.g_wc.p = Vec3d(0.47, 0.05, 1);
   cam.g_wc.R = Vec3d(1, -1, -1).asDiagonal();  // Rx(π), exactly
-  cam.focal = 1;
+  cam.fx = cam.fy = 1;
   return cam;
 }
 
@@ -98,6 +98,46 @@ TEST_CASE("vision: image_jacobian equals finite differences of f(gbar exp(hat(xi
     };
     const MatImg6<double> J = image_jacobian<double>(cam, s, gbar);
     REQUIRE_THAT(J, IsNear(fd_jacobian_se3(f_of, gbar), kFd));
+  }
+}
+
+TEST_CASE("vision: with pixel intrinsics the image and its Jacobian are the normalised ones scaled and shifted",
+          "[vision][camera][derivative]") {
+  const Camera unit = paper_camera();
+  Camera px = unit;
+  px.fx = 600;
+  px.fy = 550;
+  px.cx = 320;
+  px.cy = 240;
+  const std::vector<Vec3d> s = paper_features();
+  std::mt19937_64 rng(31337);
+  for (int i = 0; i < kSamples; ++i) {
+    const Pose<double> g = paper_g_co() * random_pose(rng, uniform(rng, 0.0, 1.0), 0.3);
+    VecImg<double> f1, fp;
+    project_features<double>(unit, s, g, f1);
+    project_features<double>(px, s, g, fp);
+    const MatImg6<double> J1 = image_jacobian<double>(unit, s, g), Jp = image_jacobian<double>(px, s, g);
+    for (int k = 0; k < f1.size(); k += 2) {
+      CHECK(fp(k) == Approx(600 * f1(k) + 320).epsilon(1e-14));
+      CHECK(fp(k + 1) == Approx(550 * f1(k + 1) + 240).epsilon(1e-14));
+      for (int j = 0; j < 6; ++j) {
+        CHECK(Jp(k, j) == Approx(600 * J1(k, j)).epsilon(1e-14).margin(1e-12));
+        CHECK(Jp(k + 1, j) == Approx(550 * J1(k + 1, j)).epsilon(1e-14).margin(1e-12));
+      }
+    }
+    const auto f_of = [&](const Pose<double>& gg) {
+      VecImg<double> f;
+      project_features<double>(px, s, gg, f);
+      return f;
+    };
+    REQUIRE_THAT(Jp, IsNear(fd_jacobian_se3(f_of, g), 600 * kFd));
+    // The image's edges: inside() is the distance to the nearest one, negative outside.
+    px.width = 640;
+    px.height = 480;
+    CHECK(px.inside(320, 240) == 240);
+    CHECK(px.inside(-1, 240) == -1);
+    CHECK(px.inside(100, 479) == 1);
+    px.width = px.height = 0;
   }
 }
 
