@@ -10,6 +10,7 @@
 namespace vff::scenario {
 namespace {
 constexpr int kPlanarDirections = 3;   ///< x, y and θ_z of a planar arm's hand
+constexpr double kMaxPixels = 1e6;     ///< [px] camera.intrinsics entries and image_size
 constexpr double kMaxFrameRate = 1e5;   ///< [Hz] camera.rate (a frame every 10 µs at most)
 constexpr double kMaxLatency = 10.0;    ///< [s] camera.latency
 constexpr double kMaxPixelNoise = 1e3;  ///< [image units] camera.pixel_noise
@@ -134,6 +135,9 @@ void read_projection(const Reader& r, const Section& s, bool with_size, Camera& 
     const std::vector<double> v = r.numbers(*n, s.at("intrinsics"), 4, 4, "a list of 4 numbers [f_x, f_y, c_x, c_y] (pixels)");
     if (!(v[0] > 0 && v[1] > 0))
       r.fail(s.at("intrinsics"), "f_x and f_y must be > 0, got [" + shortest(v[0]) + ", " + shortest(v[1]) + "]");
+    for (double x : v)
+      if (!(std::abs(x) <= kMaxPixels))
+        r.fail(s.at("intrinsics"), "each entry must be within ±" + shortest(kMaxPixels) + " px, got " + shortest(x));
     cam.fx = v[0];
     cam.fy = v[1];
     cam.cx = v[2];
@@ -150,6 +154,9 @@ void read_projection(const Reader& r, const Section& s, bool with_size, Camera& 
       r.fail(s.at("image_size"), "needs " + s.at("intrinsics") + " (pixels, the origin at the image's corner)");
     const std::vector<double> v = r.numbers(*n, s.at("image_size"), 2, 2, "a list of 2 numbers [width, height] (pixels)",
                                             Rule::positive);
+    if (!(v[0] <= kMaxPixels && v[1] <= kMaxPixels))
+      r.fail(s.at("image_size"), "must be at most " + shortest(kMaxPixels) + " px each, got [" + shortest(v[0]) + ", " +
+                                     shortest(v[1]) + "]");
     cam.width = v[0];
     cam.height = v[1];
     e["image_size"] = v;

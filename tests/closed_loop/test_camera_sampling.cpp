@@ -12,6 +12,7 @@
 #include "closed_loop/simulate.hpp"
 #include "common/study.hpp"
 #include "scenario/scenario.hpp"
+#include "support/closure.hpp"
 
 using namespace vff;
 
@@ -26,21 +27,6 @@ Model with_camera(const char* file, const std::string& camera, double t_end = 0)
   return load_study_string(scenario_yaml(echo), std::string(file) + " with camera " + camera).model;
 }
 
-/// max over evaluated rows of |V̇ − budget| / νᵀKν (floored as the certificate's closure),
-/// and the same without r_meas.
-std::pair<double, double> closure(const SimulationResult& r) {
-  double scale = 0;
-  for (const Diagnostics& d : r.diag)
-    if (d.evaluated) scale = std::max(scale, d.nuKnu);
-  double with = 0, without = 0;
-  for (const Diagnostics& d : r.diag) {
-    if (!d.evaluated) continue;
-    const double den = std::max(d.nuKnu, 1e-15 * scale);
-    with = std::max(with, std::abs(d.Vdot - d.budget_Vdot()) / den);
-    without = std::max(without, std::abs(d.Vdot - (d.budget_Vdot() - d.r_meas)) / den);
-  }
-  return {with, without};
-}
 
 bool same_run(const SimulationResult& a, const SimulationResult& b) {
   return a.run.traj.t == b.run.traj.t && a.run.traj.x == b.run.traj.x && a.run.traj.mode == b.run.traj.mode;
@@ -166,7 +152,7 @@ TEST_CASE("camera sampling: the budget closes through r_meas on sampled, delayed
     const SimulationResult r = simulate(m, integ);
     INFO(r.outcome());
     REQUIRE(r.outcome() == "finished");
-    const auto [with, without] = closure(r);
+    const auto [with, without] = test::closure(r, &Diagnostics::r_meas);
     CAPTURE(with, without);
     CHECK(with <= 1e-8);
     CHECK(without >= 1e-4);  // r_meas is what closes it
@@ -296,4 +282,25 @@ TEST_CASE("camera intrinsics: a principal point the controller has wrong leaves 
   CAPTURE(r.final.e_hat_e.transpose(), r.final.e_e.transpose(), r.final.e_c.transpose());
   CHECK(r.final.e_hat_e.norm() <= 1e-6);  // the controller believes it has converged
   CHECK(r.final.e_e.norm() >= 1e-3);      // and it has not: the estimate is off by the calibration
+}
+
+TEST_CASE("camera intrinsics: bad intrinsics and image sizes are one-line errors naming the key", "[scenario][sampling]") {
+  auto message = [](const std::string& cam) {
+    try {
+      nlohmann::json echo = load_study(VFF_SOURCE_DIR "/models/paper_fig4.yaml").model.echo;
+      echo["camera"].erase("focal");
+      echo["camera"].update(nlohmann::json::parse(cam));
+      (void)load_study_string(scenario_yaml(echo), "paper_fig4.yaml with camera " + cam);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK_THAT(message(R"({"intrinsics": [600, 0, 320, 240]})"), Catch::Contains("camera.intrinsics"));
+  CHECK_THAT(message(R"({"intrinsics": [600, 600, 320]})"), Catch::Contains("camera.intrinsics"));
+  CHECK_THAT(message(R"({"intrinsics": [1e300, 600, 320, 240]})"), Catch::Contains("camera.intrinsics"));
+  CHECK_THAT(message(R"({"image_size": [640, 480]})"), Catch::Contains("camera.image_size") && Catch::Contains("intrinsics"));
+  CHECK_THAT(message(R"({"intrinsics": [600, 600, 320, 240], "image_size": [640, -1]})"), Catch::Contains("camera.image_size"));
+  CHECK_THAT(message(R"({"intrinsics": [600, 600, 320, 240], "focal": 2})"), Catch::Contains("camera.focal"));
+  CHECK(message(R"({"intrinsics": [600, 600, 320, 240], "image_size": [640, 480]})").empty());
 }

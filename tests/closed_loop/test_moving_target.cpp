@@ -11,6 +11,7 @@
 #include "closed_loop/simulate.hpp"
 #include "common/study.hpp"
 #include "scenario/scenario.hpp"
+#include "support/closure.hpp"
 #include "support/process.hpp"
 
 using namespace vff;
@@ -26,21 +27,6 @@ Model with_motion(const std::string& motion) {
   return load_study_string(scenario_yaml(echo), "paper_conveyor.yaml with target.motion " + motion).model;
 }
 
-/// max over evaluated rows of |V̇ − budget| / νᵀKν (floored at 1e-15 of its largest, as the
-/// certificate's closure), and the same without r_w.
-std::pair<double, double> closure(const SimulationResult& r) {
-  double scale = 0;
-  for (const Diagnostics& d : r.diag)
-    if (d.evaluated) scale = std::max(scale, d.nuKnu);
-  double with = 0, without = 0;
-  for (const Diagnostics& d : r.diag) {
-    if (!d.evaluated) continue;
-    const double den = std::max(d.nuKnu, 1e-15 * scale);
-    with = std::max(with, std::abs(d.Vdot - d.budget_Vdot()) / den);
-    without = std::max(without, std::abs(d.Vdot - (d.budget_Vdot() - d.r_w)) / den);
-  }
-  return {with, without};
-}
 
 }  // namespace
 
@@ -53,7 +39,7 @@ TEST_CASE("moving target: the budget closes through r_w, and fails without it", 
     const SimulationResult r = simulate(m, integ);
     INFO(r.outcome());
     REQUIRE(r.outcome() == "finished");
-    const auto [with, without] = closure(r);
+    const auto [with, without] = test::closure(r, &Diagnostics::r_w);
     CAPTURE(with, without);
     CHECK(with <= 1e-8);
     CHECK(without >= 1e-4);  // r_w is what closes it

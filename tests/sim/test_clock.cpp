@@ -49,16 +49,21 @@ struct Sampled final : HybridSystem {
   void start_clock(double) override { k = 0; }
 };
 
-}  // namespace
-
-TEST_CASE("clock: a sampled loop is integrated exactly between its sample times", "[sim][clock]") {
-  Sampled sys;
-  sys.u = -1.0;  // u_0 = −x(0)
+/// sys from x(0) = 1 over [0, 2] s with a 0.1-s output grid (u_0 = −1).
+RunResult run_from_one(Sampled& sys) {
+  sys.u = -1.0;
   Integrator integ;
   IntegratorOptions o;
   o.t_end = 2.0;
   o.output_dt = 0.1;
-  const RunResult r = integ.run(sys, {1.0}, 0, o);
+  return integ.run(sys, {1.0}, 0, o);
+}
+
+}  // namespace
+
+TEST_CASE("clock: a sampled loop is integrated exactly between its sample times", "[sim][clock]") {
+  Sampled sys;
+  const RunResult r = run_from_one(sys);  // u_0 = −x(0)
   REQUIRE(r.outcome == RunOutcome::finished);
   CHECK(r.stats.clock_ticks == 7);  // 0.25, …, 1.75 (2.0 is the horizon)
   CHECK(r.stats.clock_restarts == 7);
@@ -107,12 +112,7 @@ TEST_CASE("clock: a root that a clock time takes across zero is an event at that
 TEST_CASE("clock: a clock time that changes nothing writes no rows and costs no restart", "[sim][clock]") {
   Sampled sys;
   sys.idle = true;
-  sys.u = -1.0;
-  Integrator integ;
-  IntegratorOptions o;
-  o.t_end = 2.0;
-  o.output_dt = 0.1;
-  const RunResult r = integ.run(sys, {1.0}, 0, o);
+  const RunResult r = run_from_one(sys);
   REQUIRE(r.outcome == RunOutcome::finished);
   CHECK(r.stats.clock_ticks == 7);
   CHECK(r.stats.clock_restarts == 0);
