@@ -73,7 +73,7 @@ TEST_CASE("scenario: the echo loads back to the same echo", "[scenario]") {
     }
   }
   // the rich scenario kept its spellings and the differing controller model
-  const Model& rich = models[3];
+  const Model& rich = models[kModelFiles.size()];
   CHECK(rich.echo["camera"].contains("quat_wc"));
   CHECK_FALSE(rich.echo["camera"].contains("xi_theta_wc"));
   CHECK(rich.echo["robot"]["joints"][1]["inertia"].size() == 3);
