@@ -51,6 +51,7 @@ controller:
   p_d: [0, -0.1, 0]
   xi_theta_d: [2.221441469079183, -2.221441469079183, 0]
   project_in_free_flight: false
+  image_prediction: hold
 
 initial:
   q: [0.0, 0.35, 0.15, -2.35, -0.25, 2.9, 1.85]  # [rad]: the probe 10.7 cm above the table, off the goal in all six directions

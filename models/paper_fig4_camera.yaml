@@ -67,6 +67,7 @@ controller:
   p_d: [0.03, 0, 0]           # desired g_ho: the hand 3 cm in front of the target [m]
   xi_theta_d: [0, 0, 0]
   project_in_free_flight: true  # the paper applies Q_phi before the first contact too (MODEL.md §6)
+  image_prediction: hold      # a sampled camera's frames: hold the last (zero-order) or extrapolate (MODEL.md §4)
   fault: none                 # a deliberately broken controller for certificate tests (models/README.md)
 
 initial:

@@ -69,6 +69,7 @@ controller:
   p_d: [0.03, 0, 0]
   xi_theta_d: [0, 0, 0]
   project_in_free_flight: true
+  image_prediction: hold
   fault: none                 # a deliberately broken controller for certificate tests (models/README.md)
 
 initial:

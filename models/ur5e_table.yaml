@@ -47,6 +47,7 @@ controller:
   p_d: [0, -0.1, 0]
   xi_theta_d: [2.221441469079183, -2.221441469079183, 0]
   project_in_free_flight: false  # with the paper's true the wrist spins into a singularity at t = 0.46 s
+  image_prediction: hold      # a sampled camera's frames: hold the last (zero-order) or extrapolate (MODEL.md §4)
 
 initial:
   q: [pi, -pi/2, pi/2, -pi/2, -pi/2, 0]  # [rad]: the hand 0.49 m above the table, pointing down, 9 cm off the goal

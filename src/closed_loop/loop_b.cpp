@@ -53,6 +53,7 @@ LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static
   const CameraSampling& cs = m.plant.camera.sampling;
   ticking_ = cs.sampled() && (moving_ || cs.pixel_noise > 0);
   delayed_ = !cs.sampled() && cs.latency > 0 && moving_;
+  extrapolate_ = ticking_ && m.ctrl.image_prediction == ControllerParams::ImagePrediction::extrapolate;
   fdot_zero_ = VecImg<double>::Zero(f_meas_.size());
   const Chain& arm = m.plant.robot;
   if (arm.limit_action != Chain::LimitAction::ignore)
@@ -111,14 +112,25 @@ VecImg<double> LoopB::frame_image(long k) const {
 
 const VecImg<double>& LoopB::measurement(double t, const VecImg<double>** fdot) {
   if (ticking_) {
-    const long k = model_.plant.camera.sampling.held(frame_);
+    const CameraSampling& cs = model_.plant.camera.sampling;
+    const long k = cs.held(frame_);
     if (!held_valid_ || held_k_ != k) {
       f_held_ = frame_image(k);
+      if (extrapolate_) {  // the rate of the last two frames that arrived
+        const long j = cs.held(k - 1);
+        rate_held_ = (f_held_ - frame_image(j)) / (cs.taken(k) - cs.taken(j));
+      }
       held_k_ = k;
       held_valid_ = true;
     }
-    if (fdot) *fdot = &fdot_zero_;
-    return f_held_;
+    if (!extrapolate_) {
+      if (fdot) *fdot = &fdot_zero_;
+      return f_held_;
+    }
+    // A first-order prediction of the image at t from the frame taken at τ_k.
+    f_pred_ = f_held_ + rate_held_ * (t - cs.taken(k));
+    if (fdot) *fdot = &rate_held_;
+    return f_pred_;
   }
   return image_at(delayed_ ? t - model_.plant.camera.sampling.latency : t, fdot);
 }

@@ -134,7 +134,7 @@ class LoopB final : public ClosedLoop {
   /// with its noise (a sampled one); into fdot its rate (0 for a held frame).
   const VecImg<double>& measurement(double t, const VecImg<double>** fdot = nullptr);
   /// Whether the measurement moves with t between clock times (then the law carries ḟ).
-  bool measurement_moves() const { return moving_ && !ticking_; }
+  bool measurement_moves() const { return ticking_ ? extrapolate_ : moving_; }
   /// The image frame k delivers: f(g_co(τ_k)) plus frame k's noise.
   VecImg<double> frame_image(long k) const;
   /// g_co(t) = g_wc⁻¹ g_wo(t) of the true target.
@@ -182,10 +182,12 @@ class LoopB final : public ClosedLoop {
   // The camera's measurement (MODEL.md §4).
   bool ticking_ = false;  ///< frames change the measurement (sampled, and a moving target or noise)
   bool delayed_ = false;  ///< a continuous camera with latency on a moving target
+  bool extrapolate_ = false;  ///< controller.image_prediction: extrapolate (ticking_ only)
   long frame_ = 0;        ///< the last frame delivered (ticking_)
   long held_k_ = 0;       ///< the frame f_held_ holds, if held_valid_
   bool held_valid_ = false;
   VecImg<double> f_held_, fdot_zero_;
+  VecImg<double> rate_held_, f_pred_;  ///< the held frame's rate estimate and its extrapolation to t
   EvalB ws_;
   EventKind fail_kind_ = EventKind::rhs_failure;
   std::string fail_detail_;

@@ -163,6 +163,9 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
       V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot_p), g_co, g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
     else
       V_ad = lyapunov_B<AD1>(M, f, g_co, g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+  } else if (f_moves) {  // a static target's noisy frames, extrapolated (controller.image_prediction)
+    V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot_p), g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad,
+                           project_now(mode), t);
   } else {
     V_ad = lyapunov_B<AD1>(M, f, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
   }

@@ -79,6 +79,10 @@ struct ControllerParams {
   double lambda_d = 5;             ///< generalised force set point (the paper's λ_d)
   double goal_grad_norm = 0;       ///< |∇φ| at the goal configuration: f_n_d = λ_d / |∇φ| [m/rad]
   bool project_in_free_flight = true;  ///< the paper: Q_φ also before the first contact
+  /// What the law does with a sampled camera's frames (MODEL.md §4): hold the last one, or
+  /// extrapolate it to t with the rate of its last two (a first-order predictor, which also
+  /// makes up for the latency).
+  enum class ImagePrediction { hold, extrapolate } image_prediction = ImagePrediction::hold;
   Excitation excitation;               ///< off by default
   Fault fault = Fault::none;
 };

@@ -115,7 +115,7 @@ json read_controller_model(const Reader& r, const Section& gs, const RobotRead& 
 ControllerRead read_controller(const Reader& r, const Section& top, const RobotRead& robot, const Camera& camera,
                                const Target& target, const Surface& surface) {
   const Section gs = r.child(top, "controller", {"K_s", "k_F", "alpha", "K_c", "K_e", "lambda_d", "f_n_d", "p_d",
-                                                 "xi_theta_d", "quat_d", "project_in_free_flight", "model", "fault"});
+                                                 "xi_theta_d", "quat_d", "project_in_free_flight", "image_prediction", "model", "fault"});
   const int n = robot.chain.dof();
   ControllerRead out;
   ControllerParams& ctrl = out.ctrl;
@@ -136,6 +136,9 @@ ControllerRead read_controller(const Reader& r, const Section& top, const RobotR
   const Rotation rot_d = r.rotation(gs, "xi_theta_d", "quat_d", Vec3d::Zero());
   ctrl.g_d = Reader::pose_from(out.p_d, rot_d);
   ctrl.project_in_free_flight = r.boolean(gs, "project_in_free_flight", def.project_in_free_flight);
+  const std::string prediction = r.choice(gs, "image_prediction", "hold", {"hold", "extrapolate"});
+  ctrl.image_prediction =
+      prediction == "extrapolate" ? ControllerParams::ImagePrediction::extrapolate : ControllerParams::ImagePrediction::hold;
   const std::string fault = r.choice(gs, "fault", kFaults[static_cast<int>(def.fault)], kFaults);
   ctrl.fault = static_cast<Fault>(std::find(kFaults.begin(), kFaults.end(), fault) - kFaults.begin());
 
@@ -158,6 +161,7 @@ ControllerRead read_controller(const Reader& r, const Section& top, const RobotR
   jg["p_d"] = jvec(out.p_d);
   rot_d.echo(jg, "xi_theta_d", "quat_d");
   jg["project_in_free_flight"] = ctrl.project_in_free_flight;
+  jg["image_prediction"] = prediction;
   jg["fault"] = fault;
   if (has_ctrl_model) jg["model"] = ctrl_model_echo;
   return out;

@@ -28,6 +28,13 @@ Model with_camera(const char* file, const std::string& camera, double t_end = 0)
 }
 
 
+/// with_camera, and controller.image_prediction set to `prediction`.
+Model with_prediction(const char* file, const std::string& camera, const char* prediction, double t_end = 0) {
+  nlohmann::json echo = with_camera(file, camera, t_end).echo;
+  echo["controller"]["image_prediction"] = prediction;
+  return load_study_string(scenario_yaml(echo), std::string(file) + " with camera " + camera + ", " + prediction).model;
+}
+
 bool same_run(const SimulationResult& a, const SimulationResult& b) {
   return a.run.traj.t == b.run.traj.t && a.run.traj.x == b.run.traj.x && a.run.traj.mode == b.run.traj.mode;
 }
@@ -145,9 +152,12 @@ TEST_CASE("camera sampling: the held frame is the true image of the target at th
 TEST_CASE("camera sampling: the budget closes through r_meas on sampled, delayed and noisy cameras",
           "[closed_loop][sampling]") {
   for (const char* cam : {R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4})", R"({"latency": 0.02})",
-                          R"({"rate": 100, "pixel_noise": 1e-4, "dropout": 0.2})"}) {
+                          R"({"rate": 100, "pixel_noise": 1e-4, "dropout": 0.2})", "extrapolate"}) {
     INFO(cam);
-    const Model m = with_camera("paper_conveyor.yaml", cam, 1.0);
+    const Model m = std::string(cam) == "extrapolate"
+                        ? with_prediction("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4})",
+                                          "extrapolate", 1.0)
+                        : with_camera("paper_conveyor.yaml", cam, 1.0);
     Integrator integ;
     const SimulationResult r = simulate(m, integ);
     INFO(r.outcome());
@@ -303,4 +313,52 @@ TEST_CASE("camera intrinsics: bad intrinsics and image sizes are one-line errors
   CHECK_THAT(message(R"({"intrinsics": [600, 600, 320, 240], "image_size": [640, -1]})"), Catch::Contains("camera.image_size"));
   CHECK_THAT(message(R"({"intrinsics": [600, 600, 320, 240], "focal": 2})"), Catch::Contains("camera.focal"));
   CHECK(message(R"({"intrinsics": [600, 600, 320, 240], "image_size": [640, 480]})").empty());
+}
+
+TEST_CASE("camera sampling: extrapolated frames converge to the continuous camera and make up for the latency",
+          "[closed_loop][sampling]") {
+  const int n = 3;
+  Integrator integ;
+  const SimulationResult cont = simulate(with_camera("paper_conveyor.yaml", "{}", 0.5), integ);
+  REQUIRE(cont.outcome() == "finished");
+  // The first-order predictor restores q̈_r's image rate: the limit is the continuous run. On
+  // the conveyor the image moves almost linearly, so the prediction is nearly exact at any rate
+  // (what is left is the integrator's, growing with the restarts).
+  for (double rate : {100.0, 1000.0, 10000.0}) {
+    const SimulationResult r = simulate(
+        with_prediction("paper_conveyor.yaml", "{\"rate\": " + std::to_string(rate) + "}", "extrapolate", 0.5), integ);
+    REQUIRE(r.outcome() == "finished");
+    const double d = max_abs_q_difference_at_end(r, cont, n);
+    CAPTURE(rate, d);
+    WARN("conveyor, extrapolated frames at " << rate << " Hz: max |x(T) - x_continuous(T)| " << d);
+    CHECK(d <= 1e-6);
+  }
+  // An oscillating target: the prediction's error is second order in 1/rate.
+  auto oscillating = [](const std::string& camera, const char* prediction) {
+    nlohmann::json echo = with_prediction("paper_conveyor.yaml", camera, prediction, 0.5).echo;
+    echo["target"]["motion"] = {{"kind", "oscillation"}, {"amplitude", {0, 0.01, 0, 0, 0, 0.05}}, {"frequency", 1.5}};
+    return load_study_string(scenario_yaml(echo), "oscillating target").model;
+  };
+  const SimulationResult osc = simulate(oscillating("{}", "hold"), integ);
+  REQUIRE(osc.outcome() == "finished");
+  std::vector<double> gaps;
+  for (double rate : {100.0, 1000.0}) {
+    const SimulationResult r = simulate(oscillating("{\"rate\": " + std::to_string(rate) + "}", "extrapolate"), integ);
+    REQUIRE(r.outcome() == "finished");
+    gaps.push_back(max_abs_q_difference_at_end(r, osc, n));
+    WARN("oscillating target, extrapolated frames at " << rate << " Hz: max |x(T) - x_continuous(T)| " << gaps.back());
+  }
+  CHECK(gaps[1] <= 0.03 * gaps[0]);
+  // One frame of latency at 30 Hz: the predictor from the frame's own time takes most of the
+  // tracking lag away (3 s on the conveyor).
+  const char* late = R"({"rate": 30, "latency": 0.0333333333333333})";
+  const SimulationResult held = simulate(with_camera("paper_conveyor.yaml", late), integ);
+  const SimulationResult pred = simulate(with_prediction("paper_conveyor.yaml", late, "extrapolate"), integ);
+  const SimulationResult ideal = simulate(with_camera("paper_conveyor.yaml", "{}"), integ);
+  REQUIRE(held.outcome() == "finished");
+  REQUIRE(pred.outcome() == "finished");
+  CAPTURE(held.final.e_e.norm(), pred.final.e_e.norm(), ideal.final.e_e.norm());
+  WARN("30 Hz, one frame late: |e_e(T)| held " << held.final.e_e.norm() << ", extrapolated " << pred.final.e_e.norm()
+                                               << ", continuous " << ideal.final.e_e.norm());
+  CHECK(std::abs(pred.final.e_e.norm() - ideal.final.e_e.norm()) <= 0.1 * std::abs(held.final.e_e.norm() - ideal.final.e_e.norm()));
 }
