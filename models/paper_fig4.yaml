@@ -27,6 +27,7 @@ camera:
   latency: 0                  # [s] from taking a frame (or the image) to the controller using it
   pixel_noise: 0              # Gaussian noise per image coordinate and frame [image units]; needs rate > 0
   dropout: 0                  # probability that a frame is lost (the previous one is held)
+  jitter: 0                   # [s] half-width of the frame times' uniform jitter; needs rate > 0
   noise_seed: 1               # of the noise and the lost frames
 
 target:

@@ -31,6 +31,7 @@ camera:
   latency: 0.0333333333333333  # [s]: one frame (1/30 s)
   pixel_noise: 0.5            # [px] per feature coordinate and frame
   dropout: 0                  # probability that a frame is lost (the previous one is held)
+  jitter: 0                   # [s] half-width of the frame times' uniform jitter; needs rate > 0
   noise_seed: 1               # of the noise and the lost frames
 
 target:

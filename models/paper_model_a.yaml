@@ -33,6 +33,7 @@ camera:
   latency: 0
   pixel_noise: 0
   dropout: 0
+  jitter: 0
   noise_seed: 1
 
 target:

@@ -165,7 +165,7 @@ void read_projection(const Reader& r, const Section& s, bool with_size, Camera& 
 
 Read<Camera> read_camera(const Reader& r, const Section& top) {
   const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "intrinsics", "image_size", "z_min",
-                                             "rate", "latency", "pixel_noise", "dropout", "noise_seed"});
+                                             "rate", "latency", "pixel_noise", "dropout", "jitter", "noise_seed"});
   const Camera def;
   const Vec3d p_wc = r.vec3(cs, "p_wc", paper::kP_wc);
   const Rotation rot_wc = r.rotation(cs, "xi_theta_wc", "quat_wc", paper::kXi_wc);
@@ -182,10 +182,16 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   sa.latency = r.scalar_up_to(cs, "latency", def.sampling.latency, kMaxLatency, true);
   sa.pixel_noise = r.scalar_up_to(cs, "pixel_noise", def.sampling.pixel_noise, kMaxPixelNoise, true);
   sa.dropout = r.scalar_up_to(cs, "dropout", def.sampling.dropout, kMaxDropout, true);
+  sa.jitter = r.scalar_up_to(cs, "jitter", def.sampling.jitter, kMaxLatency, true);
   sa.seed = static_cast<std::uint64_t>(r.integer(cs, "noise_seed", static_cast<long>(def.sampling.seed), 0, kMaxExactInteger));
-  for (const char* k : {"pixel_noise", "dropout"})
-    if (cs.has(k) && (k[0] == 'p' ? sa.pixel_noise : sa.dropout) > 0 && !sa.sampled())
+  for (const char* k : {"pixel_noise", "dropout", "jitter"}) {
+    const double v = k[0] == 'p' ? sa.pixel_noise : k[0] == 'd' ? sa.dropout : sa.jitter;
+    if (cs.has(k) && v > 0 && !sa.sampled())
       r.fail(cs.at(k), "is drawn per frame: it needs camera.rate > 0 (frames per second), and the camera is continuous");
+  }
+  if (sa.sampled() && !(sa.jitter < 0.5 / sa.rate))
+    r.fail(cs.at("jitter"), "must be below half a frame period, 0.5 / camera.rate = " + shortest(0.5 / sa.rate) +
+                                " s (the frames stay in order), got " + shortest(sa.jitter));
   json& jc = out.echo;
   jc["p_wc"] = jvec(p_wc);
   rot_wc.echo(jc, "xi_theta_wc", "quat_wc");
@@ -195,6 +201,7 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   jc["latency"] = sa.latency;
   jc["pixel_noise"] = sa.pixel_noise;
   jc["dropout"] = sa.dropout;
+  jc["jitter"] = sa.jitter;
   jc["noise_seed"] = sa.seed;
   return out;
 }

@@ -26,13 +26,15 @@ double uniform(std::uint64_t seed, long k, std::uint64_t stream) {
 }
 
 constexpr std::uint64_t kLossStream = 0xffffffffULL;
+constexpr std::uint64_t kJitterStream = 0xfffffffeULL;
 
 }  // namespace
 
 long CameraSampling::frame_at(double t) const {
   long k = static_cast<long>(std::floor((t - latency) * rate));
-  // The floor of a rounded product can be off by one at a frame time: settle it on the
-  // delivery times themselves, which are what the integrator stops at.
+  // The floor of a rounded product can be off by one at a frame time, and a jittered frame by
+  // one more (jitter < half a period keeps the frames in order): settle it on the delivery
+  // times themselves, which are what the integrator stops at.
   while (delivered(k + 1) <= t) ++k;
   while (delivered(k) > t) --k;
   return k;
@@ -51,6 +53,8 @@ double CameraSampling::noise(long k, int i) const {
   const double u2 = uniform(seed, k, 2 * static_cast<std::uint64_t>(i) + 1);
   return pixel_noise * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
+
+double CameraSampling::draw(long k) const { return uniform(seed, k, kJitterStream); }
 
 bool CameraSampling::lost(long k) const { return dropout > 0 && uniform(seed, k, kLossStream) < dropout; }
 

@@ -15,11 +15,12 @@ struct CameraSampling {
   double latency = 0;       ///< [s] from taking a frame to the controller using it
   double pixel_noise = 0;   ///< σ per image coordinate and frame [the image's units]
   double dropout = 0;       ///< probability that a frame is lost (the previous one stays)
+  double jitter = 0;        ///< [s] frame k is taken at k / rate + jitter · (2u_k − 1), u_k uniform in (0, 1)
   std::uint64_t seed = 1;   ///< of the noise and the losses
   bool sampled() const { return rate > 0; }
   /// Whether the measurement can differ from the true current image at all.
   bool ideal() const { return rate == 0 && latency == 0; }
-  double taken(long k) const { return static_cast<double>(k) / rate; }
+  double taken(long k) const { return static_cast<double>(k) / rate + (jitter > 0 ? jitter * (2 * draw(k) - 1) : 0.0); }
   double delivered(long k) const { return taken(k) + latency; }
   /// The last frame delivered at or before t (sampled() only).
   long frame_at(double t) const;
@@ -31,6 +32,8 @@ struct CameraSampling {
   double noise(long k, int i) const;
   /// Whether frame k is lost (a draw of (seed, k) only, like noise()).
   bool lost(long k) const;
+  /// Frame k's uniform draw in (0, 1) for its time (jitter).
+  double draw(long k) const;
 };
 
 }  // namespace vff

@@ -57,6 +57,21 @@ TEST_CASE("camera sampling: frame times, held frames and seeded draws", "[vision
     CHECK(cs.frame_at(std::nextafter(cs.delivered(k), -1.0)) == k - 1);
   }
   CHECK(cs.frame_at(0.0) == -2);  // at t = 0 the controller holds the frame taken at −1/15 s
+  // Jittered frames: within ±jitter of their nominal time, in order, and found the same way.
+  CameraSampling jit = cs;
+  jit.jitter = 0.01;
+  double lo = 1, hi = -1;
+  for (long k = -3; k < 2000; ++k) {
+    const double dev = jit.taken(k) - static_cast<double>(k) / 30;
+    lo = std::min(lo, dev);
+    hi = std::max(hi, dev);
+    CHECK(jit.delivered(k + 1) > jit.delivered(k));
+    CHECK(jit.frame_at(jit.delivered(k)) == k);
+    CHECK(jit.frame_at(std::nextafter(jit.delivered(k), -1.0)) == k - 1);
+  }
+  CHECK(lo >= -0.01);
+  CHECK(hi <= 0.01);
+  CHECK(hi - lo >= 0.019);  // the draws fill the interval
   cs.pixel_noise = 0.5;
   cs.seed = 7;
   // Order independence: a frame's draws are the same whatever was drawn before.
@@ -116,7 +131,7 @@ TEST_CASE("camera sampling: on a static target frames and latency change nothing
 
 TEST_CASE("camera sampling: the held frame is the true image of the target at the frame's time",
           "[closed_loop][sampling]") {
-  const Model m = with_camera("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.04})", 0.5);
+  const Model m = with_camera("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.04, "jitter": 0.01})", 0.5);
   Integrator integ;
   const SimulationResult r = simulate(m, integ);
   REQUIRE(r.outcome() == "finished");
@@ -171,7 +186,7 @@ TEST_CASE("camera sampling: the budget closes through r_meas on sampled, delayed
 
 TEST_CASE("camera sampling: the same seed gives the same run, σ = 0 the noiseless one", "[closed_loop][sampling]") {
   Integrator i1, i2;
-  const char* noisy = R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4, "dropout": 0.1, "noise_seed": 5})";
+  const char* noisy = R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4, "dropout": 0.1, "jitter": 0.005, "noise_seed": 5})";
   const SimulationResult a = simulate(with_camera("paper_conveyor.yaml", noisy, 0.5), i1);
   const SimulationResult b = simulate(with_camera("paper_conveyor.yaml", noisy, 0.5), i2);
   CHECK(same_run(a, b));
@@ -238,6 +253,8 @@ TEST_CASE("camera sampling: bad camera keys are one-line errors naming the key",
   CHECK_THAT(message(R"({"rate": -1})"), Catch::Contains("camera.rate"));
   CHECK_THAT(message(R"({"rate": 30, "dropout": 1})"), Catch::Contains("camera.dropout"));
   CHECK_THAT(message(R"({"latency": 100})"), Catch::Contains("camera.latency"));
+  CHECK_THAT(message(R"({"jitter": 0.001})"), Catch::Contains("camera.jitter") && Catch::Contains("camera.rate"));
+  CHECK_THAT(message(R"({"rate": 30, "jitter": 0.02})"), Catch::Contains("camera.jitter") && Catch::Contains("half"));
   for (const char* cam : {R"({"pixel_noise": 0.1})", R"({"rate": -1})"})
     CHECK(message(cam).find('\n') == std::string::npos);
 }
