@@ -39,6 +39,9 @@ int run_simulate(const SimulateArgs& a) {
     std::printf("  budget closure: not computed (no output row could be evaluated)");
   std::printf("; steps %ld, rhs %ld (+%ld for Jacobians), Jacobians %ld, wall %.3f s\n", r.run.stats.steps,
               r.run.stats.rhs_evals, r.run.stats.rhs_evals_jac, r.run.stats.jac_evals, r.run.stats.wall_time);
+  if (r.run.stats.clock_ticks > 0)
+    std::printf("  camera: %ld frames delivered, %ld of them changed the measurement (a restart each)\n",
+                r.run.stats.clock_ticks, r.run.stats.clock_restarts);
   std::printf("  wrote %s/trajectory.csv, %s/summary.json\n", a.out.c_str(), a.out.c_str());
   return r.failed() ? kExitFailureEvent : kExitOk;
 }
