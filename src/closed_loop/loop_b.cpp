@@ -115,11 +115,12 @@ const VecImg<double>& LoopB::measurement(double t, const VecImg<double>** fdot) 
     const CameraSampling& cs = model_.plant.camera.sampling;
     const long k = cs.held(frame_);
     if (!held_valid_ || held_k_ != k) {
-      f_held_ = frame_image(k);
-      if (extrapolate_) {  // the rate of the last two frames that arrived
+      VecImg<double> f_k = frame_image(k);
+      if (extrapolate_) {  // the rate of the last two frames that arrived (j is usually the one held so far)
         const long j = cs.held(k - 1);
-        rate_held_ = (f_held_ - frame_image(j)) / (cs.taken(k) - cs.taken(j));
+        rate_held_ = (f_k - (held_valid_ && held_k_ == j ? f_held_ : frame_image(j))) / (cs.taken(k) - cs.taken(j));
       }
+      f_held_ = f_k;
       held_k_ = k;
       held_valid_ = true;
     }

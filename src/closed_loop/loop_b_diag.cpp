@@ -151,24 +151,19 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   for (int i = 0; i < 4; ++i) qt_ad(i) = dual(x[2 * n + 3 + i], xdot[2 * n + 3 + i]);
   gbar_ad.R = R_from_quat<AD1>(qt_ad);
   const AD1 F_ad = dual(x[2 * n + 7], xdot[2 * n + 7]);
-  AD1 V_ad;
   // The controller's measurement (a copy: image_at's cache serves the true image below).
   const bool f_moves = measurement_moves();
   const VecImg<double>* fdot_p = nullptr;
   const VecImg<double> f = measurement(t, f_moves ? &fdot_p : nullptr);
-  if (moving_) {  // V depends on t too: the true poses carry their rates, and so may the image
+  // V with the image as given (with its rate, or constant): the true poses carry their rates
+  // when the target moves.
+  auto V_of = [&](const auto& image) {
+    if (!moving_) return lyapunov_B<AD1>(M, image, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
     const Vec6d wt = M.plant.target.w_at(t);
-    const Pose<AD1> g_co = dual_pose<double>(g_co_at(t), wt), g_wo = dual_pose<double>(M.plant.target.g_wo_at(t), wt);
-    if (f_moves)
-      V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot_p), g_co, g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
-    else
-      V_ad = lyapunov_B<AD1>(M, f, g_co, g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
-  } else if (f_moves) {  // a static target's noisy frames, extrapolated (controller.image_prediction)
-    V_ad = lyapunov_B<AD1>(M, dual_image<double>(f, *fdot_p), g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad,
-                           project_now(mode), t);
-  } else {
-    V_ad = lyapunov_B<AD1>(M, f, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
-  }
+    return lyapunov_B<AD1>(M, image, dual_pose<double>(g_co_at(t), wt), dual_pose<double>(M.plant.target.g_wo_at(t), wt),
+                           q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
+  };
+  const AD1 V_ad = f_moves ? V_of(dual_image<double>(f, *fdot_p)) : V_of(f);
   d.Vdot = V_ad.derivatives()(0);
   return d;
 }

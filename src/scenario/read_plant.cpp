@@ -184,8 +184,9 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   sa.dropout = r.scalar_up_to(cs, "dropout", def.sampling.dropout, kMaxDropout, true);
   sa.jitter = r.scalar_up_to(cs, "jitter", def.sampling.jitter, kMaxLatency, true);
   sa.seed = static_cast<std::uint64_t>(r.integer(cs, "noise_seed", static_cast<long>(def.sampling.seed), 0, kMaxExactInteger));
-  for (const char* k : {"pixel_noise", "dropout", "jitter"}) {
-    const double v = k[0] == 'p' ? sa.pixel_noise : k[0] == 'd' ? sa.dropout : sa.jitter;
+  const std::pair<const char*, double> per_frame[] = {
+      {"pixel_noise", sa.pixel_noise}, {"dropout", sa.dropout}, {"jitter", sa.jitter}};
+  for (const auto& [k, v] : per_frame) {
     if (cs.has(k) && v > 0 && !sa.sampled())
       r.fail(cs.at(k), "is drawn per frame: it needs camera.rate > 0 (frames per second), and the camera is continuous");
   }

@@ -205,14 +205,18 @@ template <class Impl> class RunLoop {
     }
     return true;
   }
-  /// x⁻, f⁻ and the sensitivities just before the event at t_ (for the saltation jump).
-  void capture_before_event(const double* y, std::vector<double>& x_minus, std::vector<double>& f_minus) {
-    x_minus.assign(y, y + nx_);
-    f_minus.resize(nx_);
+  /// CVODES's sensitivities at t_ into S_.
+  void read_sensitivities() {
     sunrealtype ts;
     CVodeGetSens(m_.mem, &ts, m_.yS);
     for (int kk = 0; kk < ns_; ++kk)
       std::copy(N_VGetArrayPointer(m_.yS[kk]), N_VGetArrayPointer(m_.yS[kk]) + nx_, S_.begin() + kk * nx_);
+  }
+  /// x⁻, f⁻ and the sensitivities just before the event at t_ (for the saltation jump).
+  void capture_before_event(const double* y, std::vector<double>& x_minus, std::vector<double>& f_minus) {
+    x_minus.assign(y, y + nx_);
+    f_minus.resize(nx_);
+    read_sensitivities();
     if (!sys_.rhs(t_, x_minus.data(), m_.mode, f_minus.data()))
       throw std::runtime_error("Integrator::run: right-hand side failed at an event it had just passed");
   }
@@ -307,12 +311,7 @@ template <class Impl> class RunLoop {
         }
       }
     }
-    if (ns_ > 0) {
-      sunrealtype ts;
-      CVodeGetSens(m_.mem, &ts, m_.yS);
-      for (int kk = 0; kk < ns_; ++kk)
-        std::copy(N_VGetArrayPointer(m_.yS[kk]), N_VGetArrayPointer(m_.yS[kk]) + nx_, S_.begin() + kk * nx_);
-    }
+    if (ns_ > 0) read_sensitivities();  // continuous across the clock time
     if (any) return handle_roots(y, &found);
     sys_.project(y);
     record(t_, y, m_.mode);

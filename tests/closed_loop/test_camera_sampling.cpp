@@ -166,13 +166,14 @@ TEST_CASE("camera sampling: the held frame is the true image of the target at th
 
 TEST_CASE("camera sampling: the budget closes through r_meas on sampled, delayed and noisy cameras",
           "[closed_loop][sampling]") {
-  for (const char* cam : {R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4})", R"({"latency": 0.02})",
-                          R"({"rate": 100, "pixel_noise": 1e-4, "dropout": 0.2})", "extrapolate"}) {
-    INFO(cam);
-    const Model m = std::string(cam) == "extrapolate"
-                        ? with_prediction("paper_conveyor.yaml", R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4})",
-                                          "extrapolate", 1.0)
-                        : with_camera("paper_conveyor.yaml", cam, 1.0);
+  const char* noisy30 = R"({"rate": 30, "latency": 0.033, "pixel_noise": 2e-4})";
+  const std::pair<const char*, const char*> cameras[] = {{noisy30, "hold"},
+                                                         {R"({"latency": 0.02})", "hold"},
+                                                         {R"({"rate": 100, "pixel_noise": 1e-4, "dropout": 0.2})", "hold"},
+                                                         {noisy30, "extrapolate"}};
+  for (const auto& [cam, prediction] : cameras) {
+    INFO(cam << ", " << prediction);
+    const Model m = with_prediction("paper_conveyor.yaml", cam, prediction, 1.0);
     Integrator integ;
     const SimulationResult r = simulate(m, integ);
     INFO(r.outcome());
