@@ -40,7 +40,9 @@ add_library(vff_analysis STATIC
   tune/problem.cpp
   tune/evaluate.cpp
   tune/nlp.cpp
-  tune/tune.cpp)
+  tune/tune.cpp
+  margins/parameter.cpp
+  margins/margins.cpp)
 add_library(vff::analysis ALIAS vff_analysis)
 target_include_directories(vff_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vff_analysis PUBLIC vff::core PRIVATE vff_warnings PkgConfig::IPOPT vff::geometry)

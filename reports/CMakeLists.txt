@@ -10,7 +10,9 @@ add_library(vff_reports STATIC
   roa_report.cpp
   run_json.cpp
   tune_json.cpp
-  tune_report.cpp)
+  tune_report.cpp
+  margins_json.cpp
+  margins_report.cpp)
 add_library(vff::reports ALIAS vff_reports)
 target_include_directories(vff_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vff_reports PUBLIC vff::core vff::analysis PRIVATE vff_warnings)

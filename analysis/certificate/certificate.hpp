@@ -56,6 +56,8 @@ enum class Residual { r_est, r_feas, r_free, r_w, r_model, r_sat, r_meas };
 inline constexpr int kResidualCount = 7;
 /// "r_est", "r_feas", "r_free", "r_w", "r_model", "r_sat", "r_meas".
 const char* name(Residual r);
+/// The residual `r` of the budget at one row (Diagnostics::r_est, …, r_meas).
+double residual_value(const Diagnostics& d, Residual r);
 
 /// Free flight (modes free_untouched, free_touched) or contact.
 enum class Phase { free, contact };

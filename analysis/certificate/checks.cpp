@@ -11,14 +11,18 @@
 #include "certificate/lemma1.hpp"
 #include "closed_loop/metrics.hpp"
 
+namespace vff {
+double residual_value(const Diagnostics& d, Residual r) {
+  const double v[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.r_meas};
+  return v[static_cast<int>(r)];
+}
+}  // namespace vff
+
 namespace vff::certificate_checks {
 
 namespace {
 
-double residual(const Diagnostics& d, int k) {
-  const double r[kResidualCount] = {d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.r_meas};
-  return r[k];
-}
+double residual(const Diagnostics& d, int k) { return residual_value(d, static_cast<Residual>(k)); }
 
 Phase phase_of(int mode) { return mode == Mode::contact ? Phase::contact : Phase::free; }
 

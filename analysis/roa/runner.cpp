@@ -20,35 +20,6 @@ double max_rise(const std::vector<double>& v) {
   for (size_t i = 1; i < v.size(); ++i) r = std::max(r, v[i] - v[i - 1]);
   return r;
 }
-/// A value of an event's data as event_reason writes it: numbers as %.6g, strings as they
-/// are, vectors as [a,b,…] of %.6g numbers.
-std::string data_text(const EventData::Value& v) {
-  char buf[32];
-  if (const double* d = std::get_if<double>(&v)) {
-    std::snprintf(buf, sizeof buf, "%.6g", *d);
-    return buf;
-  }
-  if (const long long* i = std::get_if<long long>(&v)) {
-    std::snprintf(buf, sizeof buf, "%.6g", static_cast<double>(*i));
-    return buf;
-  }
-  if (const std::string* str = std::get_if<std::string>(&v)) return *str;
-  std::string s = "[";
-  for (double x : std::get<std::vector<double>>(v)) {
-    std::snprintf(buf, sizeof buf, "%.6g", x);
-    if (s.size() > 1) s += ',';
-    s += buf;
-  }
-  return s + "]";
-}
-/// "t = 0.11324 s, sigma_min = 0.00099, tol = 0.001": the time and numbers of a terminal event.
-std::string event_reason(const Event& e) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "t = %.6g s", e.t);
-  std::string s = buf;
-  for (const auto& [k, v] : e.data) s += ", " + k + " = " + data_text(v);
-  return s;
-}
 }  // namespace
 
 double rise_tolerance(double E0) { return 1e-8 * E0 + 1e-14; }

@@ -5,5 +5,6 @@ add_executable(vff
   cmd_simulate.cpp
   cmd_certify.cpp
   cmd_roa.cpp
-  cmd_tune.cpp)
+  cmd_tune.cpp
+  cmd_margins.cpp)
 target_link_libraries(vff PRIVATE vff::core vff::analysis vff::reports CLI11::CLI11 vff_warnings)

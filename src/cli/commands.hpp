@@ -77,5 +77,6 @@ void register_simulate(CLI::App& app, Registry& r);
 void register_certify(CLI::App& app, Registry& r);
 void register_roa(CLI::App& app, Registry& r);
 void register_tune(CLI::App& app, Registry& r);
+void register_margins(CLI::App& app, Registry& r);
 
 }  // namespace vff::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   register_certify(app, commands);
   register_roa(app, commands);
   register_tune(app, commands);
+  register_margins(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

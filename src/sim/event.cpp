@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 
 namespace vff {
 namespace {
@@ -69,6 +70,37 @@ std::optional<double> EventData::number(std::string_view key) const {
   if (const double* d = std::get_if<double>(v)) return *d;
   if (const long long* i = std::get_if<long long>(v)) return static_cast<double>(*i);
   return std::nullopt;
+}
+
+namespace {
+/// A value of an event's data as event_reason writes it.
+std::string data_text(const EventData::Value& v) {
+  char buf[32];
+  if (const double* d = std::get_if<double>(&v)) {
+    std::snprintf(buf, sizeof buf, "%.6g", *d);
+    return buf;
+  }
+  if (const long long* i = std::get_if<long long>(&v)) {
+    std::snprintf(buf, sizeof buf, "%.6g", static_cast<double>(*i));
+    return buf;
+  }
+  if (const std::string* str = std::get_if<std::string>(&v)) return *str;
+  std::string s = "[";
+  for (double x : std::get<std::vector<double>>(v)) {
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    if (s.size() > 1) s += ',';
+    s += buf;
+  }
+  return s + "]";
+}
+}  // namespace
+
+std::string event_reason(const Event& e) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "t = %.6g s", e.t);
+  std::string s = buf;
+  for (const auto& [k, v] : e.data) s += ", " + k + " = " + data_text(v);
+  return s;
 }
 
 }  // namespace vff

@@ -96,4 +96,8 @@ struct Event {
   const char* name() const { return event_name(kind); }
 };
 
+/// "t = 0.11324 s, sigma_min = 0.00099, tol = 0.001": the time and the data of an event in
+/// one line (numbers as %.6g, strings as they are, vectors as [a,b,…]).
+std::string event_reason(const Event& e);
+
 }  // namespace vff

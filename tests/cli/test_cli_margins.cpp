@@ -1,0 +1,86 @@
+// `vff margins` as a user meets it: its files and exit status, and one-line errors.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <sys/wait.h>
+
+#include "support/process.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+struct Run {
+  int status;
+  std::string out, err;
+};
+
+Run margins(const std::string& args, const fs::path& dir) {
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string(VFF_CLI) + " margins " + std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml " +
+                          args + " > " + out.string() + " 2> " + err.string();
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, vff::test::read_file(out), vff::test::read_file(err)};
+}
+
+fs::path fresh(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("vff_test_cli_margins_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+}  // namespace
+
+TEST_CASE("cli margins: writes margins.json and margins.html, exit 1 when a start fails", "[cli][margins]") {
+  const fs::path d = fresh("run");
+  const Run ok = margins("--param contact.restitution --param simulation.t_end --range 0:1 --range 3:0.1 --criterion "
+                         "contact --scan 3 --bisections 1 --out " + (d / "out").string(),
+                         d);
+  INFO(ok.err);
+  REQUIRE(ok.status == 0);
+  const json j = json::parse(vff::test::read_file(d / "out" / "margins.json"));
+  CHECK(j["schema"] == "vff.margins/1");
+  CHECK(j["criterion"] == "contact");
+  REQUIRE(j["parameters"].size() == 2);
+  CHECK(j["parameters"][1]["name"] == "simulation.t_end");
+  CHECK(j["parameters"][1]["status"] == "bracketed");
+  CHECK(j["parameters"][1]["first_failing"].is_number());
+  CHECK_THAT(j["claim"].get<std::string>(), Catch::StartsWith("sampled"));
+  const std::string page = vff::test::read_file(d / "out" / "margins.html");
+  CHECK(page.find("<svg") != std::string::npos);
+  CHECK(page.find("id=\"margin-1\"") != std::string::npos);
+  CHECK_THAT(ok.out, Catch::Contains("simulation.t_end") && Catch::Contains("no_contact"));
+
+  // the paper's run does not converge to 1e-6 by T = 0.5 s: the start fails
+  const Run bad = margins("--param camera.latency --t-end 0.5 --scan 2 --bisections 0 --out " + (d / "out2").string(), d);
+  CHECK(bad.status == 1);
+  CHECK_THAT(bad.out, Catch::Contains("fails_at_start"));
+}
+
+TEST_CASE("cli margins: bad parameters, ranges and options are one-line errors with exit 2", "[cli][margins]") {
+  const fs::path d = fresh("bad");
+  const std::string out = " --out " + (d / "out").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {"--param camera.latncy", "camera.latncy: unknown parameter"},
+      {"--param controller.k_F", "has no default range: give --range FROM:TO"},
+      {"--param camera.latency --range 0:1:cubic", "the spacing must be log or linear"},
+      {"--param camera.latency --range 0:20", "camera.latency"},  // the loader's bound [0, 10]
+      {"--param camera.latency --param camera.latency", "given twice"},
+      {"--param camera.latency --range 0:1 --range 0:2", "2 ranges for 1 parameters"},
+      {"--param camera.latency --checks identity", "--checks: needs --criterion certificate"},
+      {"--param camera.latency --criterion certificate --checks idnetity", "unknown check \"idnetity\""},
+      {"--param camera.latency --criterion fast", "--criterion: must be converged, contact or certificate"},
+      {"--param target_speed", "needs target.motion.kind twist"},
+  };
+  for (const auto& [args, msg] : cases) {
+    const Run r = margins(args + out, d);
+    INFO(args << " -> " << r.err);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::Contains(msg));
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  }
+  CHECK(!fs::exists(d / "out" / "margins.json"));
+}
