@@ -48,6 +48,7 @@ contact:
   baumgarte_zeta: 1.0         # Baumgarte damping ratio (MODEL.md §5)
   baumgarte_omega: 50.0       # Baumgarte frequency [rad/s]
   restitution: 0.0            # inelastic impact
+  landing_speed: 1.0e-3       # [m/s] a rebound slower than this lands (e_r > 0 only)
   impact_map: plant           # actuators deliver no impulse (MODEL.md §5)
   integrate_impulse: true     # F_e jumps by the generalised impulse at an impact
   max_events: 100             # more contact events in one run is a "Zeno" failure

@@ -54,6 +54,7 @@ contact:
   baumgarte_zeta: 1.0
   baumgarte_omega: 50.0
   restitution: 0.0
+  landing_speed: 1.0e-3       # [m/s] a rebound slower than this lands (e_r > 0 only)
   impact_map: plant
   integrate_impulse: true
   max_events: 100

@@ -397,16 +397,19 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     const double ke_minus = 0.5 * qd.dot(w.dyn.M * qd);
     Event* e;
     if (pl.contact.kind == ContactParams::Kind::rigid) {
-      const double er = pl.contact.restitution;
+      const double v_in = std::abs(w.cg.J_phi.dot(qd));
+      const double er = pl.contact.restitution_at(v_in);
       double Lambda = 0, P = 0;
-      impact_reset<double>(w, model_.ctrl.gains.alpha, x, P, Lambda);
-      // Stick only if the wall must push (λ ≥ 0) and the hand does not bounce (e_r = 0).
+      impact_reset<double>(w, model_.ctrl.gains.alpha, er, x, P, Lambda);
+      // Stick only if the wall must push (λ ≥ 0) and the hand does not bounce (e_r = 0, or
+      // a rebound slower than contact.landing_speed: it lands).
       const double lam = er == 0.0 ? contact_lambda(t, x) : -1.0;
       const int after = lam >= 0 ? Mode::contact : Mode::free_touched;
       e = add(EventKind::impact, false, after);
       e->data.set("impulse_P_N_s", P);
       e->data.set("impulse_Lambda", Lambda);
       e->data.set("lambda_after", lam);
+      e->data.set("restitution", er);
       e->data.set("J_phi_T_qd_after", w.cg.J_phi.dot(qd));
       e->data.set("kinetic_energy_before", ke_minus);
       e->data.set("kinetic_energy_after", 0.5 * qd.dot(w.dyn.M * qd));

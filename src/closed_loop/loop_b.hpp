@@ -100,7 +100,7 @@ class LoopB final : public ClosedLoop {
   template <class S> void state_rate(const S* x, const EvalT<S>& w, S* xdot) const;
   /// The impact map of MODEL.md §5 applied to x in place (q̇ and F_e), from an evaluation w
   /// at x before the impact; P: Cartesian impulse [N s], Lambda: generalised impulse.
-  template <class S> void impact_reset(const EvalT<S>& w, const S& alpha, S* x, S& P, S& Lambda) const;
+  template <class S> void impact_reset(const EvalT<S>& w, const S& alpha, double er, S* x, S& P, S& Lambda) const;
 
   // Gain sensitivities (MODEL.md §10). Parameter layout: [K_s (n), k_F, α, K_c (6), K_e (6)].
   /// Choose the gains whose sensitivities are carried (indices into the layout); empty:
@@ -201,7 +201,7 @@ extern template bool LoopB::evaluate_t<double>(double, const double*, int, EvalT
 extern template bool LoopB::evaluate_t<ADp>(double, const ADp*, int, EvalT<ADp>&, const GainsT<ADp>&);
 extern template void LoopB::state_rate<double>(const double*, const EvalT<double>&, double*) const;
 extern template void LoopB::state_rate<ADp>(const ADp*, const EvalT<ADp>&, ADp*) const;
-extern template void LoopB::impact_reset<double>(const EvalT<double>&, const double&, double*, double&, double&) const;
-extern template void LoopB::impact_reset<ADp>(const EvalT<ADp>&, const ADp&, ADp*, ADp&, ADp&) const;
+extern template void LoopB::impact_reset<double>(const EvalT<double>&, const double&, double, double*, double&, double&) const;
+extern template void LoopB::impact_reset<ADp>(const EvalT<ADp>&, const ADp&, double, ADp*, ADp&, ADp&) const;
 
 }  // namespace vff

@@ -371,13 +371,12 @@ template <class S> void LoopB::state_rate(const S* x, const EvalT<S>& w, S* xdot
   xdot[2 * n + 7] = w.e_lambda;
 }
 
-template <class S> void LoopB::impact_reset(const EvalT<S>& w, const S& alpha, S* x, S& P, S& Lambda) const {
+template <class S> void LoopB::impact_reset(const EvalT<S>& w, const S& alpha, double er, S* x, S& P, S& Lambda) const {
   const ContactParams& c = model_.plant.contact;
   const int n = n_;
   Eigen::Map<VecN<S>> qd(x + n, n);
   S& F = x[2 * n + 7];
   const SpdSolve<S> ldlt(w.dyn.M);
-  const double er = c.restitution;
   if (c.impact_map == ContactParams::ImpactMap::plant) {
     const VecN<S> Minv_grad = ldlt.solve(w.cg.grad);
     P = -(1 + er) * w.cg.grad.dot(qd) / w.cg.grad.dot(Minv_grad);

@@ -6,6 +6,6 @@ namespace vff {
 
 template bool LoopB::evaluate_t<double>(double, const double*, int, EvalT<double>&, const GainsT<double>&);
 template void LoopB::state_rate<double>(const double*, const EvalT<double>&, double*) const;
-template void LoopB::impact_reset<double>(const EvalT<double>&, const double&, double*, double&, double&) const;
+template void LoopB::impact_reset<double>(const EvalT<double>&, const double&, double, double*, double&, double&) const;
 
 }  // namespace vff

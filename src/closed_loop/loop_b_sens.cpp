@@ -85,7 +85,9 @@ bool LoopB::event_derivatives(double t, const double* x_minus, int mode_minus, i
     }
     if (reset) {
       ADp P, L;
-      impact_reset<ADp>(w, Ga.alpha, xa.data(), P, L);
+      double v_in = 0;  // the same restitution as the event's (loop_b.cpp), from the values
+      for (int i = 0; i < n_; ++i) v_in += value_of(w.cg.J_phi(i)) * value_of(xa[n_ + i]);
+      impact_reset<ADp>(w, Ga.alpha, model_.plant.contact.restitution_at(std::abs(v_in)), xa.data(), P, L);
     }
     for (int l = 0; l < nb; ++l) {
       gd[k0 + l] = g.derivatives()(l);

@@ -39,6 +39,11 @@ struct ContactParams {
   double zeta = 1.0;         ///< Baumgarte damping ratio
   double omega_b = 50.0;     ///< Baumgarte frequency [rad/s]
   double restitution = 0.0;  ///< e_r ∈ [0, 1]
+  /// [m/s] an impact whose rebound e_r |J_φᵀq̇⁻| would be slower is plastic: the hand lands
+  /// (without it the bounces of e_r > 0 accumulate, a Zeno point the root finder steps over)
+  double landing_speed = 1e-3;
+  /// e_r of an impact arriving at normal speed |J_φᵀq̇⁻| = v_in: 0 if it lands.
+  double restitution_at(double v_in) const { return restitution > 0 && restitution * v_in < landing_speed ? 0.0 : restitution; }
   ImpactMap impact_map = ImpactMap::plant;
   bool integrate_impulse = true;  ///< F_e⁺ = F_e⁻ + Λ at an impact
   int max_events = 100;           ///< more is a "Zeno" failure

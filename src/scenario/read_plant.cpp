@@ -266,7 +266,7 @@ Read<Target> read_target(const Reader& r, const Section& top) {
 
 ContactRead read_contact(const Reader& r, const Section& top) {
   const Section ks = r.child(top, "contact", {"model", "normal", "offset", "baumgarte_zeta", "baumgarte_omega",
-                                              "restitution", "impact_map", "integrate_impulse", "max_events",
+                                              "restitution", "landing_speed", "impact_map", "integrate_impulse", "max_events",
                                               "stiffness", "damping"});
   ContactRead out;
   ContactParams& contact = out.contact;
@@ -281,6 +281,7 @@ ContactRead read_contact(const Reader& r, const Section& top) {
   contact.zeta = r.scalar(ks, "baumgarte_zeta", def.zeta, Rule::positive);
   contact.omega_b = r.scalar_up_to(ks, "baumgarte_omega", def.omega_b, kMaxBaumgarteOmega);
   contact.restitution = r.scalar(ks, "restitution", def.restitution, Rule::unit_interval);
+  contact.landing_speed = r.scalar(ks, "landing_speed", def.landing_speed, Rule::nonneg);
   const std::string impact_map = r.choice(
       ks, "impact_map", def.impact_map == ContactParams::ImpactMap::plant ? "plant" : "closed_loop", {"plant", "closed_loop"});
   contact.impact_map = impact_map == "plant" ? ContactParams::ImpactMap::plant : ContactParams::ImpactMap::closed_loop;
@@ -294,6 +295,7 @@ ContactRead read_contact(const Reader& r, const Section& top) {
               {"baumgarte_zeta", contact.zeta},
               {"baumgarte_omega", contact.omega_b},
               {"restitution", contact.restitution},
+              {"landing_speed", contact.landing_speed},
               {"impact_map", impact_map},
               {"integrate_impulse", contact.integrate_impulse},
               {"max_events", contact.max_events},
