@@ -2,7 +2,7 @@
 # pixels with a 600-px focal length (the paper's lambda_f = 1 scaled to pixels; the target's 6-cm
 # square is 36 px wide at the centre), 30 frames per second, one frame (1/30 s) of latency and
 # 0.5 px of Gaussian noise per feature coordinate and frame. Everything else is the conveyor's.
-# The region and tuning analyses assume the paper's camera and refuse this file.
+# The region and tuning analyses assume a static target and refuse this file.
 name: paper_conveyor_camera
 description: >-
   The paper's conveyor (paper_conveyor.yaml: the target slides along the wall at 2 cm/s) seen by a

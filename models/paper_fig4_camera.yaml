@@ -2,7 +2,7 @@
 # paper_conveyor_camera.yaml: 640 x 480 px, 600-px focal length, 30 Hz, one frame of latency,
 # 0.5 px of noise (MODEL.md §4). The target does not move, so its true image is constant: the
 # frames and the latency change nothing, and only the noise acts on the loop.
-# The region and tuning analyses assume the paper's camera and refuse this file.
+# vff roa estimator and vff tune assume the paper's camera and refuse this file; vff roa sweep runs it (its c* is the paper camera's).
 name: paper_fig4_camera
 description: >-
   The paper's scenario (MODEL.md §11, a static target) seen by the camera of

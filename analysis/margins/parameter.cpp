@@ -45,8 +45,8 @@ const Listed* listed(const std::string& name) {
   return nullptr;
 }
 
-[[noreturn]] void fail(const Study& st, const std::string& name, const std::string& what) {
-  throw ScenarioError(st.model.source + ": " + name + ": " + what);
+[[noreturn]] void fail(const Model& m, const std::string& name, const std::string& what) {
+  throw ScenarioError(m.source + ": " + name + ": " + what);
 }
 
 /// The echo's node at a dotted path, or nullptr.
@@ -96,8 +96,8 @@ json& controller_model(json& echo) {
 json vec(const Vec3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 /// Applies a derived error to the echo (the plant's values from st.model).
-void apply_derived(const Study& st, const std::string& name, double x, json& e) {
-  const Camera& cam = st.model.plant.camera;
+void apply_derived(const Model& model, const std::string& name, double x, json& e) {
+  const Camera& cam = model.plant.camera;
   if (name == "focal_error") {
     json& cm = controller_model(e);
     if (e["camera"].contains("intrinsics")) {
@@ -148,7 +148,9 @@ std::vector<std::string> listed_parameters() {
   return out;
 }
 
-ParameterInfo parameter_info(const Study& st, const std::string& name) {
+ParameterInfo parameter_info(const Study& st, const std::string& name) { return parameter_info(st.model, name); }
+
+ParameterInfo parameter_info(const Model& st, const std::string& name) {
   ParameterInfo info;
   info.name = name;
   info.range.name = name;
@@ -159,7 +161,7 @@ ParameterInfo parameter_info(const Study& st, const std::string& name) {
     info.derived = l->derived;
     info.range = {name, l->from, l->to, l->spacing};
   }
-  const json& e = st.model.echo;
+  const json& e = st.echo;
   if (l && l->derived) {
     if (name == "target_speed") {
       const auto v = twist_linear(e);
@@ -216,10 +218,10 @@ ParameterRange parse_range(const std::string& name, const std::string& spec) {
   return r;
 }
 
-Study apply_parameter(const Study& st, const std::string& name, double value) {
-  const ParameterInfo info = parameter_info(st, name);
-  json e = st.model.echo;
-  if (info.derived) apply_derived(st, name, value, e);
+nlohmann::json parameter_echo(const Model& m, const std::string& name, double value) {
+  const ParameterInfo info = parameter_info(m, name);
+  json e = m.echo;
+  if (info.derived) apply_derived(m, name, value, e);
   else {
     json* node = &e;
     std::size_t start = 0;
@@ -231,8 +233,22 @@ Study apply_parameter(const Study& st, const std::string& name, double value) {
     }
     *node = value;
   }
-  Study out = reload_study(e, st.model.source + " with " + name + " = " + shortest(value));
+  return e;
+}
+
+Study apply_parameter(const Study& st, const std::string& name, double value) {
+  Study out = reload_study(parameter_echo(st.model, name, value), st.model.source + " with " + name + " = " + shortest(value));
   out.model.source = st.model.source;
+  return out;
+}
+
+Model apply_parameter(const Model& m, const std::string& name, double value) {
+  Model out = reload_study(parameter_echo(m, name, value), m.source + " with " + name + " = " + shortest(value)).model;
+  out.source = m.source;
+  // What a caller set on the Model itself rather than in the echo (a sweep's output grid and
+  // step budget) stays, unless the parameter is that key.
+  if (name != "simulation.output_dt") out.sim.output_dt = m.sim.output_dt;
+  if (name != "simulation.max_steps") out.sim.max_steps = m.sim.max_steps;
   return out;
 }
 

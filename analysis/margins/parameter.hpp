@@ -64,6 +64,7 @@ std::vector<std::string> listed_parameters();
 ///   a key whose value is not one number, a derived error the scenario cannot have
 ///   (target_speed on a target without a linear twist).
 ParameterInfo parameter_info(const Study& st, const std::string& name);
+ParameterInfo parameter_info(const Model& m, const std::string& name);
 
 /// Reads FROM:TO or FROM:TO:log|linear (numbers as in scenario files, pi forms too).
 /// \throws std::invalid_argument with one line naming the spec.
@@ -72,5 +73,11 @@ ParameterRange parse_range(const std::string& name, const std::string& spec);
 /// The scenario `st` with parameter `name` set to `value` (parameter_info's rules).
 /// \throws ScenarioError naming `source` + the parameter and value if the loader refuses it.
 Study apply_parameter(const Study& st, const std::string& name, double value);
+/// The same on a Model (its echo holds the analyses' sections too); the Model's own
+/// simulation.output_dt and max_steps (a sweep sets them on the Model) are kept unless the
+/// parameter is that key.
+Model apply_parameter(const Model& m, const std::string& name, double value);
+/// The echo of `m` with the parameter set (what apply_parameter loads).
+nlohmann::json parameter_echo(const Model& m, const std::string& name, double value);
 
 }  // namespace vff::margins

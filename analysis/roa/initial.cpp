@@ -5,6 +5,7 @@
 
 #include "control/gain_layout.hpp"
 #include "linalg/lsq.hpp"
+#include "margins/parameter.hpp"
 
 namespace vff::roa {
 
@@ -76,15 +77,28 @@ std::vector<std::string> initial_condition_names(const Model& m) {
 
 std::string validate_axis_names(const Model& m, const std::vector<Axis>& axes) {
   Model probe = m;
-  for (const Axis& a : axes)
-    if (!known(probe, a.name)) {
-      std::string list;
-      for (const auto& n : initial_condition_names(m)) {
-        if (n.find('.') != std::string::npos && n.back() != '1') continue;  // one indexed example each
-        list += (list.empty() ? "" : ", ") + n;
-      }
-      return "axis \"" + a.name + "\": unknown initial-condition parameter; known: " + list + " (K_c.1 … K_c.6 etc.)";
+  for (const Axis& a : axes) {
+    if (known(probe, a.name)) continue;
+    std::string scenario_error;
+    try {  // a scenario parameter of vff margins (a numeric key, a calibration error, …)
+      margins::parameter_info(m, a.name);
+      margins::apply_parameter(m, a.name, a.min);
+      margins::apply_parameter(m, a.name, a.max);
+      continue;
+    } catch (const ScenarioError& e) {
+      scenario_error = e.what();
     }
+    if (a.name.find('.') != std::string::npos && scenario_error.find("unknown parameter") == std::string::npos)
+      return "axis \"" + a.name + "\": " + scenario_error;  // a key of the scenario, but not this value
+    std::string list;
+    for (const auto& n : initial_condition_names(m)) {
+      if (n.find('.') != std::string::npos && n.back() != '1') continue;  // one indexed example each
+      list += (list.empty() ? "" : ", ") + n;
+    }
+    return "axis \"" + a.name + "\": unknown initial-condition parameter; known: " + list +
+           " (K_c.1 … K_c.6 etc.), or a numeric key of the scenario or a derived error of vff margins "
+           "(camera.latency, focal_error, …; docs/MODEL.md §12)";
+  }
   return "";
 }
 
@@ -118,6 +132,17 @@ bool solve_arm_for_g_ec(const Model& m, const Pose<double>& g_ec, VecNd& q) {
 std::string apply_initial_conditions(Model& m, const std::vector<Axis>& axes, const std::vector<double>& values,
                                      bool solve_arm) {
   if (values.size() != axes.size()) throw std::invalid_argument("apply_initial_conditions: one value per axis");
+  // Scenario parameters first: they reload the scenario, the initial conditions then edit it.
+  std::vector<bool> scenario_axis(axes.size(), false);
+  for (size_t k = 0; k < axes.size(); ++k)
+    if (!known(m, axes[k].name)) {
+      scenario_axis[k] = true;
+      try {
+        m = margins::apply_parameter(m, axes[k].name, values[k]);
+      } catch (const ScenarioError& e) {
+        throw std::invalid_argument(e.what());
+      }
+    }
   Pose<double>& gee = m.init.g_ee;
   const Vec3d ee_axis = rotation_axis(gee.R);
   const Pose<double> gec0 = initial_g_ec(m);
@@ -128,6 +153,7 @@ std::string apply_initial_conditions(Model& m, const std::vector<Axis>& axes, co
   for (size_t k = 0; k < axes.size(); ++k) {
     const std::string& name = axes[k].name;
     const double v = values[k];
+    if (scenario_axis[k]) continue;
     if (name == "theta_ee") gee.R = exp_so3<double>(Vec3d(ee_axis * v));
     else if (name == "p_ee_x") gee.p(0) = v;
     else if (name == "p_ee_y") gee.p(1) = v;

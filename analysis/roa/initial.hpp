@@ -16,6 +16,10 @@
 //   K_s, k_F, alpha, K_c, K_e    every diagonal entry of that gain
 //   K_s.i, K_c.i, K_e.i      entry i (1-based) of that gain
 //   lambda_d                 the generalised force set point (the paper's λ_d)
+//   any other name           a scenario parameter of vff margins (docs/MODEL.md §12): a numeric
+//                            key of the scenario (camera.latency, camera.pixel_noise, …) or a
+//                            derived error (focal_error, camera_angle_error, mass_error, …),
+//                            applied to the echo, which is loaded again before the names above
 // Loop (B) is the loop a sweep runs (the initial joint velocity stays the scenario's q̇(0)).
 #pragma once
 

@@ -80,7 +80,9 @@ void check_sweep_output_dt(const Model& m, double output_dt) {
 
 roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
   const Model& m = st.model;
-  require_paper_world(m, "vff roa sweep");
+  // A sampled, delayed or noisy camera runs (its parameters may be axes); the estimator's level
+  // c* and the estimator-only columns are the paper's continuous camera's (MODEL.md §9).
+  require_paper_world(m, "vff roa sweep", false);
   roa::RegionSweepOptions o = a.o;
   o.convergence_tol = st.cert.convergence_tol;
   check_sweep_output_dt(m, o.output_dt);
@@ -158,7 +160,8 @@ void add_estimator_options(CLI::App& sub, RoaArgs& a) {
 
 void add_sweep_options(CLI::App& sub, RoaArgs& a) {
   sub.add_option("--axis", a.axes, "NAME:MIN:MAX:COUNT, 2 or 3 times (names: theta_ee, p_ee_x, p_ee_y, p_ee_norm, "
-                                    "p_ee_angle, theta_ec, p_ec_x, p_ec_y, K_e, K_c.1, …; see analysis/roa/initial.hpp)")
+                                    "p_ee_angle, theta_ec, p_ec_x, p_ec_y, K_e, K_c.1, …, or a scenario parameter such as "
+                                    "camera.latency or focal_error; see analysis/roa/initial.hpp)")
       ->required();
   add_number(sub, "--c-star", a.o.c_star, "level of the certified set instead of estimating it (e.g. to test soundness)",
              0, kInf);

@@ -46,7 +46,8 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a);
 Study load_with_overrides(const ScenarioArgs& a);
 /// Throws ScenarioError (one line) if m's target moves or its camera is sampled, delayed or
 /// noisy: `command` (its analyses) assumes the paper's static target and continuous camera.
-void require_paper_world(const Model& m, const char* command);
+/// camera = false: the target only (vff roa sweep runs any camera; its c* is the paper's camera's).
+void require_paper_world(const Model& m, const char* command, bool camera = true);
 
 /// The value of a flag that number_in accepted (it reads back the shortest form it wrote).
 double flag_number(const std::string& s);

@@ -46,12 +46,12 @@ void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
   sub.add_option("--method", a.method, "bdf or adams");
 }
 
-void require_paper_world(const Model& m, const char* command) {
+void require_paper_world(const Model& m, const char* command, bool camera) {
   if (m.plant.target.motion.moving())
     throw ScenarioError(m.source + ": target.motion: " + command +
                         " assumes a static target (the paper's w = 0); vff simulate and vff certify run a moving one");
   const CameraSampling& cs = m.plant.camera.sampling;
-  if (!cs.ideal())  // noise, lost frames and jitter need frames (the loader checks)
+  if (camera && !cs.ideal())  // noise, lost frames and jitter need frames (the loader checks)
     throw ScenarioError(m.source + ": camera." + (cs.sampled() ? "rate" : "latency") + ": " + command +
                         " assumes the paper's continuous camera without latency or noise; vff simulate and vff "
                         "certify run a sampled one");

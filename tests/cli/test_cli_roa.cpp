@@ -149,3 +149,34 @@ TEST_CASE("vff roa estimator writes estimator.json with c*, its binding conditio
   CHECK(e["statement"].get<std::string>().find("UPPER bound") != std::string::npos);
   fs::remove_all(d);
 }
+
+TEST_CASE("vff roa sweep: a latency x pixel_noise map on a sampled camera, the same on 1 and 2 threads", "[cli][roa][camera]") {
+  const fs::path d = fresh("camera_axes");
+  const std::string cam = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4_camera.yaml";
+  const std::string common = "roa sweep " + cam +
+                             " --axis camera.latency:0:0.1:2 --axis camera.pixel_noise:0:1:3 --t-end 1.5 --progress off "
+                             "--c-star 0.05 --out ";
+  const Run one = run_vff(common + (d / "one").string() + " --threads 1", d);
+  INFO(one.err);
+  REQUIRE(one.status <= 1);  // noise may raise E inside the paper camera's c*: the soundness check says so
+  REQUIRE(run_vff(common + (d / "two").string() + " --threads 2", d).status == one.status);
+  const std::string a = vff::test::read_file(d / "one" / "samples.csv");
+  CHECK(a == vff::test::read_file(d / "two" / "samples.csv"));
+  const std::vector<vff::roa::Axis> axes = {vff::roa::parse_axis("camera.latency:0:0.1:2"),
+                                            vff::roa::parse_axis("camera.pixel_noise:0:1:3")};
+  const auto rows = vff::roa::read_samples((d / "one" / "samples.csv").string(), axes, vff::roa::loop_extra_columns());
+  REQUIRE(rows.size() == 6);
+  // Without noise the static target's image is constant: latency changes nothing, bit for bit.
+  CHECK(rows[0].result.extra.at("norm_e_e_T") == rows[3].result.extra.at("norm_e_e_T"));
+  CHECK(rows[0].result.extra.at("steps") == rows[3].result.extra.at("steps"));
+  // The noise does act: the estimate's error at T grows with σ.
+  CHECK(rows[2].result.extra.at("norm_e_e_T") > 100 * rows[0].result.extra.at("norm_e_e_T"));
+  // A value the scenario refuses is a one-line error naming the axis.
+  const Run bad = run_vff("roa sweep " + kPaper + " --axis camera.pixel_noise:0:1:2 --axis theta_ee:0:1:2 --out " +
+                              (d / "bad").string(),
+                          d);
+  CHECK(bad.status == 2);
+  CHECK_THAT(bad.err, Catch::Contains("camera.pixel_noise") && Catch::Contains("rate"));
+  CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
+  fs::remove_all(d);
+}
