@@ -45,7 +45,7 @@ Figure parameter_figure(const json& d, const json& p) {
   for (const json& e : array(p, "evaluations")) {
     const double x = number(at(e, "value"));
     const double y = number(at(e, "metric"));
-    if (!std::isfinite(y)) f.markers.push_back({x, "run failed (no quantity)", "#999999"});
+    if (text(at(e, "label")).rfind("failed:", 0) == 0) f.markers.push_back({x, "run ended in a failure event", "#999999"});
     Series& s = at(e, "pass") == true ? pass : fail;
     s.x.push_back(x);
     s.y.push_back(y);
@@ -111,7 +111,7 @@ void write_margins_report(const std::string& out_dir, const json& d) {
   for (const json& p : array(d, "parameters"))
     body += html::figure("margin-" + std::to_string(i++), render_svg(parameter_figure(d, p), out_dir),
                          html::escape(text(at(p, "description")) + ". Filled: passes; open: fails; grey lines: runs that "
-                                      "failed and have no quantity; coloured lines: the margin and the first failing value."));
+                                      "ended in a failure event (their quantity is the last state's); coloured lines: the margin and the first failing value."));
   body += "</section>\n";
   body += "<footer>Written by vff from a vff.margins/1 document (margins.json); figures drawn by gnuplot. Self-contained: "
           "no scripts, no external resources.</footer>\n";

@@ -16,7 +16,10 @@ namespace vff::cli {
 namespace {
 struct MarginsArgs {
   ScenarioArgs sc;
-  std::vector<std::string> params, ranges;
+  /// (parameter, its --range or ""), in the order of the command line: a --range belongs to the
+  /// --param before it.
+  std::vector<std::pair<std::string, std::string>> params;
+  std::string order_error;  ///< a --range before any --param, or a second one for a --param
   std::string criterion = "converged";
   std::string checks;  ///< comma-separated check ids
   margins::MarginOptions o;
@@ -49,9 +52,7 @@ int run_margins(MarginsArgs& a) {
   Study st = load_with_overrides(a.sc);
   if (st.model.sim.loop != LoopKind::B)
     throw ScenarioError(st.model.source + ": simulation.model: vff margins runs loop (B), the scenario asks for (A)");
-  if (a.ranges.size() > a.params.size())
-    throw ScenarioError("--range: " + std::to_string(a.ranges.size()) + " ranges for " + std::to_string(a.params.size()) +
-                        " parameters (the i-th --range is the i-th --param's)");
+  if (!a.order_error.empty()) throw ScenarioError(a.order_error);
   const auto crit = margins::parse_criterion(a.criterion);
   if (!crit) throw ScenarioError("--criterion: must be converged, contact or certificate, got " + a.criterion);
   a.o.criterion = *crit;
@@ -60,17 +61,17 @@ int run_margins(MarginsArgs& a) {
     a.o.checks = parse_checks(a.checks);
   }
   std::vector<margins::ParameterRange> ranges;
-  for (size_t i = 0; i < a.params.size(); ++i) {
-    const margins::ParameterInfo info = margins::parameter_info(st, a.params[i]);
+  for (const auto& [param, range] : a.params) {
+    const margins::ParameterInfo info = margins::parameter_info(st, param);
     margins::ParameterRange r = info.range;
-    if (i < a.ranges.size()) {
+    if (!range.empty()) {
       try {
-        r = margins::parse_range(a.params[i], a.ranges[i]);
+        r = margins::parse_range(param, range);
       } catch (const std::invalid_argument& e) {
         throw ScenarioError(e.what());
       }
     } else if (r.from == r.to) {
-      throw ScenarioError("--param " + a.params[i] + ": has no default range: give --range FROM:TO (its value in " +
+      throw ScenarioError("--param " + param + ": has no default range: give --range FROM:TO after it (its value in " +
                           st.model.source + " is " + shortest(info.nominal) + ")");
     }
     for (const auto& other : ranges)
@@ -107,11 +108,27 @@ void register_margins(CLI::App& app, Registry& r) {
   add_scenario_options(*sub, a->sc);
   std::string listed;
   for (const auto& n : margins::listed_parameters()) listed += (listed.empty() ? "" : ", ") + n;
-  sub->add_option("--param", a->params,
-                  "a parameter: a numeric key of the scenario (camera.latency, …) or a derived error; with a default "
-                  "range: " + listed)
-      ->required();
-  sub->add_option("--range", a->ranges, "FROM:TO[:log|linear] of the i-th --param (default: its listed range)");
+  MarginsArgs* args = a.get();
+  sub->add_option_function<std::string>(
+         "--param", [args](const std::string& p) { args->params.emplace_back(p, ""); },
+         "a parameter: a numeric key of the scenario (camera.latency, …) or a derived error; with a default range: " +
+             listed)
+      ->required()
+      ->trigger_on_parse();
+  sub->add_option_function<std::string>(
+         "--range",
+         [args](const std::string& r) {
+           if (args->params.empty()) {
+             if (args->order_error.empty()) args->order_error = "--range " + r + ": comes before any --param (a --range belongs to the --param before it)";
+           } else if (!args->params.back().second.empty()) {
+             if (args->order_error.empty())
+               args->order_error = "--range " + r + ": a second range for --param " + args->params.back().first;
+           } else {
+             args->params.back().second = r;
+           }
+         },
+         "FROM:TO[:log|linear] of the --param before it (default: the parameter's listed range)")
+      ->trigger_on_parse();
   sub->add_option("--criterion", a->criterion, "converged, contact or certificate")->capture_default_str();
   sub->add_option("--checks", a->checks, "with --criterion certificate: the checks that must pass, id,… (default all)");
   add_number(*sub, "--tol", a->o.tol, "converged: the error tolerance (default the scenario's certificate.convergence_tol)",

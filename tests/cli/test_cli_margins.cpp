@@ -36,7 +36,7 @@ fs::path fresh(const std::string& name) {
 
 TEST_CASE("cli margins: writes margins.json and margins.html, exit 1 when a start fails", "[cli][margins]") {
   const fs::path d = fresh("run");
-  const Run ok = margins("--param contact.restitution --param simulation.t_end --range 0:1 --range 3:0.1 --criterion "
+  const Run ok = margins("--param contact.restitution --param simulation.t_end --range 3:0.1 --criterion "
                          "contact --scan 3 --bisections 1 --out " + (d / "out").string(),
                          d);
   INFO(ok.err);
@@ -48,6 +48,8 @@ TEST_CASE("cli margins: writes margins.json and margins.html, exit 1 when a star
   CHECK(j["parameters"][1]["name"] == "simulation.t_end");
   CHECK(j["parameters"][1]["status"] == "bracketed");
   CHECK(j["parameters"][1]["first_failing"].is_number());
+  CHECK(j["parameters"][1]["from"] == 3);  // the --range after a --param is its own
+  CHECK(j["parameters"][0]["to"] == 1);    // the listed default of contact.restitution
   CHECK_THAT(j["claim"].get<std::string>(), Catch::StartsWith("sampled"));
   const std::string page = vff::test::read_file(d / "out" / "margins.html");
   CHECK(page.find("<svg") != std::string::npos);
@@ -69,7 +71,8 @@ TEST_CASE("cli margins: bad parameters, ranges and options are one-line errors w
       {"--param camera.latency --range 0:1:cubic", "the spacing must be log or linear"},
       {"--param camera.latency --range 0:20", "camera.latency"},  // the loader's bound [0, 10]
       {"--param camera.latency --param camera.latency", "given twice"},
-      {"--param camera.latency --range 0:1 --range 0:2", "2 ranges for 1 parameters"},
+      {"--param camera.latency --range 0:1 --range 0:2", "a second range for --param camera.latency"},
+      {"--range 0:1 --param camera.latency", "comes before any --param"},
       {"--param camera.latency --checks identity", "--checks: needs --criterion certificate"},
       {"--param camera.latency --criterion certificate --checks idnetity", "unknown check \"idnetity\""},
       {"--param camera.latency --criterion fast", "--criterion: must be converged, contact or certificate"},
