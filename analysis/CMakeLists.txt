@@ -17,6 +17,7 @@ add_library(vff_analysis STATIC
   certificate/options.cpp
   certificate/certificate.cpp
   certificate/checks.cpp
+  certificate/convergence.cpp
   certificate/claims.cpp
   certificate/lemma1.cpp
   roa/estimator_point.cpp

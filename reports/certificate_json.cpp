@@ -93,7 +93,13 @@ json details_of(const CertificateResult& r, CheckId id) {
               {"f_n_T_N", opt(c.f_n_T_N)},
               {"in_contact_at_T", c.in_contact_at_T},
               {"rate_V_per_s", opt(c.rate_V_per_s)},
-              {"rate_fit_interval", c.rate_V_per_s ? json({c.rate_t0, c.rate_t1}) : json(nullptr)}};
+              {"rate_fit_interval", c.rate_V_per_s ? json({c.rate_t0, c.rate_t1}) : json(nullptr)},
+              {"tracking", c.tracking},
+              {"w_norm", opt(c.w_norm)},
+              {"e_e_first_order", opt(c.e_e_first_order)},
+              {"settle_e_c", opt(c.settle_e_c)},
+              {"settle_e_e", opt(c.settle_e_e)},
+              {"settle_window", c.tracking && c.settle_e_c ? json({c.settle_t0, c.settle_t1}) : json(nullptr)}};
     }
     case CheckId::V_nonnegative: {
       const NonnegativeCheck& c = r.V_nonnegative;

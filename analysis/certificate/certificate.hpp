@@ -153,6 +153,15 @@ struct ConvergenceCheck : CheckResult {
   bool in_contact_at_T = false;
   std::optional<double> rate_V_per_s;    ///< fitted exponential rate of V in the last contact phase
   double rate_t0 = 0, rate_t1 = 0;       ///< the fit's interval [s] (only with a rate)
+  /// A moving target (MODEL.md §8): the errors cannot vanish, so convergence is judged as
+  /// tracking. With a constant twist w the check passes if λ → λ_d and both errors have settled:
+  /// over the last tenth of the horizon neither |e_c| nor |e_e| moves by more than
+  /// max(tol, 1e-3 |e(T)|). An oscillating target has no steady state: not applicable.
+  bool tracking = false;
+  std::optional<double> w_norm;              ///< |w(T)| [m/s, rad/s]
+  std::optional<double> e_e_first_order;     ///< |K_e⁻¹ w(T)|: the steady |e_e| for a constant w, to first order
+  std::optional<double> settle_e_c, settle_e_e;  ///< max |e(t)| − |e(T)| over the last tenth (both signs)
+  double settle_t0 = 0, settle_t1 = 0;       ///< that window [s]
 };
 
 /// A jump of V at an event (rows before and after it at the same t).

@@ -26,40 +26,6 @@ double residual(const Diagnostics& d, int k) { return residual_value(d, static_c
 
 Phase phase_of(int mode) { return mode == Mode::contact ? Phase::contact : Phase::free; }
 
-/// The verdict of `value bound tol` (false for a NaN value).
-bool within(double value, Bound b, double tol) {
-  switch (b) {
-    case Bound::at_most: return value <= tol;
-    case Bound::at_least: return value >= tol;
-    case Bound::above: return value > tol;
-  }
-  return false;
-}
-
-/// Set c to the verdict of `quantity = value bound tol`; reason only when it fails.
-void judge(CheckResult& c, CheckId id, const std::string& quantity, double value, Bound b, double tol,
-           std::string reason) {
-  c.id = id;
-  c.quantity = quantity;
-  c.bound = b;
-  c.value = value;
-  c.tolerance = tol;
-  c.verdict = within(value, b, tol) ? Verdict::pass : Verdict::fail;
-  c.reason = c.verdict == Verdict::pass ? "" : std::move(reason);
-}
-
-/// Set c to a verdict that no number decides (fail by the run's outcome, or not assessed).
-void decide(CheckResult& c, CheckId id, const std::string& quantity, Bound b, double tol, Verdict v,
-            std::string reason) {
-  c.id = id;
-  c.quantity = quantity;
-  c.bound = b;
-  c.value = std::numeric_limits<double>::quiet_NaN();
-  c.tolerance = tol;
-  c.verdict = v;
-  c.reason = std::move(reason);
-}
-
 /// Σ of V jumps up to each row: rows i−1, i with the same t are the two sides of an event.
 std::vector<double> jump_sums(const std::vector<Diagnostics>& D, size_t n) {
   std::vector<double> J(n, 0.0);
@@ -104,33 +70,6 @@ std::optional<double> min_mass_eigenvalue(const Model& m, const std::vector<Diag
   return lo;
 }
 
-/// Exponential rate of V over the last contact phase: −slope of the least-squares line
-/// through log V(t), using the samples where V is above 1e-12 of its phase maximum
-/// (below that, round-off sets V).
-std::optional<double> fitted_rate(const std::vector<Diagnostics>& D, size_t rows, double* t0_out, double* t1_out) {
-  long end = static_cast<long>(rows) - 1;
-  while (end >= 0 && D[end].mode != Mode::contact) --end;
-  if (end < 0) return std::nullopt;
-  long start = end;
-  while (start > 0 && D[start - 1].mode == Mode::contact) --start;
-  // skip the first 10 % of the phase (the impact transient)
-  start += (end - start) / 10;
-  double vmax = 0;
-  for (long i = start; i <= end; ++i) vmax = std::max(vmax, D[i].V);
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  long n = 0;
-  for (long i = start; i <= end; ++i) {
-    if (!(D[i].V > 1e-12 * vmax)) continue;
-    const double x = D[i].t, y = std::log(D[i].V);
-    sx += x; sy += y; sxx += x * x; sxy += x * y;
-    ++n;
-    *t1_out = x;
-    if (n == 1) *t0_out = x;
-  }
-  if (n < 3) return std::nullopt;
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-  return -slope;
-}
 
 /// The residuals of rows [start, end) named: the largest and every other within a factor 10
 /// of it, largest first (ties by name).
@@ -214,6 +153,40 @@ std::vector<Residual> dominant_failing(const std::vector<IdentityInterval>& inte
 }
 
 }  // namespace
+
+/// The verdict of `value bound tol` (false for a NaN value).
+bool within(double value, Bound b, double tol) {
+  switch (b) {
+    case Bound::at_most: return value <= tol;
+    case Bound::at_least: return value >= tol;
+    case Bound::above: return value > tol;
+  }
+  return false;
+}
+
+/// Set c to the verdict of `quantity = value bound tol`; reason only when it fails.
+void judge(CheckResult& c, CheckId id, const std::string& quantity, double value, Bound b, double tol,
+           std::string reason) {
+  c.id = id;
+  c.quantity = quantity;
+  c.bound = b;
+  c.value = value;
+  c.tolerance = tol;
+  c.verdict = within(value, b, tol) ? Verdict::pass : Verdict::fail;
+  c.reason = c.verdict == Verdict::pass ? "" : std::move(reason);
+}
+
+/// Set c to a verdict that no number decides (fail by the run's outcome, or not assessed).
+void decide(CheckResult& c, CheckId id, const std::string& quantity, Bound b, double tol, Verdict v,
+            std::string reason) {
+  c.id = id;
+  c.quantity = quantity;
+  c.bound = b;
+  c.value = std::numeric_limits<double>::quiet_NaN();
+  c.tolerance = tol;
+  c.verdict = v;
+  c.reason = std::move(reason);
+}
 
 std::string fmt(double v) {
   char b[32];
@@ -374,44 +347,6 @@ Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOption
           "storage balance violated");
   } else {
     judge(c, CheckId::lemma1, "∫u_ceᵀν_ce + V_ce(0)", S + V0, Bound::at_least, 0.0, "∫u_ceᵀν_ce < −V_ce(0)");
-  }
-  return c;
-}
-
-ConvergenceCheck convergence(const Model& m, const SimulationResult& R, const CertificateOptions& co) {
-  ConvergenceCheck c;
-  const auto& D = R.diag;
-  const Diagnostics& f = R.final;
-  const char* quantity = "max(|e_c(T)|, |e_e(T)|, |λ(T) − λ_d|)";
-  c.in_contact_at_T = f.mode == Mode::contact;
-  const size_t n = evaluated_rows(D);
-  double t0 = 0, t1 = 0;
-  c.rate_V_per_s = fitted_rate(D, n, &t0, &t1);
-  if (c.rate_V_per_s) {
-    c.rate_t0 = t0;
-    c.rate_t1 = t1;
-  }
-  if (f.evaluated) {
-    c.norm_x_T = std::sqrt(f.s.squaredNorm() + f.F_e * f.F_e + f.e_c.squaredNorm() + f.e_e.squaredNorm());
-    if (n > 0 && D.front().V != 0) c.V_T_over_V_0 = f.V / D.front().V;
-    c.norm_e_c_T = f.e_c.norm();
-    c.norm_e_e_T = f.e_e.norm();
-    c.norm_e_kin_T = f.e_kin.norm();
-    c.lambda_error_T = f.lambda - m.ctrl.lambda_d;
-    c.f_n_T_N = f.f_n;
-  }
-  if (R.failed()) {
-    decide(c, CheckId::convergence, quantity, Bound::at_most, co.convergence_tol, Verdict::fail,
-           "the run ended in " + R.outcome() + " at t = " + fmt(R.run.t_final) + " s");
-  } else if (!f.evaluated) {
-    decide(c, CheckId::convergence, quantity, Bound::at_most, co.convergence_tol, Verdict::not_assessed,
-           "the loop cannot be evaluated at the final state");
-  } else if (!c.in_contact_at_T) {
-    decide(c, CheckId::convergence, quantity, Bound::at_most, co.convergence_tol, Verdict::fail,
-           "not in contact at T");
-  } else {
-    judge(c, CheckId::convergence, quantity, std::max({*c.norm_e_c_T, *c.norm_e_e_T, std::abs(*c.lambda_error_T)}),
-          Bound::at_most, co.convergence_tol, "errors at T above tolerance");
   }
   return c;
 }

@@ -8,6 +8,13 @@
 
 namespace vff::certificate_checks {
 
+/// Set c to the verdict of `quantity = value bound tol`; reason only when it fails.
+void judge(CheckResult& c, CheckId id, const std::string& quantity, double value, Bound b, double tol,
+           std::string reason);
+/// Set c to a verdict that no number decides (fail by the run's outcome, or not assessed).
+void decide(CheckResult& c, CheckId id, const std::string& quantity, Bound b, double tol, Verdict v,
+            std::string reason);
+
 /// printf("%.3g"): the number format of the certificate's texts.
 std::string fmt(double v);
 

@@ -133,7 +133,32 @@ std::vector<Claim> claims_of(const CertificateResult& c, const CertificateOption
     conv_claim("the arm's pose error e_kin → 0", cv.norm_e_kin_T, true,
                " (the arm's own pose error e(g_d⁻¹ g_ho(q(T))); (27)'s |e_c(T)| = " + opt(cv.norm_e_c_T) + ")",
                "|e_kin(T)|");
-  conv_claim("e_e → 0", cv.norm_e_e_T, true, "");
+  if (cv.tracking) {
+    // A moving target: the errors settle at a tracking error instead of vanishing.
+    claims.pop_back();
+    const bool settled = ended && cv.verdict == Verdict::pass;
+    const Holds h = cv.verdict == Verdict::not_applicable ? Holds::not_applicable
+                    : ended && !cv.norm_e_c_T           ? Holds::not_assessed
+                                                        : yes_no(settled);
+    const std::string window = " over [" + fmt(cv.settle_t0) + ", " + fmt(R.run.t_final) + "] s";
+    const std::string why = !ended ? "the run ended in " + R.outcome() + " at t = " + fmt(R.run.t_final) + " s"
+                                   : cv.verdict == Verdict::not_applicable ? cv.reason : "";
+    claims.push_back({"e_c settles (tracking the moving target)", h,
+                      !why.empty() ? why
+                                   : "|e_c(T)| = " + opt(cv.norm_e_c_T) + ", moving by " + opt(cv.settle_e_c) + window,
+                      {CheckId::convergence}});
+    std::string ratio;
+    if (cv.norm_e_e_T && cv.e_e_first_order && *cv.e_e_first_order > 0)
+      ratio = " (ratio " + fmt(*cv.norm_e_e_T / *cv.e_e_first_order) + ")";
+    claims.push_back({"e_e settles at K_e⁻¹w (tracking)", h,
+                      !why.empty() ? why
+                                   : "|e_e(T)| = " + opt(cv.norm_e_e_T) + ", moving by " + opt(cv.settle_e_e) + window +
+                                         "; for a constant w the steady error is |K_e⁻¹w| = " + opt(cv.e_e_first_order) +
+                                         " to first order" + ratio,
+                      {CheckId::convergence}});
+  } else {
+    conv_claim("e_e → 0", cv.norm_e_e_T, true, "");
+  }
   const std::optional<double> lam = cv.lambda_error_T ? std::optional<double>(std::abs(*cv.lambda_error_T)) : std::nullopt;
   conv_claim("λ → λ_d", lam, cv.in_contact_at_T, " (f_n(T) = " + opt(cv.f_n_T_N) + " N)");
   claims.push_back({"vff's own budget is exact (check 1)", holds_of(c.closure),
