@@ -32,6 +32,8 @@ camera:
   pixel_noise: 0.5            # [px] per feature coordinate and frame
   dropout: 0                  # probability that a frame is lost (the previous one is held)
   jitter: 0                   # [s] half-width of the frame times' uniform jitter; needs rate > 0
+  outliers: 0                 # probability that a frame is corrupted (one feature off by a gross error); needs rate > 0
+  outlier_size: 20            # sigma of that error per coordinate [image units]
   noise_seed: 1               # of the noise and the lost frames
 
 target:

@@ -34,6 +34,8 @@ camera:
   pixel_noise: 0
   dropout: 0
   jitter: 0
+  outliers: 0                 # probability that a frame is corrupted (one feature off by a gross error); needs rate > 0
+  outlier_size: 20            # sigma of that error per coordinate [image units]
   noise_seed: 1
 
 target:

@@ -36,6 +36,8 @@ constexpr Listed kListed[] = {
     {"camera.rate", "Hz", "frame rate (degrades downwards)", false, 1000, 2, Spacing::log},
     {"camera.pixel_noise", "px", "sigma of the noise per image coordinate and frame", false, 0, 5, Spacing::linear},
     {"camera.dropout", "1", "probability that a frame is lost", false, 0, 0.9, Spacing::linear},
+    {"camera.outliers", "1", "probability that a frame is corrupted (one feature off by a gross error)", false, 0, 0.5,
+     Spacing::linear},
     {"contact.restitution", "1", "impact restitution", false, 0, 1, Spacing::linear},
 };
 

@@ -22,6 +22,7 @@ struct MarginsArgs {
   std::string order_error;  ///< a --range before any --param, or a second one for a --param
   std::string criterion = "converged";
   std::string checks;  ///< comma-separated check ids
+  std::vector<std::string> sets;  ///< --set KEY=VALUE: edits of the base scenario
   margins::MarginOptions o;
   std::string out = "vff-out";
 };
@@ -50,6 +51,24 @@ std::string value_text(const std::optional<double>& v) { return v ? sig(*v, 6) :
 
 int run_margins(MarginsArgs& a) {
   Study st = load_with_overrides(a.sc);
+  if (!a.sets.empty()) {
+    nlohmann::json e = st.model.echo;
+    std::string given;
+    for (const std::string& spec : a.sets) {
+      const auto eq = spec.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw ScenarioError("--set \"" + spec + "\": expected KEY=VALUE, e.g. camera.pixel_noise=0");
+      try {
+        apply_override(e, spec.substr(0, eq), spec.substr(eq + 1));
+      } catch (const ScenarioError& x) {
+        throw ScenarioError("--set \"" + spec + "\": " + x.what());
+      }
+      given += " " + spec;
+    }
+    const std::string source = st.model.source;
+    st = reload_study(e, source + " with" + given);
+    st.model.source = source;
+  }
   if (st.model.sim.loop != LoopKind::B)
     throw ScenarioError(st.model.source + ": simulation.model: vff margins runs loop (B), the scenario asks for (A)");
   if (!a.order_error.empty()) throw ScenarioError(a.order_error);
@@ -129,6 +148,7 @@ void register_margins(CLI::App& app, Registry& r) {
          },
          "FROM:TO[:log|linear] of the --param before it (default: the parameter's listed range)")
       ->trigger_on_parse();
+  sub->add_option("--set", a->sets, "KEY=VALUE: set a key of the scenario before the search (e.g. camera.pixel_noise=0)");
   sub->add_option("--criterion", a->criterion, "converged, contact or certificate")->capture_default_str();
   sub->add_option("--checks", a->checks, "with --criterion certificate: the checks that must pass, id,… (default all)");
   add_number(*sub, "--tol", a->o.tol, "converged: the error tolerance (default the scenario's certificate.convergence_tol)",

@@ -51,7 +51,7 @@ LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static
   // With a static target the true image is constant: frames and latency change nothing,
   // and only noise makes the measurement differ from it (MODEL.md §4).
   const CameraSampling& cs = m.plant.camera.sampling;
-  ticking_ = cs.sampled() && (moving_ || cs.pixel_noise > 0);
+  ticking_ = cs.sampled() && (moving_ || cs.pixel_noise > 0 || cs.outliers > 0);
   delayed_ = !cs.sampled() && cs.latency > 0 && moving_;
   extrapolate_ = ticking_ && m.ctrl.image_prediction == ControllerParams::ImagePrediction::extrapolate;
   fdot_zero_ = VecImg<double>::Zero(f_meas_.size());
@@ -107,6 +107,8 @@ VecImg<double> LoopB::frame_image(long k) const {
   project_features(pl.camera, pl.target.features, g_co_at(cs.taken(k)), f);
   if (cs.pixel_noise > 0)
     for (int i = 0; i < f.size(); ++i) f(i) += cs.noise(k, i);
+  if (cs.outliers > 0)
+    for (int i = 0; i < f.size(); ++i) f(i) += cs.corruption(k, i, static_cast<int>(f.size()));
   return f;
 }
 

@@ -165,7 +165,8 @@ void read_projection(const Reader& r, const Section& s, bool with_size, Camera& 
 
 Read<Camera> read_camera(const Reader& r, const Section& top) {
   const Section cs = r.child(top, "camera", {"p_wc", "xi_theta_wc", "quat_wc", "focal", "intrinsics", "image_size", "z_min",
-                                             "rate", "latency", "pixel_noise", "dropout", "jitter", "noise_seed"});
+                                             "rate", "latency", "pixel_noise", "dropout", "jitter", "outliers",
+                                             "outlier_size", "noise_seed"});
   const Camera def;
   const Vec3d p_wc = r.vec3(cs, "p_wc", paper::kP_wc);
   const Rotation rot_wc = r.rotation(cs, "xi_theta_wc", "quat_wc", paper::kXi_wc);
@@ -183,9 +184,11 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   sa.pixel_noise = r.scalar_up_to(cs, "pixel_noise", def.sampling.pixel_noise, kMaxPixelNoise, true);
   sa.dropout = r.scalar_up_to(cs, "dropout", def.sampling.dropout, kMaxDropout, true);
   sa.jitter = r.scalar_up_to(cs, "jitter", def.sampling.jitter, kMaxLatency, true);
+  sa.outliers = r.scalar_up_to(cs, "outliers", def.sampling.outliers, kMaxDropout, true);
+  sa.outlier_size = r.scalar_up_to(cs, "outlier_size", def.sampling.outlier_size, kMaxPixelNoise);
   sa.seed = static_cast<std::uint64_t>(r.integer(cs, "noise_seed", static_cast<long>(def.sampling.seed), 0, kMaxExactInteger));
   const std::pair<const char*, double> per_frame[] = {
-      {"pixel_noise", sa.pixel_noise}, {"dropout", sa.dropout}, {"jitter", sa.jitter}};
+      {"pixel_noise", sa.pixel_noise}, {"dropout", sa.dropout}, {"jitter", sa.jitter}, {"outliers", sa.outliers}};
   for (const auto& [k, v] : per_frame) {
     if (cs.has(k) && v > 0 && !sa.sampled())
       r.fail(cs.at(k), "is drawn per frame: it needs camera.rate > 0 (frames per second), and the camera is continuous");
@@ -203,6 +206,8 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   jc["pixel_noise"] = sa.pixel_noise;
   jc["dropout"] = sa.dropout;
   jc["jitter"] = sa.jitter;
+  jc["outliers"] = sa.outliers;
+  jc["outlier_size"] = sa.outlier_size;
   jc["noise_seed"] = sa.seed;
   return out;
 }

@@ -1,5 +1,6 @@
 #include "vision/sampling.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -27,6 +28,15 @@ double uniform(std::uint64_t seed, long k, std::uint64_t stream) {
 
 constexpr std::uint64_t kLossStream = 0xffffffffULL;
 constexpr std::uint64_t kJitterStream = 0xfffffffeULL;
+constexpr std::uint64_t kOutlierStream = 0xfffffffdULL;       ///< whether a frame is corrupted
+constexpr std::uint64_t kOutlierWhichStream = 0xfffffffcULL;  ///< which feature
+constexpr std::uint64_t kOutlierErrorStreams = 0x100000000ULL;  ///< the error's draws, 2 per coordinate
+
+/// A N(0, 1) draw by Box–Muller on the uniforms of streams s and s + 1.
+double gaussian(std::uint64_t seed, long k, std::uint64_t s) {
+  const double u1 = uniform(seed, k, s), u2 = uniform(seed, k, s + 1);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
 
 }  // namespace
 
@@ -48,10 +58,17 @@ long CameraSampling::held(long k) const {
 
 double CameraSampling::noise(long k, int i) const {
   if (pixel_noise <= 0) return 0.0;
-  // Box–Muller on two independent uniforms of (seed, k, i).
-  const double u1 = uniform(seed, k, 2 * static_cast<std::uint64_t>(i));
-  const double u2 = uniform(seed, k, 2 * static_cast<std::uint64_t>(i) + 1);
-  return pixel_noise * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  return pixel_noise * gaussian(seed, k, 2 * static_cast<std::uint64_t>(i));  // streams 2i, 2i + 1
+}
+
+bool CameraSampling::corrupted(long k) const { return outliers > 0 && uniform(seed, k, kOutlierStream) < outliers; }
+
+double CameraSampling::corruption(long k, int i, int coords) const {
+  if (!corrupted(k) || coords < 2) return 0.0;
+  const int features = coords / 2;
+  const int j = std::min(features - 1, static_cast<int>(uniform(seed, k, kOutlierWhichStream) * features));
+  if (i / 2 != j) return 0.0;
+  return outlier_size * gaussian(seed, k, kOutlierErrorStreams + 2 * static_cast<std::uint64_t>(i));
 }
 
 double CameraSampling::draw(long k) const { return uniform(seed, k, kJitterStream); }

@@ -16,6 +16,8 @@ struct CameraSampling {
   double pixel_noise = 0;   ///< σ per image coordinate and frame [the image's units]
   double dropout = 0;       ///< probability that a frame is lost (the previous one stays)
   double jitter = 0;        ///< [s] frame k is taken at k / rate + jitter · (2u_k − 1), u_k uniform in (0, 1)
+  double outliers = 0;      ///< probability that a frame is corrupted: one feature is off by a gross error
+  double outlier_size = 20; ///< σ of a corrupted feature's error per coordinate [the image's units]
   std::uint64_t seed = 1;   ///< of the noise and the losses
   bool sampled() const { return rate > 0; }
   /// Whether the measurement can differ from the true current image at all.
@@ -32,6 +34,12 @@ struct CameraSampling {
   double noise(long k, int i) const;
   /// Whether frame k is lost (a draw of (seed, k) only, like noise()).
   bool lost(long k) const;
+  /// Whether frame k is corrupted (a draw of (seed, k) only).
+  bool corrupted(long k) const;
+  /// Frame k's gross error on image coordinate i of `coords` (2 per feature): in a corrupted
+  /// frame one feature, drawn uniformly, is off by N(0, outlier_size²) per coordinate; every
+  /// other coordinate, and every coordinate of a clean frame, gets 0. Draws of (seed, k, i) only.
+  double corruption(long k, int i, int coords) const;
   /// Frame k's uniform draw in (0, 1) for its time (jitter).
   double draw(long k) const;
 };

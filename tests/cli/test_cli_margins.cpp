@@ -56,6 +56,14 @@ TEST_CASE("cli margins: writes margins.json and margins.html, exit 1 when a star
   CHECK(page.find("id=\"margin-1\"") != std::string::npos);
   CHECK_THAT(ok.out, Catch::Contains("simulation.t_end") && Catch::Contains("no_contact"));
 
+  // --set edits the base: outliers need frames
+  const Run set = margins("--param camera.outliers --range 0:0.5 --set camera.rate=30 --scan 2 --bisections 0 --out " +
+                              (d / "out3").string(),
+                          d);
+  INFO(set.err);
+  CHECK(set.status == 0);
+  CHECK(json::parse(vff::test::read_file(d / "out3" / "margins.json"))["scenario"]["completed"]["camera"]["rate"] == 30);
+
   // the paper's run does not converge to 1e-6 by T = 0.5 s: the start fails
   const Run bad = margins("--param camera.latency --t-end 0.5 --scan 2 --bisections 0 --out " + (d / "out2").string(), d);
   CHECK(bad.status == 1);
@@ -77,6 +85,9 @@ TEST_CASE("cli margins: bad parameters, ranges and options are one-line errors w
       {"--param camera.latency --criterion certificate --checks idnetity", "unknown check \"idnetity\""},
       {"--param camera.latency --criterion fast", "--criterion: must be converged, contact or certificate"},
       {"--param target_speed", "needs target.motion.kind twist"},
+      {"--param camera.latency --set camera.rat=3", "--set \"camera.rat=3\": camera.rat: unknown key"},
+      {"--param camera.latency --set camera.rate", "expected KEY=VALUE"},
+      {"--param camera.outliers", "needs camera.rate > 0"},
   };
   for (const auto& [args, msg] : cases) {
     const Run r = margins(args + out, d);

@@ -380,3 +380,54 @@ TEST_CASE("camera sampling: extrapolated frames converge to the continuous camer
                                                << ", continuous " << ideal.final.e_e.norm());
   CHECK(std::abs(pred.final.e_e.norm() - ideal.final.e_e.norm()) <= 0.1 * std::abs(held.final.e_e.norm() - ideal.final.e_e.norm()));
 }
+
+TEST_CASE("camera sampling: a corrupted frame moves one feature by a gross error, seeded", "[vision][sampling]") {
+  CameraSampling cs;
+  cs.rate = 30;
+  cs.outliers = 0.25;
+  cs.outlier_size = 20;
+  const int coords = 8;
+  long corrupted = 0;
+  double sum2 = 0;
+  for (long k = -500; k < 3500; ++k) {
+    int moved = 0, first = -1;
+    for (int i = 0; i < coords; ++i)
+      if (const double e = cs.corruption(k, i, coords); e != 0) {
+        ++moved;
+        if (first < 0) first = i;
+        sum2 += e * e;
+        CHECK(e == cs.corruption(k, i, coords));  // a draw of (seed, k, i) alone
+      }
+    CHECK(cs.corrupted(k) == (moved > 0));
+    if (moved == 0) continue;
+    ++corrupted;
+    CHECK(moved == 2);         // one feature: both its coordinates
+    CHECK(first % 2 == 0);
+  }
+  CHECK(corrupted == Approx(0.25 * 4000).margin(4 * std::sqrt(4000 * 0.25 * 0.75)));
+  CHECK(std::sqrt(sum2 / (2.0 * corrupted)) == Approx(20).epsilon(0.06));
+  // independent of the losses and the noise: their streams differ
+  cs.dropout = 0.25;
+  long both = 0;
+  for (long k = 0; k < 4000; ++k) both += cs.corrupted(k) && cs.lost(k);
+  CHECK(both == Approx(4000 * 0.0625).margin(4 * std::sqrt(4000 * 0.0625)));
+  CameraSampling other = cs;
+  other.seed = 2;
+  long same = 0;
+  for (long k = 0; k < 4000; ++k) same += cs.corrupted(k) == other.corrupted(k);
+  CHECK(same < 3000);  // another seed, other frames
+}
+
+TEST_CASE("camera sampling: outlier frames act on the loop and the budget still closes through r_meas",
+          "[closed_loop][sampling]") {
+  const Model clean = with_prediction("paper_conveyor.yaml", R"({"rate": 30})", "hold", 1.0);
+  const Model bad = with_prediction("paper_conveyor.yaml", R"({"rate": 30, "outliers": 0.2, "outlier_size": 0.01})", "hold", 1.0);
+  Integrator i1, i2;
+  const SimulationResult a = simulate(clean, i1), b = simulate(bad, i2);
+  REQUIRE(a.outcome() == "finished");
+  REQUIRE(b.outcome() == "finished");
+  CHECK((b.final.e_e - a.final.e_e).norm() > 1e-4);
+  const auto [with, without] = test::closure(b, &Diagnostics::r_meas);
+  CHECK(with <= 1e-8);
+  CHECK(without >= 1e-4);
+}
