@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "closed_loop/simulate.hpp"
+#include "roa/label.hpp"
 #include "scenario/format.hpp"
 
 namespace vff::margins {
@@ -94,12 +95,7 @@ void judge_run(const Model& m, const SimulationResult& r, const MarginOptions& o
     return;
   }
   ev.label = "not_converged";
-  if (f.mode != Mode::contact)
-    std::snprintf(buf, sizeof buf, "not in contact at T (phi = %.3g m)", f.phi);
-  else
-    std::snprintf(buf, sizeof buf, "|e_c(T)| = %.3g, |e_e(T)| = %.3g, |lambda - lambda_d| = %.3g above %.3g",
-                  f.e_c.norm(), f.e_e.norm(), lam_err, tol);
-  ev.reason = buf;
+  ev.reason = roa::not_converged_reason(f, lam_err, tol);
 }
 
 void judge_certificate(const CertificateResult& c, const MarginOptions& opt, Evaluation& ev) {

@@ -1,5 +1,6 @@
 #include "roa/label.hpp"
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace vff::roa {
@@ -35,6 +36,16 @@ SampleLabel label_kind(const std::string& text) {
     if (has_label(text, l)) return l;
   throw std::invalid_argument("sample label \"" + text + "\" is none of converged, converged_outside_domain, "
                               "not_converged, failed:<reason>");
+}
+
+std::string not_converged_reason(const Diagnostics& f, double lambda_error, double tol) {
+  char buf[200];
+  if (f.mode != Mode::contact)
+    std::snprintf(buf, sizeof buf, "not in contact at T (phi = %.3g m)", f.phi);
+  else
+    std::snprintf(buf, sizeof buf, "|e_c(T)| = %.3g, |e_e(T)| = %.3g, |lambda - lambda_d| = %.3g above %.3g",
+                  f.e_c.norm(), f.e_e.norm(), lambda_error, tol);
+  return buf;
 }
 
 }  // namespace vff::roa

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "closed_loop/closed_loop.hpp"
 #include "sim/event.hpp"
 
 namespace vff::roa {
@@ -36,5 +37,9 @@ SampleLabel label_kind(const std::string& text);
 
 /// label_kind(text) == l, without throwing (false for text outside the table).
 bool has_label(const std::string& text, SampleLabel l);
+
+/// Why a finished run is not_converged: "not in contact at T (phi = … m)" or the errors at T
+/// against `tol` (the sweep's and vff margins' reason).
+std::string not_converged_reason(const Diagnostics& final_state, double lambda_error, double tol);
 
 }  // namespace vff::roa

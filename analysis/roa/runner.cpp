@@ -141,13 +141,7 @@ SampleResult LoopRunner::run(const std::vector<double>& values, int thread_id) {
     res.t_converge = t_conv;
   } else {
     res.label = label_name(SampleLabel::not_converged);
-    char buf[200];
-    if (f.mode != Mode::contact)
-      std::snprintf(buf, sizeof buf, "not in contact at T (phi = %.3g m)", f.phi);
-    else
-      std::snprintf(buf, sizeof buf, "|e_c(T)| = %.3g, |e_e(T)| = %.3g, |lambda - lambda_d| = %.3g above %.3g",
-                    f.e_c.norm(), f.e_e.norm(), lam_err, tol_);
-    res.reason = buf;
+    res.reason = not_converged_reason(f, lam_err, tol_);
   }
 
   if (opt_.estimator_run) {

@@ -13,25 +13,11 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-struct Run {
-  int status;
-  std::string out, err;
-};
-
+using Run = vff::test::CliRun;
 Run margins(const std::string& args, const fs::path& dir) {
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(VFF_CLI) + " margins " + std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml " +
-                          args + " > " + out.string() + " 2> " + err.string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, vff::test::read_file(out), vff::test::read_file(err)};
+  return vff::test::run_cli("margins " + std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml " + args, dir);
 }
-
-fs::path fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("vff_test_cli_margins_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return vff::test::fresh_cli_dir("vff_test_cli_margins_", name); }
 }  // namespace
 
 TEST_CASE("cli margins: writes margins.json and margins.html, exit 1 when a start fails", "[cli][margins]") {

@@ -23,24 +23,9 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-struct Run {
-  int status;
-  std::string out, err;
-};
-
-Run run_vff(const std::string& args, const fs::path& dir) {
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(VFF_CLI) + " " + args + " > " + out.string() + " 2> " + err.string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, vff::test::read_file(out), vff::test::read_file(err)};
-}
-
-fs::path fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("vff_test_cli_roa_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using Run = vff::test::CliRun;
+Run run_vff(const std::string& args, const fs::path& dir) { return vff::test::run_cli(args, dir); }
+fs::path fresh(const std::string& name) { return vff::test::fresh_cli_dir("vff_test_cli_roa_", name); }
 
 const std::string kPaper = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
 // The paper's estimate angle and distance (θ = π/4, |p| = 1.0886 m) and a wider angle.

@@ -22,24 +22,11 @@
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-  int status;
-  std::string out, err;
-};
-
+using Run = vff::test::CliRun;
 Run run_vff(const std::string& args, const fs::path& dir, const std::string& tag = "") {
-  const fs::path out = dir / ("stdout" + tag + ".txt"), err = dir / ("stderr" + tag + ".txt");
-  const std::string cmd = std::string(VFF_CLI) + " " + args + " > " + out.string() + " 2> " + err.string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, vff::test::read_file(out), vff::test::read_file(err)};
+  return vff::test::run_cli(args, dir, tag);
 }
-
-fs::path fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("vff_test_cli_roa_dir_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return vff::test::fresh_cli_dir("vff_test_cli_roa_dir_", name); }
 
 size_t lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
 

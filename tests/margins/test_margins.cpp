@@ -11,6 +11,7 @@
 #include "common/study.hpp"
 #include "margins/margins.hpp"
 #include "margins_json.hpp"
+#include "support/process.hpp"
 
 using namespace vff;
 using namespace vff::margins;
@@ -42,14 +43,6 @@ Evaluator synthetic(std::function<bool(const std::string&, double)> pass) {
   };
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST_CASE("margins: parameters edit the scenario's keys and the controller's calibration", "[margins]") {
@@ -86,16 +79,16 @@ TEST_CASE("margins: parameters edit the scenario's keys and the controller's cal
 
 TEST_CASE("margins: a parameter that is not one number, unknown or impossible is refused in one line", "[margins]") {
   const Study st = paper();
-  CHECK_THAT(error_of([&] { parameter_info(st, "camera.latncy"); }),
+  CHECK_THAT(vff::test::thrown_message([&] { parameter_info(st, "camera.latncy"); }),
              Catch::Contains("camera.latncy: unknown parameter"));
-  CHECK_THAT(error_of([&] { parameter_info(st, "camera.p_wc"); }), Catch::Contains("is not a numeric key"));
-  CHECK_THAT(error_of([&] { parameter_info(st, "controller.fault"); }), Catch::Contains("is not a numeric key"));
-  CHECK_THAT(error_of([&] { parameter_info(st, "target_speed"); }), Catch::Contains("needs target.motion.kind twist"));
-  CHECK_THAT(error_of([&] { apply_parameter(st, "camera.latency", -1); }), Catch::Contains("camera.latency"));
-  CHECK_THAT(error_of([&] { parse_range("camera.rate", "10:0:log"); }), Catch::Contains("log spacing needs"));
-  CHECK_THAT(error_of([&] { parse_range("x", "1:1"); }), Catch::Contains("must differ"));
-  CHECK_THAT(error_of([&] { parse_range("x", "0:nan"); }), Catch::Contains("TO must be a finite number"));
-  for (const std::string& e : {error_of([&] { parameter_info(st, "nope"); }), error_of([&] { parse_range("x", "1"); })})
+  CHECK_THAT(vff::test::thrown_message([&] { parameter_info(st, "camera.p_wc"); }), Catch::Contains("is not a numeric key"));
+  CHECK_THAT(vff::test::thrown_message([&] { parameter_info(st, "controller.fault"); }), Catch::Contains("is not a numeric key"));
+  CHECK_THAT(vff::test::thrown_message([&] { parameter_info(st, "target_speed"); }), Catch::Contains("needs target.motion.kind twist"));
+  CHECK_THAT(vff::test::thrown_message([&] { apply_parameter(st, "camera.latency", -1); }), Catch::Contains("camera.latency"));
+  CHECK_THAT(vff::test::thrown_message([&] { parse_range("camera.rate", "10:0:log"); }), Catch::Contains("log spacing needs"));
+  CHECK_THAT(vff::test::thrown_message([&] { parse_range("x", "1:1"); }), Catch::Contains("must differ"));
+  CHECK_THAT(vff::test::thrown_message([&] { parse_range("x", "0:nan"); }), Catch::Contains("TO must be a finite number"));
+  for (const std::string& e : {vff::test::thrown_message([&] { parameter_info(st, "nope"); }), vff::test::thrown_message([&] { parse_range("x", "1"); })})
     CHECK(e.find('\n') == std::string::npos);
 }
 

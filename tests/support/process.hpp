@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -50,6 +51,31 @@ inline std::string source_text_replacing(const std::string& rel, const std::stri
   const auto at = text.find(key);
   REQUIRE(at != std::string::npos);
   return text.replace(at, key.size(), with);
+}
+#endif
+
+#ifdef VFF_CLI
+/// What `vff ARGS` did: its exit status (−1 if it did not exit), stdout and stderr.
+struct CliRun {
+  int status;
+  std::string out, err;
+};
+
+/// Runs `vff ARGS` through the shell, its stdout and stderr kept in DIR/stdout<tag>.txt and
+/// DIR/stderr<tag>.txt.
+inline CliRun run_cli(const std::string& args, const fs::path& dir, const std::string& tag = "") {
+  const fs::path out = dir / ("stdout" + tag + ".txt"), err = dir / ("stderr" + tag + ".txt");
+  const std::string cmd = std::string(VFF_CLI) + " " + args + " > " + out.string() + " 2> " + err.string();
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_file(out), read_file(err)};
+}
+
+/// <temp>/<prefix><name>, emptied and created.
+inline fs::path fresh_cli_dir(const std::string& prefix, const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / (prefix + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
 }
 #endif
 
