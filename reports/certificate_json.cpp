@@ -74,6 +74,7 @@ json details_of(const CertificateResult& r, CheckId id) {
               {"t_end", c.supply_integral ? json(c.t_end) : json(nullptr)},
               {"supply_plus_V0", opt(c.supply_plus_V0)},
               {"residual_integral", opt(c.residual_integral)},
+              {"w_supply_integral", opt(c.w_supply_integral)},
               {"seed", c.seed},
               {"outcome", c.outcome}};
     }

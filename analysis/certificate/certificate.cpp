@@ -144,7 +144,7 @@ CertificateResult certify(const Model& m_in, const CertificateOptions& co, Integ
   mx.ctrl.excitation.build(m.plant.robot.dof());
   out.seed = mx.ctrl.excitation.seed;
   out.excited = simulate(mx, integ, true, true);
-  out.lemma2 = cc::lemma2(out.excited, out.seed, co);
+  out.lemma2 = cc::lemma2(out.excited, out.seed, co, m.plant.target.motion.moving());
   out.lemma1 = cc::lemma1(m, mx.ctrl.excitation, co);
 
   out.convergence = cc::convergence(m, R, co);

@@ -132,7 +132,9 @@ struct BalanceCheck : CheckResult {
 /// evaluated (T itself unless the run failed); none without such a row.
 struct Lemma2Check : CheckResult {
   std::optional<double> storage_balance_max_abs, storage_balance_rel, supply_integral, V0, VT, supply_plus_V0;
-  std::optional<double> residual_integral;  ///< V(T) − V(0) − ∫uᵀν
+  std::optional<double> residual_integral;  ///< V(T) − V(0) − ∫uᵀν (− ∫r_w on a moving target)
+  /// A moving target: ∫r_w over the excited run, the supply of the input w (none: static)
+  std::optional<double> w_supply_integral;
   double t_end = 0;                         ///< t of that row [s]
   unsigned long long seed = 0;   ///< of the excitation
   std::string outcome;           ///< of the excited run

@@ -279,12 +279,13 @@ BalanceCheck integral_balance(const SimulationResult& R, const CertificateOption
   return c;
 }
 
-Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co) {
+Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co, bool moving) {
   Lemma2Check c;
   c.seed = seed;
   c.outcome = X.outcome();
   const Balance sb = balance_of(X);
-  const char* inequality = "∫uᵀν + V(0)";
+  // A moving target is an input too: its supply r_w is counted with u's (MODEL.md §8).
+  const char* inequality = moving ? "∫uᵀν + ∫r_w + V(0)" : "∫uᵀν + V(0)";
   if (sb.rows == 0) {
     decide(c, CheckId::lemma2, inequality, Bound::at_least, 0.0, Verdict::not_assessed,
            nothing_to_judge(X, "excited run"));
@@ -295,8 +296,9 @@ Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const Cer
   c.supply_integral = X.run.traj.quad(last)[ClosedLoop::quad_supply];
   c.V0 = X.diag.front().V;
   c.VT = X.diag[last].V;
-  c.supply_plus_V0 = *c.supply_integral + *c.V0;
-  c.residual_integral = *c.VT - *c.V0 - *c.supply_integral;
+  if (moving) c.w_supply_integral = X.run.traj.quad(last)[ClosedLoop::quad_r_first + static_cast<int>(Residual::r_w)];
+  c.supply_plus_V0 = *c.supply_integral + c.w_supply_integral.value_or(0.0) + *c.V0;
+  c.residual_integral = *c.VT - *c.V0 - *c.supply_integral - c.w_supply_integral.value_or(0.0);
   c.storage_balance_max_abs = sb.max_abs;
   c.storage_balance_rel = sb.rel();
   const bool balance_ok = sb.rel() <= co.integral_tol;
@@ -310,7 +312,8 @@ Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const Cer
           balance_text);
   } else {
     judge(c, CheckId::lemma2, inequality, *c.supply_plus_V0, Bound::at_least, 0.0,
-          "∫uᵀν < −V(0)" + (balance_ok ? std::string() : "; " + balance_text));
+          std::string(moving ? "∫uᵀν + ∫r_w < −V(0)" : "∫uᵀν < −V(0)") +
+              (balance_ok ? std::string() : "; " + balance_text));
   }
   return c;
 }

@@ -36,7 +36,8 @@ IdentityCheck identity(const std::vector<Diagnostics>& D, const CertificateOptio
 /// Check 3 on the certified run (needs its quadratures).
 BalanceCheck integral_balance(const SimulationResult& R, const CertificateOptions& co);
 /// Check 4 on the excited run X (with quadratures), excited with the seed given.
-Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co);
+/// moving: the target moves, and w is an input whose supply ∫r_w counts with ∫uᵀν.
+Lemma2Check lemma2(const SimulationResult& X, unsigned long long seed, const CertificateOptions& co, bool moving);
 /// Check 4' on (13) alone, driven by the built excitation ex.
 Lemma1Check lemma1(const Model& m, const Excitation& ex, const CertificateOptions& co);
 /// Check 5 on the certified run.

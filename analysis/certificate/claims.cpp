@@ -85,10 +85,12 @@ std::string lemma1_text(const Lemma1Check& l1) {
 std::string lemma2_text(const CertificateResult& c) {
   const Lemma2Check& l2 = c.lemma2;
   if (!assessed(l2)) return "not assessed: " + l2.reason;
-  std::string text = "∫uᵀν + V(0) = " + opt(l2.supply_plus_V0) + " under the seed-" + std::to_string(c.seed) +
-                     " excitation";
+  const bool w = l2.w_supply_integral.has_value();  // a moving target: w is an input
+  std::string text = std::string(w ? "∫uᵀν + ∫r_w + V(0) = " : "∫uᵀν + V(0) = ") + opt(l2.supply_plus_V0) +
+                     " under the seed-" + std::to_string(c.seed) + " excitation" +
+                     (w ? " (the target's supply ∫r_w = " + opt(l2.w_supply_integral) + " counted as an input's)" : "");
   if (c.excited.failed()) return text + " up to t = " + fmt(l2.t_end) + " s; " + l2.reason;
-  return text + "; the residual terms add " + opt(l2.residual_integral) + " to V(T) − V(0) − ∫uᵀν" +
+  return text + "; the residual terms add " + opt(l2.residual_integral) + " to V(T) − V(0) − ∫uᵀν" + (w ? " − ∫r_w" : "") +
          (c.loop == LoopKind::A ? "" : " (on the physical loop V(T) − V(0) = ∫uᵀν only up to ∫Σr)");
 }
 

@@ -49,3 +49,20 @@ TEST_CASE("tracking: a horizon too short to settle fails, an oscillation is not 
   CHECK(b.convergence.verdict == Verdict::not_applicable);
   CHECK_THAT(b.convergence.reason, Catch::Contains("no steady state"));
 }
+
+TEST_CASE("tracking: Lemma 2 counts the target's supply r_w as an input's", "[certificate][tracking]") {
+  const Study st = conveyor({{"simulation.t_end", "1.0"}});
+  Integrator integ;
+  const CertificateResult c = certify(st.model, st.cert, integ);
+  const Lemma2Check& l = c.lemma2;
+  REQUIRE(l.w_supply_integral);
+  REQUIRE(l.supply_integral);
+  CHECK(*l.w_supply_integral != 0);
+  CHECK(*l.supply_plus_V0 == Approx(*l.supply_integral + *l.w_supply_integral + *l.V0).epsilon(1e-14));
+  CHECK(l.quantity == "∫uᵀν + ∫r_w + V(0)");
+  const Study still = load_study(std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml");
+  nlohmann::json e = still.model.echo;
+  apply_override(e, "simulation.t_end", "1.0");
+  const Study s1 = reload_study(e, "paper_fig4 (1 s)");
+  CHECK_FALSE(certify(s1.model, s1.cert, integ).lemma2.w_supply_integral);
+}
