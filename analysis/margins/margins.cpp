@@ -268,6 +268,9 @@ MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& r
   res.options = opt;
   res.tol = std::isnan(opt.tol) ? st.cert.convergence_tol : opt.tol;
   for (const ParameterRange& r : ranges) {
+    if (r.name == "simulation.output_dt")
+      throw ScenarioError(st.model.source + ": simulation.output_dt: vff margins sets each run's output grid itself "
+                                            "(--output-dt); it is not a parameter of the loop");
     ParameterMargin pm;
     pm.info = parameter_info(st, r.name);
     pm.range = r;

@@ -74,6 +74,7 @@ TEST_CASE("cli margins: bad parameters, ranges and options are one-line errors w
       {"--param camera.latency --set camera.rat=3", "--set \"camera.rat=3\": camera.rat: unknown key"},
       {"--param camera.latency --set camera.rate", "expected KEY=VALUE"},
       {"--param camera.outliers", "needs camera.rate > 0"},
+      {"--param simulation.output_dt --range 0.01:0.1", "sets each run's output grid itself"},
   };
   for (const auto& [args, msg] : cases) {
     const Run r = margins(args + out, d);

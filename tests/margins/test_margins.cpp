@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
 
 #include "closed_loop/metrics.hpp"
 #include "closed_loop/simulate.hpp"
@@ -12,9 +13,11 @@
 #include "margins/margins.hpp"
 #include "margins_json.hpp"
 #include "support/process.hpp"
+#include "support/schema.hpp"
 
 using namespace vff;
 using namespace vff::margins;
+namespace fs = std::filesystem;
 
 namespace {
 Study paper(const std::string& file = "paper_fig4.yaml") {
@@ -204,4 +207,40 @@ TEST_CASE("margins: the certificate criterion names the failing check", "[margin
   CHECK_THAT(p.failing()->reason, Catch::StartsWith("convergence fail"));
   CHECK(p.failing()->metric == 1);
   CHECK(p.evaluations.front().label == "certificate_passed");
+}
+
+TEST_CASE("margins: margins.json validates against its schema, broken documents do not", "[margins][schema]") {
+  const fs::path dir = vff::test::fresh_dir("margins_schema");
+  if (!fs::exists(vff::test::kPython)) return vff::test::skip(std::string(vff::test::kPython) + " not installed");
+  MarginOptions o;
+  o.criterion = Criterion::contact;
+  o.scan = 3;
+  o.bisections = 1;
+  const nlohmann::json good =
+      reports::margins_json(find_margins(paper(), {{"simulation.t_end", 3, 0.1, Spacing::linear},
+                                                    {"contact.restitution", 0, 1, Spacing::linear}},
+                                         o));
+  std::vector<std::pair<std::string, nlohmann::json>> docs = {{"good", good}};
+  const auto broken = [&](const char* tag) -> nlohmann::json& {
+    docs.emplace_back(tag, good);
+    return docs.back().second;
+  };
+  broken("claim_proven")["claim"] = "proven: the margin";
+  broken("status_maybe")["parameters"][0]["status"] = "maybe";
+  broken("label_free_text")["parameters"][0]["evaluations"][0]["label"] = "crashed";
+  broken("residual_unknown")["parameters"][0]["evaluations"][1]["growing_residual"] = "r_magic";
+  broken("no_timing").erase("timing");
+  broken("negative_integral")["parameters"][0]["evaluations"][0]["residual_integrals"]["r_est"] = -1;
+  std::vector<vff::test::Validation> results;
+  const int status =
+      vff::test::validate_all(dir, std::string(VFF_SOURCE_DIR) + "/reports/schema/margins.schema.json", docs, results);
+  if (status == vff::test::kSchemaNoModule) return vff::test::skip("python3-jsonschema not installed");
+  REQUIRE(status == 0);
+  REQUIRE(results.size() == docs.size());
+  CHECK(results[0].valid);
+  INFO(results[0].output);
+  for (size_t i = 1; i < docs.size(); ++i) {
+    INFO(docs[i].first << ": " << results[i].output);
+    CHECK_FALSE(results[i].valid);
+  }
 }
