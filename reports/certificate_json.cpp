@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "certificate_report.hpp"
+#include "json_number.hpp"
 #include "run_json.hpp"
 #include "output.hpp"
 
@@ -13,9 +14,6 @@ namespace {
 
 using json = nlohmann::json;
 
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-/// A number the run computed, or null where it computed none.
-json opt(const std::optional<double>& v) { return v ? finite_or_null(*v) : json(nullptr); }
 
 std::string joined(const std::vector<Residual>& rs) {
   std::string s;
@@ -41,72 +39,72 @@ json identity_details(const IdentityCheck& c) {
     for (Residual r : *names) list.push_back(name(r));
     dom[label(phase)] = list;
   }
-  return {{"holds_fraction", opt(c.holds_fraction)},
+  return {{"holds_fraction", finite_or_null(c.holds_fraction)},
           {"tolerance", c.tolerance},
-          {"floor", opt(c.floor)},
+          {"floor", finite_or_null(c.floor)},
           {"ratio", "max |V̇ + νᵀKν| / (νᵀKν + floor) over the interval"},
           {"intervals", intervals_json(c.intervals)},
           {"dominant_residuals_where_failing", dom},
-          {"contact_max_ratio", opt(c.contact_max_ratio)},
-          {"contact_max_r_feas_over_nuKnu", opt(c.contact_max_r_feas_over_nuKnu)},
+          {"contact_max_ratio", finite_or_null(c.contact_max_ratio)},
+          {"contact_max_r_feas_over_nuKnu", finite_or_null(c.contact_max_r_feas_over_nuKnu)},
           {"contact_dominant_residual", c.contact_dominant ? name(*c.contact_dominant) : "none"},
           {"loose_tolerance", c.loose_tolerance},
           {"loose_verdict", name(c.loose_verdict)},
-          {"loose_holds_fraction", opt(c.loose_holds_fraction)},
+          {"loose_holds_fraction", finite_or_null(c.loose_holds_fraction)},
           {"loose_intervals", intervals_json(c.loose_intervals)}};
 }
 
 json details_of(const CertificateResult& r, CheckId id) {
   switch (id) {
     case CheckId::budget_closure:
-      return {{"worst_time_s", opt(r.closure.worst_time_s)}, {"floor", opt(r.closure.floor)}};
+      return {{"worst_time_s", finite_or_null(r.closure.worst_time_s)}, {"floor", finite_or_null(r.closure.floor)}};
     case CheckId::identity:
       return identity_details(r.identity);
     case CheckId::integral_balance:
-      return {{"max_abs_error", opt(r.integral_balance.max_abs_error)}, {"scale", opt(r.integral_balance.scale)}};
+      return {{"max_abs_error", finite_or_null(r.integral_balance.max_abs_error)}, {"scale", finite_or_null(r.integral_balance.scale)}};
     case CheckId::lemma2: {
       const Lemma2Check& c = r.lemma2;
-      return {{"storage_balance_max_abs", opt(c.storage_balance_max_abs)},
-              {"storage_balance_rel", opt(c.storage_balance_rel)},
-              {"supply_integral", opt(c.supply_integral)},
-              {"V0", opt(c.V0)},
-              {"VT", opt(c.VT)},
+      return {{"storage_balance_max_abs", finite_or_null(c.storage_balance_max_abs)},
+              {"storage_balance_rel", finite_or_null(c.storage_balance_rel)},
+              {"supply_integral", finite_or_null(c.supply_integral)},
+              {"V0", finite_or_null(c.V0)},
+              {"VT", finite_or_null(c.VT)},
               {"t_end", c.supply_integral ? json(c.t_end) : json(nullptr)},
-              {"supply_plus_V0", opt(c.supply_plus_V0)},
-              {"residual_integral", opt(c.residual_integral)},
-              {"w_supply_integral", opt(c.w_supply_integral)},
+              {"supply_plus_V0", finite_or_null(c.supply_plus_V0)},
+              {"residual_integral", finite_or_null(c.residual_integral)},
+              {"w_supply_integral", finite_or_null(c.w_supply_integral)},
               {"seed", c.seed},
               {"outcome", c.outcome}};
     }
     case CheckId::lemma1: {
       const Lemma1Check& c = r.lemma1;
-      return {{"V_ce0", opt(c.V_ce0)}, {"supply_integral", opt(c.supply_integral)},
-              {"supply_plus_V0", opt(c.supply_plus_V0)}, {"steps", c.steps}};
+      return {{"V_ce0", finite_or_null(c.V_ce0)}, {"supply_integral", finite_or_null(c.supply_integral)},
+              {"supply_plus_V0", finite_or_null(c.supply_plus_V0)}, {"steps", c.steps}};
     }
     case CheckId::convergence: {
       const ConvergenceCheck& c = r.convergence;
-      return {{"norm_x_T", opt(c.norm_x_T)},
-              {"V_T_over_V_0", opt(c.V_T_over_V_0)},
-              {"norm_e_c_T", opt(c.norm_e_c_T)},
-              {"norm_e_e_T", opt(c.norm_e_e_T)},
-              {"norm_e_kin_T", opt(c.norm_e_kin_T)},
-              {"lambda_error_T", opt(c.lambda_error_T)},
-              {"f_n_T_N", opt(c.f_n_T_N)},
+      return {{"norm_x_T", finite_or_null(c.norm_x_T)},
+              {"V_T_over_V_0", finite_or_null(c.V_T_over_V_0)},
+              {"norm_e_c_T", finite_or_null(c.norm_e_c_T)},
+              {"norm_e_e_T", finite_or_null(c.norm_e_e_T)},
+              {"norm_e_kin_T", finite_or_null(c.norm_e_kin_T)},
+              {"lambda_error_T", finite_or_null(c.lambda_error_T)},
+              {"f_n_T_N", finite_or_null(c.f_n_T_N)},
               {"in_contact_at_T", c.in_contact_at_T},
-              {"rate_V_per_s", opt(c.rate_V_per_s)},
+              {"rate_V_per_s", finite_or_null(c.rate_V_per_s)},
               {"rate_fit_interval", c.rate_V_per_s ? json({c.rate_t0, c.rate_t1}) : json(nullptr)},
               {"tracking", c.tracking},
-              {"w_norm", opt(c.w_norm)},
-              {"e_e_first_order", opt(c.e_e_first_order)},
-              {"settle_e_c", opt(c.settle_e_c)},
-              {"settle_e_e", opt(c.settle_e_e)},
+              {"w_norm", finite_or_null(c.w_norm)},
+              {"e_e_first_order", finite_or_null(c.e_e_first_order)},
+              {"settle_e_c", finite_or_null(c.settle_e_c)},
+              {"settle_e_e", finite_or_null(c.settle_e_e)},
               {"settle_window", c.tracking && c.settle_e_c ? json({c.settle_t0, c.settle_t1}) : json(nullptr)}};
     }
     case CheckId::V_nonnegative: {
       const NonnegativeCheck& c = r.V_nonnegative;
       json jumps = json::array();
       for (const VJump& j : c.V_jumps) jumps.push_back({{"t", j.t}, {"kind", event_name(j.kind)}, {"V_jump", j.V_jump}});
-      return {{"min_lambda_min_M", opt(c.min_lambda_min_M)}, {"min_V", opt(c.min_V)}, {"alpha", c.alpha},
+      return {{"min_lambda_min_M", finite_or_null(c.min_lambda_min_M)}, {"min_V", finite_or_null(c.min_V)}, {"alpha", c.alpha},
               {"min_gain", c.min_gain}, {"gains_positive", c.gains_positive}, {"V_jumps", jumps}};
     }
   }
@@ -195,7 +193,7 @@ json certificate_json(const CertificateResult& r) {
   C["seed"] = r.seed;
   C["outcome"] = r.run.outcome();
   C["verdict"] = name(r.verdict());
-  C["set_point"] = {{"lambda_d", r.lambda_d}, {"f_n_d_N", opt(r.f_n_d_N)}};
+  C["set_point"] = {{"lambda_d", r.lambda_d}, {"f_n_d_N", finite_or_null(r.f_n_d_N)}};
   C["claims"] = claims_json(r);
   C["checks"] = checks_json(r);
   json phases = json::array();

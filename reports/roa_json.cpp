@@ -4,28 +4,28 @@
 #include <cmath>
 #include <map>
 
+#include "json_number.hpp"
+
 namespace vff::reports {
 
 using json = nlohmann::json;
 
 namespace {
 
-json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
-
 nlohmann::json vec_json(const Eigen::VectorXd& v) {
   nlohmann::json a = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(num(v(i)));
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(finite_or_null(v(i)));
   return a;
 }
 
 nlohmann::json point_json(const roa::EstimatorPoint& p) {
-  return {{"E", num(p.E)},
-          {"D", num(p.D)},
-          {"eR_norm", num(p.eR_norm)},
-          {"min_depth_estimated_m", num(p.min_depth_est)},
-          {"min_depth_true_m", num(p.min_depth_true)},
+  return {{"E", finite_or_null(p.E)},
+          {"D", finite_or_null(p.D)},
+          {"eR_norm", finite_or_null(p.eR_norm)},
+          {"min_depth_estimated_m", finite_or_null(p.min_depth_est)},
+          {"min_depth_true_m", finite_or_null(p.min_depth_true)},
           {"image_rank", p.image_rank},
-          {"image_sigma_ratio", num(p.image_sigma_ratio)},
+          {"image_sigma_ratio", finite_or_null(p.image_sigma_ratio)},
           {"image_rank_ok", p.rank_ok},
           {"e_e", vec_json(p.e_e)},
           {"e_hat_e", vec_json(p.e_hat_e)},
@@ -109,14 +109,14 @@ json map_json(const roa::SweepSummary& s) {
   for (const roa::Sample& x : s.samples) {
     map["index"].push_back(x.index);
     map["label"].push_back(x.result.label);
-    map["E_ee0"].push_back(num(x.result.E_ee0));
+    map["E_ee0"].push_back(finite_or_null(x.result.E_ee0));
     for (size_t k = 0; k < s.axes.size(); ++k) map[s.axes[k].name].push_back(x.x[k]);
   }
   return map;
 }
 
 json conservativeness_json(const roa::Conservativeness& k) {
-  return {{"ratio", num(k.ratio)},
+  return {{"ratio", finite_or_null(k.ratio)},
           {"certified_measure", k.certified_measure},
           {"estimator_converged_measure", k.estimator_converged_measure},
           {"certified_fine_measure", k.certified_fine_measure},
@@ -134,7 +134,7 @@ json estimator_json(const roa::EstimatorRoa& r) {
   J["schema"] = "vff.roa_estimator/1";
   J["outcome"] = roa::outcome_name(r.outcome);
   J["message"] = r.message;
-  J["c_star"] = num(r.c_star);
+  J["c_star"] = finite_or_null(r.c_star);
   J["c_star_is"] = r.outcome == roa::EstimatorRoaOutcome::violation_found      ? "upper_bound"
                     : r.outcome == roa::EstimatorRoaOutcome::no_violation_found ? "not_bounded_by_the_search"
                                                                             : "exact_zero";
@@ -149,7 +149,7 @@ json estimator_json(const roa::EstimatorRoa& r) {
   for (const roa::ConditionMinimum& cm : r.per_condition) {
     nlohmann::json c = {{"condition", cm.condition},
                         {"found", cm.found},
-                        {"E_min", num(cm.E)},
+                        {"E_min", finite_or_null(cm.E)},
                         {"violating_points", cm.violating_points}};
     if (cm.found) {
       c["source"] = cm.source;
@@ -160,8 +160,8 @@ json estimator_json(const roa::EstimatorRoa& r) {
   }
   J["c_analytic"] = r.c_analytic;
   J["c_analytic_reason"] = "(11): E(g_ee) < 1 => phi(R_ee) < 1 => |theta_ee| < pi/2";
-  J["c_effective"] = num(r.c_effective);
-  J["min_depth_true_m"] = num(r.min_depth_true);
+  J["c_effective"] = finite_or_null(r.c_effective);
+  J["min_depth_true_m"] = finite_or_null(r.min_depth_true);
   J["samples"] = r.samples;
   J["rays"] = r.rays;
   J["evaluations"] = r.evaluations;
@@ -174,9 +174,9 @@ json estimator_json(const roa::EstimatorRoa& r) {
                       {"status", s.status},
                       {"status_name", s.status_name},
                       {"iterations", s.iterations},
-                      {"E_start", num(s.E_start)},
-                      {"E_end", num(s.E_end)},
-                      {"h_end", num(s.h_end)},
+                      {"E_start", finite_or_null(s.E_start)},
+                      {"E_end", finite_or_null(s.E_end)},
+                      {"h_end", finite_or_null(s.h_end)},
                       {"g_end", pose_json(s.g_end)},
                       {"verified", s.verified},
                       {"improved", s.improved},
@@ -219,7 +219,7 @@ json sweep_json(const roa::SweepSummary& s) {
       {"project_in_free_flight", s.project_in_free_flight},
       {"samples", static_cast<std::int64_t>(s.samples.size())},
       {"labels", s.labels},
-      {"c_star", num(s.level.c)},
+      {"c_star", finite_or_null(s.level.c)},
       {"c_source", s.level.source},
       {"c_analytic", s.c_analytic},
       {"estimator", s.level.estimate ? estimator_json(*s.level.estimate) : json(nullptr)},

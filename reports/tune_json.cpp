@@ -2,11 +2,11 @@
 
 #include <cmath>
 
+#include "json_number.hpp"
+
 namespace vff::reports {
 
 namespace {
-/// A number the run measured, null where it has none (never a sentinel).
-nlohmann::json opt_number(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
 
 nlohmann::json eval_json(const TuneEval& e) {
   return {{"ok", e.ok},
@@ -27,8 +27,7 @@ nlohmann::json eval_json(const TuneEval& e) {
 nlohmann::json tune_json(const TuneResult& r) {
   auto estimate = [](const std::shared_ptr<const roa::EstimatorRoa>& e) -> nlohmann::json {
     if (!e) return nullptr;
-    auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
-    return {{"c_star", num(e->c_star)}, {"c_effective", e->c_effective}, {"binding", e->binding},
+    return {{"c_star", finite_or_null(e->c_star)}, {"c_effective", e->c_effective}, {"binding", e->binding},
             {"theta_min_rad", e->theta_min}, {"message", e->message}};
   };
   nlohmann::json level = nullptr;
@@ -86,14 +85,14 @@ nlohmann::json tune_json(const TuneResult& r) {
           {"level", level},
           {"gradient_check",
            {{"method", "central differences, relative step per gain, both at the check tolerances"},
-            {"max_relative_error", opt_number(r.grad_check_error)},
+            {"max_relative_error", finite_or_null(r.grad_check_error)},
             {"not_done", r.grad_check_not_done},
             {"at_tuning_tolerances",
              {{"sensitivity_gradient_time_s", r.sens_gradient_time},
               {"central_difference_time_s", r.fd_gradient_time},
               {"cost_ratio_fd_over_sens", r.sens_gradient_time > 0 ? r.fd_gradient_time / r.sens_gradient_time : 0.0},
-              {"sensitivity_gradient_error", opt_number(r.sens_gradient_error)},
-              {"central_difference_error", opt_number(r.fd_gradient_error)}}}}},
+              {"sensitivity_gradient_error", finite_or_null(r.sens_gradient_error)},
+              {"central_difference_error", finite_or_null(r.fd_gradient_error)}}}}},
           {"wall_time_s", r.wall_time}};
 }
 

@@ -256,7 +256,6 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
     std::stable_sort(pm.evaluations.begin(), pm.evaluations.end(),
                      [up](const Evaluation& a, const Evaluation& b) { return up ? a.value < b.value : a.value > b.value; });
   });
-
 }
 
 MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& ranges, const MarginOptions& opt) {

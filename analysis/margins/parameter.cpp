@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "lie/se3.hpp"
+#include "roa/samples_io.hpp"
 #include "scenario/format.hpp"
 #include "scenario/number.hpp"
 
@@ -40,6 +41,14 @@ constexpr Listed kListed[] = {
      Spacing::linear},
     {"contact.restitution", "1", "impact restitution", false, 0, 1, Spacing::linear},
 };
+
+/// "focal_error, camera_angle_error, …": the derived errors' names, for messages.
+std::string derived_names() {
+  std::string s;
+  for (const Listed& x : kListed)
+    if (x.derived) s += (s.empty() ? "" : ", ") + std::string(x.name);
+  return s;
+}
 
 const Listed* listed(const std::string& name) {
   for (const Listed& l : kListed)
@@ -176,17 +185,12 @@ ParameterInfo parameter_info(const Model& st, const std::string& name) {
     return info;
   }
   if (name.empty() || name.find("..") != std::string::npos || name.front() == '.' || name.back() == '.')
-    fail(st, name.empty() ? "(parameter)" : name, "must be a dotted key path such as camera.latency, or one of " +
-                                                       [] {
-                                                         std::string s;
-                                                         for (const Listed& x : kListed)
-                                                           if (x.derived) s += (s.empty() ? "" : ", ") + std::string(x.name);
-                                                         return s;
-                                                       }());
+    fail(st, name.empty() ? "(parameter)" : name,
+         "must be a dotted key path such as camera.latency, or one of " + derived_names());
   if (name.rfind("derived.", 0) == 0 || name == "derived") fail(st, name, "output only (written by the echo), cannot be set");
   const json* node = find(e, name);
-  if (!node) fail(st, name, "unknown parameter: neither a derived error (focal_error, camera_angle_error, "
-                            "camera_position_error, target_speed, mass_error) nor a key of the completed scenario");
+  if (!node)
+    fail(st, name, "unknown parameter: neither a derived error (" + derived_names() + ") nor a key of the completed scenario");
   const auto v = number_of(*node);
   if (!v) fail(st, name, "is not a numeric key (its value is " + node->dump() + "): a margin varies one number");
   info.nominal = *v;
@@ -196,14 +200,7 @@ ParameterInfo parameter_info(const Model& st, const std::string& name) {
 
 ParameterRange parse_range(const std::string& name, const std::string& spec) {
   const std::string head = "--range \"" + spec + "\" of " + name + ": ";
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  while (true) {
-    const auto c = spec.find(':', start);
-    parts.push_back(spec.substr(start, c == std::string::npos ? std::string::npos : c - start));
-    if (c == std::string::npos) break;
-    start = c + 1;
-  }
+  const std::vector<std::string> parts = roa::io::split(spec, ':');
   if (parts.size() != 2 && parts.size() != 3)
     throw std::invalid_argument(head + "expected FROM:TO or FROM:TO:log, e.g. 0:0.1");
   const auto a = parse_number(parts[0]), b = parse_number(parts[1]);
@@ -224,17 +221,7 @@ nlohmann::json parameter_echo(const Model& m, const std::string& name, double va
   const ParameterInfo info = parameter_info(m, name);
   json e = m.echo;
   if (info.derived) apply_derived(m, name, value, e);
-  else {
-    json* node = &e;
-    std::size_t start = 0;
-    while (true) {
-      const auto dot = name.find('.', start);
-      node = &(*node)[name.substr(start, dot == std::string::npos ? std::string::npos : dot - start)];
-      if (dot == std::string::npos) break;
-      start = dot + 1;
-    }
-    *node = value;
-  }
+  else apply_override(e, name, shortest(value));  // shortest() reads back as the same double
   return e;
 }
 
