@@ -60,30 +60,6 @@ std::vector<std::string> split(const std::string& s, char sep) {
   }
 }
 
-/// Fields of one CSV line (RFC 4180 quotes; no line breaks inside fields).
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool in_quotes = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (in_quotes) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') { cur += '"'; ++i; }
-      else if (c == '"') in_quotes = false;
-      else cur += c;
-    } else if (c == '"') {
-      in_quotes = true;
-    } else if (c == ',') {
-      out.push_back(std::move(cur));
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(std::move(cur));
-  return out;
-}
-
 std::optional<std::int64_t> parse_int(const std::string& s) {
   std::int64_t v = 0;
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);

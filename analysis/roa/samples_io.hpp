@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "roa/grid.hpp"
+#include "scenario/number.hpp"
 #include "roa/samples.hpp"
 
 namespace vff::roa::io {
@@ -29,8 +30,7 @@ std::optional<double> parse_decimal(const std::string& s);
 /// Decimals or [-][a*]pi[/b], as scenario files write numbers; finite values only.
 std::optional<double> parse_real(const std::string& s);
 std::vector<std::string> split(const std::string& s, char sep);
-/// Fields of one CSV line (RFC 4180 quotes; no line breaks inside fields).
-std::vector<std::string> split_csv(const std::string& line);
+using vff::split_csv;  // scenario/number.hpp
 std::optional<std::int64_t> parse_int(const std::string& s);
 /// A number field as format_number writes it ("nan", "inf", "-inf" included).
 /// \throws std::invalid_argument for anything else

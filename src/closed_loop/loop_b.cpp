@@ -75,11 +75,11 @@ LoopB::LoopB(const Model& m) : ClosedLoop(m), n_(m.plant.robot.dof()), m_(static
 
 Pose<double> LoopB::estimate(const double* x) const { return pose_from_state(x + 2 * n_); }
 
-Pose<double> LoopB::g_co_at(double t) const {
-  return moving_ ? model_.plant.camera.g_wc.inverse() * model_.plant.target.g_wo_at(t) : g_co_;
+Pose<double> LoopB::g_co_at(double t, long seg) const {
+  return moving_ ? model_.plant.camera.g_wc.inverse() * model_.plant.target.g_wo_at(t, seg) : g_co_;
 }
 
-const VecImg<double>& LoopB::image_at(double t, const VecImg<double>** fdot) {
+const VecImg<double>& LoopB::image_of(double t, long seg, const VecImg<double>** fdot) {
   if (!moving_) {
     if (fdot) {
       fdot_t_ = VecImg<double>::Zero(f_meas_.size());
@@ -87,13 +87,14 @@ const VecImg<double>& LoopB::image_at(double t, const VecImg<double>** fdot) {
     }
     return f_meas_;
   }
-  if (!image_cached_ || image_t_ != t) {
+  if (!image_cached_ || image_t_ != t || image_seg_ != seg) {
     const Plant& pl = model_.plant;
-    const Pose<double> g = g_co_at(t);
+    const Pose<double> g = g_co_at(t, seg);
     project_features(pl.camera, pl.target.features, g, f_t_);
     // ġ_co = g_co hat(w) (the camera is fixed): ḟ = J(g_co) w, J the image Jacobian of §4.
-    fdot_t_ = image_jacobian(pl.camera, pl.target.features, g) * pl.target.w_at(t);
+    fdot_t_ = image_jacobian(pl.camera, pl.target.features, g) * pl.target.w_at(t, seg);
     image_t_ = t;
+    image_seg_ = seg;
     image_cached_ = true;
   }
   if (fdot) *fdot = &fdot_t_;
@@ -135,21 +136,42 @@ const VecImg<double>& LoopB::measurement(double t, const VecImg<double>** fdot) 
     if (fdot) *fdot = &rate_held_;
     return f_pred_;
   }
-  return image_at(delayed_ ? t - model_.plant.camera.sampling.latency : t, fdot);
+  if (delayed_) return image_of(t - model_.plant.camera.sampling.latency, seg_img_, fdot);
+  return image_of(t, seg_, fdot);
 }
 
-void LoopB::start_clock(double t0) { frame_ = ticking_ ? model_.plant.camera.sampling.frame_at(t0) : 0; }
+void LoopB::start_clock(double t0) {
+  const CameraSampling& cs = model_.plant.camera.sampling;
+  const TargetMotion& mo = model_.plant.target.motion;
+  frame_ = ticking_ ? cs.frame_at(t0) : 0;
+  seg_ = mo.segment(t0);
+  seg_img_ = delayed_ ? mo.segment(t0 - cs.latency) : seg_;
+}
 
 double LoopB::next_clock_time(double) const {
-  return ticking_ ? model_.plant.camera.sampling.delivered(frame_ + 1) : kNoClock;
+  const CameraSampling& cs = model_.plant.camera.sampling;
+  const TargetMotion& mo = model_.plant.target.motion;
+  // A path's knot changes w now (the budget's r_w, V's rates) and, latency later, in the
+  // image a continuous camera delivers.
+  double next = std::min(ticking_ ? cs.delivered(frame_ + 1) : kNoClock, mo.segment_end(seg_));
+  if (delayed_) next = std::min(next, mo.segment_end(seg_img_) + cs.latency);
+  return next;
 }
 
 bool LoopB::advance_clock(double t, const double*, int) {
-  if (!ticking_) return false;
   const CameraSampling& cs = model_.plant.camera.sampling;
-  const long before = cs.held(frame_);
-  frame_ = cs.frame_at(t);
-  return cs.held(frame_) != before;  // a lost frame keeps the one before: nothing changes
+  const TargetMotion& mo = model_.plant.target.motion;
+  bool changed = false;
+  if (ticking_) {
+    const long before = cs.held(frame_);
+    frame_ = cs.frame_at(t);
+    changed = cs.held(frame_) != before;  // a lost frame keeps the one before: nothing changes
+  }
+  // The same expressions as next_clock_time's, so that the stop time compares equal.
+  for (; t >= mo.segment_end(seg_); ++seg_) changed = true;
+  if (delayed_)
+    for (; t >= mo.segment_end(seg_img_) + cs.latency; ++seg_img_) changed = true;
+  return changed;
 }
 
 std::vector<double> LoopB::initial_state(int& mode) const {
@@ -239,7 +261,7 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
   const Pose<double> gbar = estimate(x);
   const double zmin = model_.plant.camera.z_min;
   for_each_depth(model_.ctrl.features, gbar, [&](size_t i, double z) { g[4 + i] = z - zmin; });
-  for_each_depth(model_.plant.target.features, g_co_at(t), [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
+  for_each_depth(model_.plant.target.features, g_co_at(t, seg_), [&](size_t i, double z) { g[4 + m_ + i] = z - zmin; });
   if (model_.plant.camera.bounded()) {
     const VecImg<double>& f = image_at(t);
     for (int i = 0; i < m_; ++i) g[image_root_index(i)] = model_.plant.camera.inside(f(2 * i), f(2 * i + 1));

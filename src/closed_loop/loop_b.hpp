@@ -75,12 +75,17 @@ class LoopB final : public ClosedLoop {
   bool on_roots(double t, double* x, int& mode, const int* found, std::vector<Event>& events) override;
   bool check_state(double t, const double* x, int mode, bool at_start, std::vector<Event>& events) override;
   void project(double* x) override;
-  // The sampled camera's frames as the integrator's clock (MODEL.md §4): the state is the
-  // index of the last frame delivered; inactive unless frames change the measurement.
+  // The integrator's clock (MODEL.md §4, §2): the sampled camera's frames (the index of the
+  // last frame delivered; inactive unless frames change the measurement) and a target
+  // path's knots (its segment now, and in the image a continuous camera with latency sees).
   double next_clock_time(double t) const override;
   bool advance_clock(double t, const double* x, int mode) override;
-  long clock_state() const override { return frame_; }
-  void set_clock_state(long k) override { frame_ = k; }
+  ClockState clock_state() const override { return {frame_, seg_, seg_img_}; }
+  void set_clock_state(const ClockState& c) override {
+    frame_ = c[0];
+    seg_ = c[1];
+    seg_img_ = c[2];
+  }
   void start_clock(double t0) override;
   EventKind failure_kind() const override { return fail_kind_; }
   std::string failure_detail() const override { return fail_detail_; }
@@ -127,8 +132,8 @@ class LoopB final : public ClosedLoop {
   double contact_lambda(double t, const double* x);
   const VecImg<double>& measured_image() const { return f_meas_; }
   /// The true image at t (a moving target's; f_meas_ for a static one) and, into fdot, its
-  /// rate ḟ = J(g_co(t)) w(t) (0 for a static target).
-  const VecImg<double>& image_at(double t, const VecImg<double>** fdot = nullptr);
+  /// rate ḟ = J(g_co(t)) w(t) (0 for a static target); on a path, on the clock's segment.
+  const VecImg<double>& image_at(double t, const VecImg<double>** fdot = nullptr) { return image_of(t, seg_, fdot); }
   /// The image the controller uses at t (MODEL.md §4): the true image at t, at t − latency
   /// (a continuous camera with latency), or the frame held since the clock's last time,
   /// with its noise (a sampled one); into fdot its rate (0 for a held frame).
@@ -137,8 +142,11 @@ class LoopB final : public ClosedLoop {
   bool measurement_moves() const { return ticking_ ? extrapolate_ : moving_; }
   /// The image frame k delivers: f(g_co(τ_k)) plus frame k's noise.
   VecImg<double> frame_image(long k) const;
-  /// g_co(t) = g_wc⁻¹ g_wo(t) of the true target.
-  Pose<double> g_co_at(double t) const;
+  /// g_co(t) = g_wc⁻¹ g_wo(t) of the true target; on a path, on segment seg (−1: t's).
+  Pose<double> g_co_at(double t, long seg = -1) const;
+  /// The true target's w(t) and g_wo(t) on the clock's path segment (MODEL.md §2).
+  Vec6d w_now(double t) const { return model_.plant.target.w_at(t, seg_); }
+  Pose<double> g_wo_now(double t) const { return model_.plant.target.g_wo_at(t, seg_); }
   Pose<double> estimate(const double* x) const;
   /// [m] distance of the estimate from the camera beyond which it has diverged.
   double estimate_range() const;
@@ -173,10 +181,13 @@ class LoopB final : public ClosedLoop {
   /// How on_roots found a limit crossing: "root" (a root function crossed zero), "start"
   /// (check_state at the run's start: the state is on the wrong side already).
   const char* limit_how_ = "root";
+  /// image_at on a given path segment (the delayed image's is not the current one's).
+  const VecImg<double>& image_of(double t, long seg, const VecImg<double>** fdot);
   VecImg<double> f_meas_;
   Pose<double> g_co_;  ///< at t = 0 (always, if the target is static)
   bool moving_ = false;  ///< target.motion is not static: g_co, the image and r_w depend on t
   double image_t_ = 0;   ///< the time of f_t_, fdot_t_ (a moving target's cache)
+  long image_seg_ = 0;   ///< the path segment of f_t_, fdot_t_
   bool image_cached_ = false;
   VecImg<double> f_t_, fdot_t_;
   // The camera's measurement (MODEL.md §4).
@@ -184,6 +195,8 @@ class LoopB final : public ClosedLoop {
   bool delayed_ = false;  ///< a continuous camera with latency on a moving target
   bool extrapolate_ = false;  ///< controller.image_prediction: extrapolate (ticking_ only)
   long frame_ = 0;        ///< the last frame delivered (ticking_)
+  long seg_ = 0;          ///< the target path's segment at the current time
+  long seg_img_ = 0;      ///< the path's segment at t − latency (delayed_)
   long held_k_ = 0;       ///< the frame f_held_ holds, if held_valid_
   bool held_valid_ = false;
   VecImg<double> f_held_, fdot_zero_;

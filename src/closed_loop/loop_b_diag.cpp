@@ -66,9 +66,9 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   d.quat_norm_err = std::abs(Eigen::Map<const Vec4<double>>(x + 2 * n + 3).norm() - 1.0);
 
   // True errors (analysis only), with the target where it is at t.
-  const Pose<double> g_ho = w.kin.g_wh.inverse() * M.plant.target.g_wo_at(d.t);
+  const Pose<double> g_ho = w.kin.g_wh.inverse() * g_wo_now(d.t);
   const Pose<double> g_ec = P.g_d.inverse() * g_ho;
-  const Pose<double> g_ee = gbar.inverse() * g_co_at(d.t);
+  const Pose<double> g_ee = gbar.inverse() * g_co_at(d.t, seg_);
   d.e_c = err(g_ec);
   d.e_e = err(g_ee);
   d.e_kin = d.e_c;
@@ -99,7 +99,7 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   d.r_free = (w.cg.J_phi.dot(w.s) + alpha * F) * (w.e_lambda + w.u_F);
   // The target's motion: g_ec and g_ee both move on the right with w = V_wo^b (MODEL.md §8).
   if (moving_) {
-    const Vec6d wt = M.plant.target.w_at(d.t);
+    const Vec6d wt = w_now(d.t);
     d.r_w = dE_dVb(g_ec).dot(wt) + dE_dVb(g_ee).dot(wt);
   } else {
     d.r_w = 0.0;  // static target: w = 0
@@ -159,8 +159,8 @@ Diagnostics LoopB::diagnose(double t, const double* x, int mode) {
   // when the target moves.
   auto V_of = [&](const auto& image) {
     if (!moving_) return lyapunov_B<AD1>(M, image, g_co_, M.plant.target.g_wo, q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
-    const Vec6d wt = M.plant.target.w_at(t);
-    return lyapunov_B<AD1>(M, image, dual_pose<double>(g_co_at(t), wt), dual_pose<double>(M.plant.target.g_wo_at(t), wt),
+    const Vec6d wt = w_now(t);
+    return lyapunov_B<AD1>(M, image, dual_pose<double>(g_co_at(t, seg_), wt), dual_pose<double>(g_wo_now(t), wt),
                            q_ad, qd_ad, gbar_ad, F_ad, project_now(mode), t);
   };
   const AD1 V_ad = f_moves ? V_of(dual_image<double>(f, *fdot_p)) : V_of(f);

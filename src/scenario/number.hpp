@@ -2,7 +2,9 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace vff {
 
@@ -18,5 +20,9 @@ namespace vff {
 /// @param text  the number as written
 /// @return the value (finite), or std::nullopt if `text` is not a number of this syntax
 std::optional<double> parse_number(std::string_view text);
+
+/// Fields of one CSV line (RFC 4180 quotes; no line breaks inside fields): the scenario's
+/// data files (a target path) and vff's own CSV outputs read back.
+std::vector<std::string> split_csv(const std::string& line);
 
 }  // namespace vff

@@ -2,9 +2,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
+#include <functional>
 #include <map>
 
 #include "robot/urdf.hpp"
+#include "scenario/format.hpp"
+#include "scenario/number.hpp"
 #include "scenario/sections.hpp"
 
 namespace vff::scenario {
@@ -16,6 +20,81 @@ constexpr double kMaxLatency = 10.0;    ///< [s] camera.latency
 constexpr double kMaxPixelNoise = 1e3;  ///< [image units] camera.pixel_noise
 constexpr double kMaxDropout = 0.9;     ///< camera.dropout: a probability below 1 (a frame arrives now and then)
 constexpr double kMaxMotionFrequency = 1e3;  ///< [Hz] target.motion.frequency: more is no motion a camera follows
+constexpr size_t kMaxKnots = 100000;          ///< target.motion knots
+constexpr double kMaxKnotTurn = 3.0;          ///< [rad] between two knots: the screw between them is unique below π
+constexpr const char* kKnotHeader = "t,p_x,p_y,p_z,theta_x,theta_y,theta_z";
+
+/// The knots of target.motion.kind path, each [t, p_x, p_y, p_z, θ_x, θ_y, θ_z], into mo
+/// (checked; `where(i)` names knot i in an error).
+void set_knots(const Reader& r, const std::vector<std::vector<double>>& rows, const std::function<std::string(size_t)>& where,
+               const std::string& whole, TargetMotion& mo) {
+  if (rows.size() < 2 || rows.size() > kMaxKnots)
+    r.fail(whole, "a path needs 2 to " + std::to_string(kMaxKnots) + " knots, got " + std::to_string(rows.size()));
+  std::vector<double> t;
+  std::vector<Pose<double>> D;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const std::vector<double>& k = rows[i];
+    if (i == 0 && k[0] != 0.0) r.fail(where(0), "the first knot is at t = 0, got t = " + shortest(k[0]));
+    if (i > 0 && !(k[0] > t.back()))
+      r.fail(where(i), "knot times must increase, got t = " + shortest(k[0]) + " after " + shortest(t.back()));
+    Pose<double> g;
+    g.p = Vec3d(k[1], k[2], k[3]);
+    const Vec3d th(k[4], k[5], k[6]);
+    if (th.norm() > std::numbers::pi) r.fail(where(i), "the rotation [theta_x, theta_y, theta_z] is at most pi, got " + sig(th.norm()));
+    g.R = exp_so3<double>(th);
+    if (i == 0 && (g.p.norm() != 0.0 || th.norm() != 0.0))
+      r.fail(where(0), "the first knot is the target's pose at t = 0 (displacement 0), got a displacement");
+    if (i > 0) {
+      const double turn = log_so3<double>(Mat3d(D.back().R.transpose() * g.R)).norm();
+      if (turn > kMaxKnotTurn)
+        r.fail(where(i), "turns by " + sig(turn) + " rad from the knot before: at most " + shortest(kMaxKnotTurn) +
+                             " (a screw motion between knots is unique below pi)");
+    }
+    t.push_back(k[0]);
+    D.push_back(g);
+  }
+  mo.set_path(std::move(t), std::move(D));
+}
+
+/// A path's knots from its CSV file: the header kKnotHeader, then a row per knot.
+std::vector<std::vector<double>> read_knot_file(const Reader& r, const std::string& key, const std::string& file,
+                                                std::vector<size_t>& lines) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) r.fail(key, file + ": cannot open file");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  size_t no = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    std::vector<std::string> f = split_csv(line);
+    for (std::string& x : f) {
+      const size_t a = x.find_first_not_of(" \t"), b = x.find_last_not_of(" \t");
+      x = a == std::string::npos ? "" : x.substr(a, b - a + 1);
+    }
+    if (!header) {
+      std::string h;
+      for (size_t i = 0; i < f.size(); ++i) h += (i ? "," : "") + f[i];
+      if (h != kKnotHeader) r.fail(key, file + " line " + std::to_string(no) + ": the header must be \"" + kKnotHeader + "\", got \"" + line + "\"");
+      header = true;
+      continue;
+    }
+    if (f.size() != 7) r.fail(key, file + " line " + std::to_string(no) + ": expected 7 fields, got " + std::to_string(f.size()));
+    std::vector<double> v;
+    for (size_t i = 0; i < 7; ++i) {
+      const auto x = parse_number(f[i]);
+      if (!x) r.fail(key, file + " line " + std::to_string(no) + ": field " + std::string(split_csv(kKnotHeader)[i]) + " is not a number, got \"" + f[i] + "\"");
+      v.push_back(*x);
+    }
+    rows.push_back(std::move(v));
+    lines.push_back(no);
+    if (rows.size() > kMaxKnots) break;
+  }
+  if (!header) r.fail(key, file + ": empty (the header \"" + std::string(kKnotHeader) + "\" and a row per knot)");
+  return rows;
+}
 }  // namespace
 
 RobotRead read_robot(const Reader& r, const Section& top) {
@@ -212,22 +291,47 @@ Read<Camera> read_camera(const Reader& r, const Section& top) {
   return out;
 }
 
-/// target.motion (MODEL.md §2): static, a constant body twist, or an oscillation along one.
+/// target.motion's knots (kind path): inline, or from a CSV file (the echo has them inline).
+json read_path(const Reader& r, const Section& ms, TargetMotion& mo) {
+  if (ms.has("knots") == ms.has("file"))
+    r.fail(ms.at(ms.has("knots") ? "file" : "knots"),
+           ms.has("knots") ? "give the knots inline or in a file, not both" : "target.motion.kind path needs knots (or a file of them), got nothing");
+  std::vector<std::vector<double>> rows;
+  json echo = json::array();
+  if (const auto n = ms.get("knots")) {
+    if (!n->IsSequence()) r.fail(ms.at("knots"), "must be a list of knots [t, p_x, p_y, p_z, theta_x, theta_y, theta_z]");
+    for (size_t i = 0; i < n->size() && i <= kMaxKnots; ++i)
+      rows.push_back(r.numbers((*n)[i], ms.at("knots") + "[" + std::to_string(i) + "]", 7, 7,
+                               "a knot [t, p_x, p_y, p_z, theta_x, theta_y, theta_z]"));
+    set_knots(r, rows, [&](size_t i) { return ms.at("knots") + "[" + std::to_string(i) + "]"; }, ms.at("knots"), mo);
+  } else {
+    const std::string file = r.resolve(r.text(ms, "file", ""));
+    std::vector<size_t> lines;
+    rows = read_knot_file(r, ms.at("file"), file, lines);
+    set_knots(r, rows, [&](size_t i) { return ms.at("file") + ": " + file + " line " + std::to_string(lines[i]); }, ms.at("file"), mo);
+  }
+  for (const auto& k : rows) echo.push_back(k);
+  return echo;
+}
+
+/// target.motion (MODEL.md §2): static, a constant body twist, an oscillation along one, or
+/// a piecewise screw path through knots.
 json read_motion(const Reader& r, const Section& ts, TargetMotion& mo) {
-  const std::vector<std::string> keys{"kind", "velocity", "amplitude", "frequency"};
+  const std::vector<std::string> keys{"kind", "velocity", "amplitude", "frequency", "knots", "file"};
   const Section ms = r.child(ts, "motion", keys);
-  const std::string kind = r.choice(ms, "kind", "static", {"static", "twist", "oscillation"});
+  const std::string kind = r.choice(ms, "kind", "static", {"static", "twist", "oscillation", "path"});
   mo.kind = kind == "twist" ? TargetMotion::Kind::twist
             : kind == "oscillation" ? TargetMotion::Kind::oscillation
+            : kind == "path" ? TargetMotion::Kind::path
                                     : TargetMotion::Kind::fixed;
   // Each kind's own keys: another kind's is an error, not ignored.
   const std::map<std::string, std::vector<std::string>> own{
-      {"static", {}}, {"twist", {"velocity"}}, {"oscillation", {"amplitude", "frequency"}}};
-  for (const std::string k : {"velocity", "amplitude", "frequency"}) {
+      {"static", {}}, {"twist", {"velocity"}}, {"oscillation", {"amplitude", "frequency"}}, {"path", {"knots", "file"}}};
+  for (const std::string k : {"velocity", "amplitude", "frequency", "knots", "file"}) {
     const auto& mine = own.at(kind);
     if (ms.has(k) && std::find(mine.begin(), mine.end(), k) == mine.end())
       r.fail(ms.at(k), "is not a key of target.motion.kind " + kind + " (" +
-                           (k == "velocity" ? "twist" : "oscillation") + " only)");
+                           (k == "velocity" ? "twist" : k == "knots" || k == "file" ? "path" : "oscillation") + " only)");
   }
   auto six = [&](const char* key) {
     const auto node = ms.get(key);
@@ -244,6 +348,8 @@ json read_motion(const Reader& r, const Section& ts, TargetMotion& mo) {
     mo.frequency = r.scalar_up_to(ms, "frequency", 1.0, kMaxMotionFrequency);
     e["amplitude"] = jvec(mo.xi);
     e["frequency"] = mo.frequency;
+  } else if (mo.kind == TargetMotion::Kind::path) {
+    e["knots"] = read_path(r, ms, mo);
   }
   return e;
 }

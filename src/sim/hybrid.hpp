@@ -7,6 +7,7 @@
 // CVodeReInit/CVodeQuadReInit instead of re-creating it.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,6 +16,10 @@
 #include "sim/event.hpp"
 
 namespace vff {
+
+/// A discrete clock's state: counters that change only at clock times (LoopB: the camera
+/// frame delivered, the target path's segment now and in the delayed image).
+using ClockState = std::array<long, 3>;
 
 class HybridSystem {
  public:
@@ -52,8 +57,8 @@ class HybridSystem {
   /// changed (the integrator restarts); false if nothing did (it goes on without a restart).
   virtual bool advance_clock(double, const double*, int) { return false; }
   /// The clock's state (recorded per output row; diagnostics at a stored row restore it).
-  virtual long clock_state() const { return 0; }
-  virtual void set_clock_state(long) {}
+  virtual ClockState clock_state() const { return {}; }
+  virtual void set_clock_state(const ClockState&) {}
   /// The clock's state at the start of a run at t0 (called before anything else).
   virtual void start_clock(double) {}
   static constexpr double kNoClock = 1e300;
@@ -143,7 +148,7 @@ struct Trajectory {
   int nx = 0, nq = 0;
   std::vector<double> t;
   std::vector<int> mode;
-  std::vector<long> clock;  ///< the system's clock state per row (HybridSystem::clock_state)
+  std::vector<ClockState> clock;  ///< the system's clock state per row (HybridSystem::clock_state)
   std::vector<double> x;  ///< row-major, t.size() × nx
   std::vector<double> Q;  ///< quadratures, t.size() × nq
   size_t rows() const { return t.size(); }
@@ -161,7 +166,7 @@ struct RunResult {
   double t_final = 0;
   std::vector<double> x_final;
   int mode_final = 0;
-  long clock_final = 0;
+  ClockState clock_final{};
   IntegratorStats stats;
   std::vector<double> sens_final;               ///< Ns × size(), row k = ∂x(t_final)/∂p_k
   std::vector<std::vector<double>> event_dtau;  ///< per event with a jump: dτ/dp_k (Ns)

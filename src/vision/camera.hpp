@@ -36,20 +36,47 @@ struct Camera {
   CameraSampling sampling;  ///< frames, latency, noise (the plant's camera; the paper's: none)
 };
 
-/// How the target moves (scenario target.motion, MODEL.md §2): along the one-parameter
-/// subgroup g_wo(t) = g_wo · exp(s(t) hat(ξ)), with s(t) = t (a constant body twist ξ) or
+/// How the target moves (scenario target.motion, MODEL.md §2). Along a one-parameter
+/// subgroup, g_wo(t) = g_wo · exp(s(t) hat(ξ)), with s(t) = t (a constant body twist ξ) or
 /// s(t) = sin(2π f t) (an oscillation of amplitude ξ), so that its body velocity is exactly
-/// w(t) = V_wo^b = ṡ(t) ξ. Static: the paper's w = 0.
+/// w(t) = V_wo^b = ṡ(t) ξ. Along a path of knots (t_k, D_k), k = 0 … K, t_0 = 0, D_0 = I:
+/// g_wo(t) = g_wo · D_k · exp((t − t_k) hat(ξ_k)) on segment k, [t_k, t_{k+1}), with the constant
+/// ξ_k = log(D_k⁻¹ D_{k+1}) / (t_{k+1} − t_k) (a screw motion from knot to knot), so w = ξ_k;
+/// the first segment extends to t < 0 and the target rests at D_K after t_K. Static: the
+/// paper's w = 0.
 struct TargetMotion {
-  enum class Kind { fixed, twist, oscillation } kind = Kind::fixed;
+  enum class Kind { fixed, twist, oscillation, path } kind = Kind::fixed;
   Vec6d xi = Vec6d::Zero();  ///< twist: [v; ω] [m/s, rad/s]; oscillation: amplitude [m, rad]
   double frequency = 0;      ///< oscillation [Hz]
+  std::vector<double> knot_t;            ///< path: t_0 = 0 < t_1 < … < t_K [s]
+  std::vector<Pose<double>> knot_pose;   ///< path: D_k, the object's displacement in its own frame
+  std::vector<Vec6d> knot_twist;         ///< path: ξ_k, k = 0 … K (ξ_K = 0: at rest)
   bool moving() const { return kind != Kind::fixed; }
   double s(double t) const { return kind == Kind::twist ? t : kind == Kind::oscillation ? std::sin(omega() * t) : 0.0; }
   double s_dot(double t) const {
     return kind == Kind::twist ? 1.0 : kind == Kind::oscillation ? omega() * std::cos(omega() * t) : 0.0;
   }
   double omega() const { return 2 * std::numbers::pi * frequency; }
+  /// Fill knot_twist from knot_t and knot_pose (a path).
+  void set_path(std::vector<double> t, std::vector<Pose<double>> D) {
+    kind = Kind::path;
+    knot_t = std::move(t);
+    knot_pose = std::move(D);
+    knot_twist.assign(knot_t.size(), Vec6d::Zero());
+    for (size_t k = 0; k + 1 < knot_t.size(); ++k)
+      knot_twist[k] = log_se3<double>(knot_pose[k].inverse() * knot_pose[k + 1]) / (knot_t[k + 1] - knot_t[k]);
+  }
+  /// The path's segment at t, right-continuous: the k with t_k ≤ t < t_{k+1} (0 before t_1, K
+  /// from t_K on). Other kinds: 0.
+  long segment(double t) const {
+    if (kind != Kind::path) return 0;
+    const auto it = std::upper_bound(knot_t.begin() + 1, knot_t.end(), t);
+    return static_cast<long>(it - knot_t.begin()) - 1;
+  }
+  /// The time at which segment k + 1 begins (+∞ if none: not a path, or k = K).
+  double segment_end(long k) const {
+    return kind == Kind::path && k + 1 < static_cast<long>(knot_t.size()) ? knot_t[static_cast<size_t>(k) + 1] : 1e300;
+  }
 };
 
 /// Rigid target carrying m ≥ 3 feature points.
@@ -57,12 +84,21 @@ struct Target {
   Pose<double> g_wo;               ///< object pose in the world at t = 0 (always, if static)
   std::vector<Vec3d> features;     ///< s_i in the object frame [m]
   TargetMotion motion;
-  /// g_wo(t) (MODEL.md §2).
-  Pose<double> g_wo_at(double t) const {
+  /// g_wo(t) (MODEL.md §2); on a path, on segment `seg` (−1: the segment of t).
+  Pose<double> g_wo_at(double t, long seg = -1) const {
+    if (motion.kind == TargetMotion::Kind::path) {
+      const size_t k = static_cast<size_t>(seg < 0 ? motion.segment(t) : seg);
+      return g_wo * motion.knot_pose[k] * exp_se3<double>(Vec6d((t - motion.knot_t[k]) * motion.knot_twist[k]));
+    }
     return motion.moving() ? g_wo * exp_se3<double>(Vec6d(motion.s(t) * motion.xi)) : g_wo;
   }
-  /// w(t) = V_wo^b, the target's body velocity [m/s, rad/s].
-  Vec6d w_at(double t) const { return motion.s_dot(t) * motion.xi; }
+  /// w(t) = V_wo^b, the target's body velocity [m/s, rad/s]; on a path, that of segment `seg`
+  /// (−1: the segment of t, right-continuous: the velocity after a knot at t).
+  Vec6d w_at(double t, long seg = -1) const {
+    if (motion.kind == TargetMotion::Kind::path)
+      return motion.knot_twist[static_cast<size_t>(seg < 0 ? motion.segment(t) : seg)];
+    return motion.s_dot(t) * motion.xi;
+  }
 };
 
 /// Image vector f(g_co): the m projections (f_x x/z + c_x, f_y y/z + c_y) of p_co + R_co s_i, stacked (2m).

@@ -140,13 +140,13 @@ TEST_CASE("camera sampling: the held frame is the true image of the target at th
   const Trajectory& tr = r.run.traj;
   long frames_seen = 0;
   for (size_t i = 0; i < tr.rows(); ++i) {
-    const long k = tr.clock[i];
+    const long k = tr.clock[i][0];
     // The row's frame was delivered at or before it, and the next one not before it (the
     // row before a delivery still holds the previous frame).
     CHECK(cs.delivered(k) <= tr.t[i]);
     CHECK(cs.delivered(k + 1) >= tr.t[i]);
-    if (i > 0 && k != tr.clock[i - 1]) ++frames_seen;
-    loop.set_clock_state(k);
+    if (i > 0 && k != tr.clock[i - 1][0]) ++frames_seen;
+    loop.set_clock_state(tr.clock[i]);
     const VecImg<double> f = loop.measurement(tr.t[i]);
     VecImg<double> truth;
     const Pose<double> g_co = m.plant.camera.g_wc.inverse() * m.plant.target.g_wo_at(cs.taken(k));

@@ -44,8 +44,8 @@ struct Sampled final : HybridSystem {
     u = flip ? (k % 2 == 0 ? 1.0 : -1.0) : -x[0];
     return true;
   }
-  long clock_state() const override { return k; }
-  void set_clock_state(long v) override { k = v; }
+  vff::ClockState clock_state() const override { return {k, 0, 0}; }
+  void set_clock_state(const vff::ClockState& v) override { k = v[0]; }
   void start_clock(double) override { k = 0; }
 };
 
@@ -67,7 +67,7 @@ TEST_CASE("clock: a sampled loop is integrated exactly between its sample times"
   REQUIRE(r.outcome == RunOutcome::finished);
   CHECK(r.stats.clock_ticks == 7);  // 0.25, …, 1.75 (2.0 is the horizon)
   CHECK(r.stats.clock_restarts == 7);
-  CHECK(r.clock_final == 7);
+  CHECK(r.clock_final[0] == 7);
   // x(2) = x(1.75) + 0.25 u_7 = 0.75^8 (the last piece ends at the horizon).
   CHECK(r.x_final[0] == Approx(std::pow(0.75, 8)).epsilon(1e-12));
   const Trajectory& tr = r.traj;
@@ -75,7 +75,7 @@ TEST_CASE("clock: a sampled loop is integrated exactly between its sample times"
   int pairs = 0;
   for (size_t i = 0; i < tr.rows(); ++i) {
     const double t = tr.t[i];
-    const long k = tr.clock[i];
+    const long k = tr.clock[i][0];
     // Every row holds the sample it was integrated with: k h ≤ t ≤ (k + 1) h.
     CHECK(static_cast<double>(k) * sys.h <= t);
     CHECK(t <= static_cast<double>(k + 1) * sys.h);
@@ -84,7 +84,7 @@ TEST_CASE("clock: a sampled loop is integrated exactly between its sample times"
     if (i > 0 && tr.t[i - 1] == t) {
       ++pairs;  // both sides of a clock time: the same x, the clock before and after
       CHECK(tr.state(i)[0] == tr.state(i - 1)[0]);
-      CHECK(k == tr.clock[i - 1] + 1);
+      CHECK(k == tr.clock[i - 1][0] + 1);
     }
   }
   CHECK(pairs == 7);
