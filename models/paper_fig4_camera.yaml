@@ -51,6 +51,7 @@ contact:
   model: rigid                # MODEL.md §5
   normal: [-1, 0, 0]          # world frame, into free space (x_w < 0.44 is free)
   offset: -0.44               # d of n^T x = d [m]: with n = (-1, 0, 0) this is the plane x_w = +0.44
+  moves_with_target: false    # the plane stays where it is (true: it is fixed to the target and moves with it, MODEL.md §5)
   baumgarte_zeta: 1.0         # Baumgarte damping ratio (MODEL.md §5)
   baumgarte_omega: 50.0       # Baumgarte frequency [rad/s]
   restitution: 0.0            # inelastic impact

@@ -53,6 +53,7 @@ contact:
   model: rigid
   normal: [-1, 0, 0]
   offset: -0.44               # the plane x_w = 0.44 (n^T x = d with n = (-1, 0, 0))
+  moves_with_target: false    # the plane stays where it is (true: it is fixed to the target and moves with it, MODEL.md §5)
   baumgarte_zeta: 1.0
   baumgarte_omega: 50.0
   restitution: 0.0

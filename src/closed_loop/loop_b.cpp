@@ -185,8 +185,8 @@ std::vector<double> LoopB::initial_state(int& mode) const {
   x[2 * n_ + 7] = I.F_e;
   // On the surface and not moving off it: start in contact (§7).
   const auto kin = forward_kinematics<double>(model_.plant.robot, I.q);
-  const auto cg = constraint_geometry(model_.plant.surface, kin);
-  const bool on = std::abs(cg.phi) <= 1e-9 && std::abs(cg.J_phi.dot(I.qd)) <= 1e-9;
+  const ConstraintGeometry<double> cg = plant_geometry(0.0, kin);
+  const bool on = std::abs(cg.phi) <= 1e-9 && std::abs(normal_speed(cg, I.qd)) <= 1e-9;
   mode = on ? Mode::contact : Mode::free_untouched;
   return x;
 }
@@ -239,15 +239,20 @@ void LoopB::roots(double t, const double* x, int mode, double* g) {
       return;
     }
     g[0] = 1.0;
-    g[1] = rigid ? w.lambda : compliant_switch(model_.plant.contact, w.cg.phi, w.cg.grad.dot(Eigen::Map<const VecNd>(x + n_, n_)));
+    g[1] = rigid ? w.lambda
+                 : compliant_switch(model_.plant.contact, w.cg.phi,
+                                    phi_rate(w.cg, Eigen::Map<const VecNd>(x + n_, n_)));
     J_b = &w.kin.J_b;
     eR_norm2 = w.eR_norm2;
   } else {
     kin = forward_kinematics<double>(model_.plant.robot, Eigen::Map<const VecNd>(x, n_));
-    g[0] = model_.plant.surface.n.dot(kin.g_wh.p) - model_.plant.surface.d;
-    if (!rigid) {
-      const ConstraintGeometry<double> cg = constraint_geometry<double>(model_.plant.surface, kin);
-      g[0] = -compliant_switch(model_.plant.contact, cg.phi, cg.grad.dot(Eigen::Map<const VecNd>(x + n_, n_)));
+    if (!model_.plant.surface.moves && rigid) {
+      g[0] = model_.plant.surface.n.dot(kin.g_wh.p) - model_.plant.surface.d;
+    } else {
+      const ConstraintGeometry<double> cg = plant_geometry(t, kin);
+      g[0] = rigid ? cg.phi
+                   : -compliant_switch(model_.plant.contact, cg.phi,
+                                       phi_rate(cg, Eigen::Map<const VecNd>(x + n_, n_)));
     }
     g[1] = 1.0;
     J_b = &kin.J_b;
@@ -421,7 +426,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
     const double ke_minus = 0.5 * qd.dot(w.dyn.M * qd);
     Event* e;
     if (pl.contact.kind == ContactParams::Kind::rigid) {
-      const double v_in = std::abs(w.cg.J_phi.dot(qd));
+      const double v_in = std::abs(normal_speed(w.cg, qd));
       const double er = pl.contact.restitution_at(v_in);
       double Lambda = 0, P = 0;
       impact_reset<double>(w, model_.ctrl.gains.alpha, er, x, P, Lambda);
@@ -434,7 +439,7 @@ bool LoopB::on_roots(double t, double* x, int& mode, const int* found, std::vect
       e->data.set("impulse_Lambda", Lambda);
       e->data.set("lambda_after", lam);
       e->data.set("restitution", er);
-      e->data.set("J_phi_T_qd_after", w.cg.J_phi.dot(qd));
+      e->data.set("J_phi_T_qd_after", normal_speed(w.cg, qd));
       e->data.set("kinetic_energy_before", ke_minus);
       e->data.set("kinetic_energy_after", 0.5 * qd.dot(w.dyn.M * qd));
       e->data.set("F_e_before", F_minus);

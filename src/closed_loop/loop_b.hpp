@@ -30,7 +30,8 @@ template <class S> struct EvalT {
   // plant
   Kinematics<S> kin;
   ConstraintGeometry<S> cg;
-  S Jphi_dot_qd = S(0);      ///< J̇_φᵀ q̇ of the plant
+  S Jphi_dot_qd = S(0);      ///< J̇_φᵀ q̇ of the plant (J̇_φ: along q̇ and, a moving wall's, in t)
+  S rate_dot = S(0);         ///< d/dt of cg.rate (a moving wall's; 0 for a still one)
   DynamicsT<S> dyn;
   MatN<S> C;
   // closed loop
@@ -52,6 +53,50 @@ template <class S> S compliant_switch(const ContactParams& c, const S& phi, cons
   const S delta = -phi;
   const S f = c.stiffness * delta - c.damping * phi_dot;
   return value_of(delta) <= value_of(f) ? delta : f;
+}
+
+/// The normal speed of the hand against the plant's surface, J_φᵀq̇ + ∂φ/∂t / |∇φ| [rad/s
+/// scaled as J_φᵀq̇] (MODEL.md §5): the second term is 0 unless the wall moves.
+template <class S, class Qd> S normal_speed(const ConstraintGeometry<S>& cg, const Qd& qd) { return cg.J_phi.dot(qd) + cg.rate; }
+/// φ̇ = ∇φᵀq̇ + ∂φ/∂t [m/s] (the second term 0 unless the wall moves).
+template <class S, class Qd> S phi_rate(const ConstraintGeometry<S>& cg, const Qd& qd) { return cg.grad.dot(qd) + cg.rate * cg.grad_norm; }
+
+/// The plant's surface at t when it moves with the target (contact.moves_with_target, MODEL.md
+/// §5): fixed in the object's frame, n(t) = R_wo(t) n_o, d(t) = d_o + n(t)ᵀ p_wo(t), on the
+/// target's path segment seg; on dual numbers whose tangents are the exact time derivatives
+/// (from g_wo's body velocity w and ẇ), so that the constraint geometry's own tangents are
+/// total time derivatives along (q̇, t).
+template <class S> PlaneAt<Dual<S>> moving_wall(const Plant& pl, double t, long seg) {
+  const Pose<double>& g0 = pl.target.g_wo;
+  const Vec3d n_o = g0.R.transpose() * pl.surface.n;
+  const double d_o = pl.surface.d - pl.surface.n.dot(g0.p);
+  const Pose<double> g = pl.target.g_wo_at(t, seg);
+  const Vec6d w = pl.target.w_at(t, seg), wd = pl.target.w_dot_at(t);
+  const Vec3d v = w.head<3>(), om = w.tail<3>(), vd = wd.head<3>(), omd = wd.tail<3>();
+  const Vec3d n = g.R * n_o, n_dot = g.R * om.cross(n_o), n_ddot = g.R * (om.cross(om.cross(n_o)) + omd.cross(n_o));
+  const Vec3d p_dot = g.R * v, p_ddot = g.R * (om.cross(v) + vd);  // ṗ_wo = R v, p̈_wo = R (ω × v + v̇)
+  const double d_dot = n_dot.dot(g.p) + n.dot(p_dot);
+  const double d_ddot = n_ddot.dot(g.p) + 2 * n_dot.dot(p_dot) + n.dot(p_ddot);
+  PlaneAt<Dual<S>> out;
+  for (int i = 0; i < 3; ++i) {
+    out.n(i) = dual_t<S>(S(n(i)), S(n_dot(i)));
+    out.n_dot(i) = dual_t<S>(S(n_dot(i)), S(n_ddot(i)));
+  }
+  out.d = dual_t<S>(S(d_o + n.dot(g.p)), S(d_dot));
+  out.d_dot = dual_t<S>(S(d_dot), S(d_ddot));
+  return out;
+}
+
+/// The values of a moving wall (the plane at t and its rates, without their derivatives).
+inline PlaneAt<double> plane_values(const PlaneAt<AD1>& p) {
+  PlaneAt<double> v;
+  for (int i = 0; i < 3; ++i) {
+    v.n(i) = p.n(i).value();
+    v.n_dot(i) = p.n_dot(i).value();
+  }
+  v.d = p.d.value();
+  v.d_dot = p.d_dot.value();
+  return v;
 }
 
 /// A true image f and its time rate ḟ as one vector of dual numbers (a moving target's
@@ -142,6 +187,11 @@ class LoopB final : public ClosedLoop {
   bool measurement_moves() const { return ticking_ ? extrapolate_ : moving_; }
   /// The image frame k delivers: f(g_co(τ_k)) plus frame k's noise.
   VecImg<double> frame_image(long k) const;
+  /// The plant's constraint geometry at (t, q) (a moving wall's on the clock's segment).
+  ConstraintGeometry<double> plant_geometry(double t, const Kinematics<double>& kin) const {
+    if (!model_.plant.surface.moves) return constraint_geometry<double>(model_.plant.surface, kin);
+    return constraint_geometry<double>(plane_values(moving_wall<double>(model_.plant, t, seg_)), kin);
+  }
   /// g_co(t) = g_wc⁻¹ g_wo(t) of the true target; on a path, on segment seg (−1: t's).
   Pose<double> g_co_at(double t, long seg = -1) const;
   /// The true target's w(t) and g_wo(t) on the clock's path segment (MODEL.md §2).

@@ -56,10 +56,28 @@ template <class S, class I> void take_law_values(const ControlSignals<I>& sig, c
 }
 
 /// Plant kinematics and J̇_φᵀ q̇ into w: the controller's when both have the same arm, else
-/// the plant's own along the same tangent.
+/// the plant's own along the same tangent. A moving wall (non-null; its tangents the time
+/// derivatives) has its own geometry, whose tangents are then total time derivatives.
 template <class S, class I, class Qd>
-void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I>& q_ad, const Qd& qd, EvalT<S>& w) {
-  if (M.same_robot) {
+void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I>& q_ad, const Qd& qd, EvalT<S>& w,
+                      const PlaneAt<I>* wall) {
+  if (wall) {
+    std::optional<Kinematics<I>> own;
+    if (!M.same_robot) own = forward_kinematics<I>(M.plant.robot, q_ad);
+    const Kinematics<I>& kin_ad = own ? *own : sig.kin;
+    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(*wall, kin_ad);
+    w.kin.g_wh.p = values(kin_ad.g_wh.p);
+    w.kin.g_wh.R = values(kin_ad.g_wh.R);
+    w.kin.J_pos = values(kin_ad.J_pos);
+    w.kin.J_b = values(kin_ad.J_b);
+    w.cg.phi = cg_ad.phi.value();
+    w.cg.grad = values(cg_ad.grad);
+    w.cg.grad_norm = cg_ad.grad_norm.value();
+    w.cg.J_phi = values(cg_ad.J_phi);
+    w.cg.rate = cg_ad.rate.value();
+    w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
+    w.rate_dot = cg_ad.rate.derivatives()(0);
+  } else if (M.same_robot) {
     w.kin.g_wh = Pose<S>();
     w.kin.g_wh.p = values(sig.kin.g_wh.p);
     w.kin.g_wh.R = values(sig.kin.g_wh.R);
@@ -128,9 +146,10 @@ void controller_torque(const Model& M, const GainsT<S>& G, const Q& q, const Qd&
   tau_lambda = alpha * ((*Mc) * w.J_phi_c);
 }
 
-/// The compliant wall's λ = |∇φ| max(0, k δ + c δ̇) into w (and its unclamped f_raw).
+/// The compliant wall's λ = |∇φ| max(0, k δ + c δ̇) into w (and its unclamped f_raw); δ̇ = −φ̇
+/// = −(∇φᵀq̇ + ∂φ/∂t).
 template <class S, class Qd> void compliant_lambda(const ContactParams& contact, const Qd& qd, EvalT<S>& w) {
-  const S delta = -w.cg.phi, delta_dot = -w.cg.grad.dot(qd);
+  const S delta = -w.cg.phi, delta_dot = -phi_rate(w.cg, qd);
   w.f_raw = contact.stiffness * delta + contact.damping * delta_dot;
   if constexpr (std::is_same_v<S, double>)
     w.lambda = w.cg.grad_norm * std::max(0.0, w.f_raw);
@@ -138,11 +157,12 @@ template <class S, class Qd> void compliant_lambda(const ContactParams& contact,
     w.lambda = value_of(w.f_raw) > 0 ? S(w.cg.grad_norm * w.f_raw) : S(0.0);
 }
 
-/// The rigid contact's J_φᵀq̈ (MODEL.md §5): −2ζω_b J_φᵀq̇ − ω_b² φ/|∇φ| − J̇_φᵀq̇.
+/// The rigid contact's J_φᵀq̈ (MODEL.md §5): −2ζω_b v_n − ω_b² φ/|∇φ| − J̇_φᵀq̇ − ṙ, with the
+/// normal speed v_n = J_φᵀq̇ + r and r = ∂φ/∂t / |∇φ| (a moving wall's; else 0).
 template <class S, class Qd> S baumgarte_target(const ContactParams& contact, const Qd& qd, const EvalT<S>& w) {
-  const S vn = w.cg.J_phi.dot(qd);
+  const S vn = normal_speed(w.cg, qd);
   const double zeta = contact.zeta, wb = contact.omega_b;
-  return -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd;
+  return -2 * zeta * wb * vn - wb * wb * w.cg.phi / w.cg.grad_norm - w.Jphi_dot_qd - w.rate_dot;
 }
 
 /// A point of the unbounded piece below `hi` / above `lo` of the saturated contact solve.
@@ -345,7 +365,9 @@ template <class S> bool LoopB::evaluate_t(double t, const S* x, int mode, EvalT<
     return false;
   }
   take_law_values<S, I>(sig, G.alpha, P.lambda_d, w);
-  plant_kinematics<S, I>(M, sig, q_ad, qd, w);
+  std::optional<PlaneAt<I>> wall;
+  if (M.plant.surface.moves) wall = moving_wall<S>(M.plant, t, seg_);
+  plant_kinematics<S, I>(M, sig, q_ad, qd, w, wall ? &*wall : nullptr);
 
   VecN<S> tau0, tau_lambda;
   controller_torque<S>(M, G, q, qd, F, M.same_robot ? w.kin.J_b : Mat6N<S>(values(sig.kin.J_b)), w, tau0, tau_lambda);
@@ -379,12 +401,12 @@ template <class S> void LoopB::impact_reset(const EvalT<S>& w, const S& alpha, d
   const SpdSolve<S> ldlt(w.dyn.M);
   if (c.impact_map == ContactParams::ImpactMap::plant) {
     const VecN<S> Minv_grad = ldlt.solve(w.cg.grad);
-    P = -(1 + er) * w.cg.grad.dot(qd) / w.cg.grad.dot(Minv_grad);
+    P = -(1 + er) * phi_rate(w.cg, qd) / w.cg.grad.dot(Minv_grad);
     qd += Minv_grad * P;
     Lambda = w.cg.grad_norm * P;
   } else {
     const VecN<S> Minv_J = ldlt.solve(w.cg.J_phi);
-    Lambda = -(1 + er) * w.cg.J_phi.dot(qd) / (alpha + w.cg.J_phi.dot(Minv_J));
+    Lambda = -(1 + er) * normal_speed(w.cg, qd) / (alpha + w.cg.J_phi.dot(Minv_J));
     qd += (Minv_J + alpha * w.cg.J_phi) * Lambda;
     P = Lambda / w.cg.grad_norm;
   }

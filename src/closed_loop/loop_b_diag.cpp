@@ -59,7 +59,7 @@ void LoopB::fill_budget(const double* x, int mode, const EvalB& w, Diagnostics& 
   d.grad_norm = w.cg.grad_norm;
   d.f_n = w.lambda / w.cg.grad_norm;
   d.F_e = F;
-  d.drift = w.cg.J_phi.dot(qd);
+  d.drift = normal_speed(w.cg, qd);
   d.e_hat_c = w.e_hat_c;
   d.e_hat_e = w.e_hat_e;
   d.eR_norm = std::sqrt(w.eR_norm2);

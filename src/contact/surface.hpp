@@ -9,14 +9,27 @@ namespace vff {
 struct Surface {
   Vec3d n{-1, 0, 0};
   double d = -0.44;  ///< [m]; the paper's plane x_w = 0.44 with n = (−1, 0, 0) is nᵀx = −0.44
+  /// The plane is fixed to the target and moves with it (contact.moves_with_target; the plant's
+  /// only: n and d are its place at t = 0, MODEL.md §5)
+  bool moves = false;
 };
 
-/// Gradient data of φ(q) = nᵀ p_wh(q) − d at one configuration.
+/// A moving plane at one time, nᵀx = d, with the rates ṅ, ḋ [1/s, m/s]; on a dual scalar the
+/// tangents carry the time derivatives of each (ṅ, n̈, ḋ, d̈).
+template <class S> struct PlaneAt {
+  Vec3<S> n, n_dot;
+  S d, d_dot;
+};
+
+/// Gradient data of φ(q, t) = nᵀ p_wh(q) − d at one configuration.
 template <class S> struct ConstraintGeometry {
   S phi;            ///< φ(q) [m]
   VecN<S> grad;     ///< ∇φ = J_posᵀ n [m/rad]
   S grad_norm;      ///< |∇φ| [m/rad]
   VecN<S> J_phi;    ///< normalised J_φ = ∇φ/|∇φ| (unit, the paper's (17))
+  /// ∂φ/∂t / |∇φ| [rad/s]: a moving plane's own normal rate, so that the normal speed is
+  /// J_φᵀq̇ + rate (0 for a plane that does not move)
+  S rate = S(0);
 };
 
 /// φ, ∇φ, |∇φ| and J_φ from forward kinematics (§5).
@@ -28,6 +41,18 @@ template <class S> ConstraintGeometry<S> constraint_geometry(const Surface& srf,
   c.grad = k.J_pos.transpose() * n;
   c.grad_norm = sqrt(c.grad.squaredNorm());
   c.J_phi = c.grad / c.grad_norm;
+  return c;
+}
+
+/// φ, ∇φ, |∇φ|, J_φ and ∂φ/∂t / |∇φ| of a moving plane (§5).
+template <class S> ConstraintGeometry<S> constraint_geometry(const PlaneAt<S>& pl, const Kinematics<S>& k) {
+  using std::sqrt;
+  ConstraintGeometry<S> c;
+  c.phi = pl.n.dot(k.g_wh.p) - pl.d;
+  c.grad = k.J_pos.transpose() * pl.n;
+  c.grad_norm = sqrt(c.grad.squaredNorm());
+  c.J_phi = c.grad / c.grad_norm;
+  c.rate = (pl.n_dot.dot(k.g_wh.p) - pl.d_dot) / c.grad_norm;
   return c;
 }
 

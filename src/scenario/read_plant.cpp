@@ -378,7 +378,7 @@ Read<Target> read_target(const Reader& r, const Section& top) {
 ContactRead read_contact(const Reader& r, const Section& top) {
   const Section ks = r.child(top, "contact", {"model", "normal", "offset", "baumgarte_zeta", "baumgarte_omega",
                                               "restitution", "landing_speed", "impact_map", "integrate_impulse", "max_events",
-                                              "stiffness", "damping"});
+                                              "stiffness", "damping", "moves_with_target"});
   ContactRead out;
   ContactParams& contact = out.contact;
   Surface& surface = out.surface;
@@ -389,6 +389,7 @@ ContactRead read_contact(const Reader& r, const Section& top) {
   contact.kind = contact_model == "rigid" ? ContactParams::Kind::rigid : ContactParams::Kind::compliant;
   surface.n = r.unit_vector(ks, "normal", def_surface.n);
   surface.d = r.scalar(ks, "offset", def_surface.d, Rule::any);
+  surface.moves = r.boolean(ks, "moves_with_target", def_surface.moves);
   contact.zeta = r.scalar(ks, "baumgarte_zeta", def.zeta, Rule::positive);
   contact.omega_b = r.scalar_up_to(ks, "baumgarte_omega", def.omega_b, kMaxBaumgarteOmega);
   contact.restitution = r.scalar(ks, "restitution", def.restitution, Rule::unit_interval);
@@ -403,6 +404,7 @@ ContactRead read_contact(const Reader& r, const Section& top) {
   out.echo = {{"model", contact_model},
               {"normal", jvec(surface.n)},
               {"offset", surface.d},
+              {"moves_with_target", surface.moves},
               {"baumgarte_zeta", contact.zeta},
               {"baumgarte_omega", contact.omega_b},
               {"restitution", contact.restitution},

@@ -169,6 +169,7 @@ Model build(const std::string& source, const YAML::Node& root, Warnings* warning
   json derived = resolve_goal(r, ctrl, target.value, init.value.q);
 
   model.plant = {robot.chain, camera.value, target.value, contact.surface, contact.contact};
+  model.plant.surface.moves = contact.surface.moves && target.value.motion.moving();  // a wall on a still target stays
   model.ctrl = ctrl.ctrl;
   model.ctrl.excitation = ex.value;
   model.same_robot = ctrl.same_robot;

@@ -56,6 +56,7 @@ struct TargetMotion {
   double s_dot(double t) const {
     return kind == Kind::twist ? 1.0 : kind == Kind::oscillation ? omega() * std::cos(omega() * t) : 0.0;
   }
+  double s_ddot(double t) const { return kind == Kind::oscillation ? -omega() * omega() * std::sin(omega() * t) : 0.0; }
   double omega() const { return 2 * std::numbers::pi * frequency; }
   /// Fill knot_twist from knot_t and knot_pose (a path).
   void set_path(std::vector<double> t, std::vector<Pose<double>> D) {
@@ -99,6 +100,8 @@ struct Target {
       return motion.knot_twist[static_cast<size_t>(seg < 0 ? motion.segment(t) : seg)];
     return motion.s_dot(t) * motion.xi;
   }
+  /// ẇ(t) (0 on a path's segment and for a constant twist).
+  Vec6d w_dot_at(double t) const { return motion.s_ddot(t) * motion.xi; }
 };
 
 /// Image vector f(g_co): the m projections (f_x x/z + c_x, f_y y/z + c_y) of p_co + R_co s_i, stacked (2m).
