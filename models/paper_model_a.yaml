@@ -75,6 +75,7 @@ controller:
   xi_theta_d: [0, 0, 0]
   project_in_free_flight: true
   image_prediction: hold
+  image_rate_frames: 2        # extrapolate: the frames whose least-squares line predicts the image (MODEL.md §4)
   fault: none                 # a deliberately broken controller for certificate tests (models/README.md)
 
 initial:

@@ -71,6 +71,7 @@ controller:
   xi_theta_d: [0, 0, 0]
   project_in_free_flight: true  # the paper applies Q_phi before the first contact too (MODEL.md §6)
   image_prediction: hold      # a sampled camera's frames: hold the last (zero-order) or extrapolate (MODEL.md §4)
+  image_rate_frames: 2        # extrapolate: the frames whose least-squares line predicts the image (MODEL.md §4)
   fault: none                 # a deliberately broken controller for certificate tests (models/README.md)
 
 initial:

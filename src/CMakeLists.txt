@@ -8,6 +8,7 @@ add_library(vff_core STATIC
   vision/sampling.cpp
   closed_loop/loop_a.cpp
   closed_loop/loop_b.cpp
+  closed_loop/loop_b_camera.cpp
   closed_loop/loop_b_double.cpp
   closed_loop/loop_b_ad.cpp
   closed_loop/loop_b_diag.cpp

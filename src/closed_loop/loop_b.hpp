@@ -251,6 +251,11 @@ class LoopB final : public ClosedLoop {
   bool held_valid_ = false;
   VecImg<double> f_held_, fdot_zero_;
   VecImg<double> rate_held_, f_pred_;  ///< the held frame's rate estimate and its extrapolation to t
+  VecImg<double> f_base_;  ///< the prediction's value at base_t_ (the held frame, or the fit's mean)
+  double base_t_ = 0;      ///< [s] the time the prediction extrapolates from
+  /// The least-squares line through the last N frames that arrived up to frame k into f_base_
+  /// (its mean, at their mean time base_t_) and rate_held_ (its slope).
+  void fit_frames(long k, int N);
   EvalB ws_;
   EventKind fail_kind_ = EventKind::rhs_failure;
   std::string fail_detail_;

@@ -83,6 +83,9 @@ struct ControllerParams {
   /// extrapolate it to t with the rate of its last two (a first-order predictor, which also
   /// makes up for the latency).
   enum class ImagePrediction { hold, extrapolate } image_prediction = ImagePrediction::hold;
+  /// extrapolate: the frames that arrived last whose least-squares line predicts the image
+  /// (2: the line through the last two; more average the noise, MODEL.md §4)
+  int image_rate_frames = 2;
   Excitation excitation;               ///< off by default
   Fault fault = Fault::none;
 };

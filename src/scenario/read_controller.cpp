@@ -6,6 +6,8 @@
 namespace vff::scenario {
 namespace {
 
+constexpr long kMaxRateFrames = 50;  ///< controller.image_rate_frames
+
 /// controller.fault names, in the order of enum Fault.
 const std::vector<std::string> kFaults{"none", "drop_wrench_term", "flip_u_e", "non_christoffel_coriolis"};
 
@@ -115,7 +117,7 @@ json read_controller_model(const Reader& r, const Section& gs, const RobotRead& 
 ControllerRead read_controller(const Reader& r, const Section& top, const RobotRead& robot, const Camera& camera,
                                const Target& target, const Surface& surface) {
   const Section gs = r.child(top, "controller", {"K_s", "k_F", "alpha", "K_c", "K_e", "lambda_d", "f_n_d", "p_d",
-                                                 "xi_theta_d", "quat_d", "project_in_free_flight", "image_prediction", "model", "fault"});
+                                                 "xi_theta_d", "quat_d", "project_in_free_flight", "image_prediction", "image_rate_frames", "model", "fault"});
   const int n = robot.chain.dof();
   ControllerRead out;
   ControllerParams& ctrl = out.ctrl;
@@ -139,6 +141,7 @@ ControllerRead read_controller(const Reader& r, const Section& top, const RobotR
   const std::string prediction = r.choice(gs, "image_prediction", "hold", {"hold", "extrapolate"});
   ctrl.image_prediction =
       prediction == "extrapolate" ? ControllerParams::ImagePrediction::extrapolate : ControllerParams::ImagePrediction::hold;
+  ctrl.image_rate_frames = static_cast<int>(r.integer(gs, "image_rate_frames", def.image_rate_frames, 2, kMaxRateFrames));
   const std::string fault = r.choice(gs, "fault", kFaults[static_cast<int>(def.fault)], kFaults);
   ctrl.fault = static_cast<Fault>(std::find(kFaults.begin(), kFaults.end(), fault) - kFaults.begin());
 
@@ -162,6 +165,7 @@ ControllerRead read_controller(const Reader& r, const Section& top, const RobotR
   rot_d.echo(jg, "xi_theta_d", "quat_d");
   jg["project_in_free_flight"] = ctrl.project_in_free_flight;
   jg["image_prediction"] = prediction;
+  jg["image_rate_frames"] = ctrl.image_rate_frames;
   jg["fault"] = fault;
   if (has_ctrl_model) jg["model"] = ctrl_model_echo;
   return out;
