@@ -55,29 +55,31 @@ template <class S, class I> void take_law_values(const ControlSignals<I>& sig, c
   w.a0 = tangents(sig.qd_r) - alpha * w.J_phi_c * S(lambda_d);
 }
 
-/// Plant kinematics and J̇_φᵀ q̇ into w: the controller's when both have the same arm, else
-/// the plant's own along the same tangent. A moving wall (non-null; its tangents the time
-/// derivatives) has its own geometry, whose tangents are then total time derivatives.
+/// The values of the plant's kinematics and constraint geometry on dual numbers into w, with
+/// the tangents J̇_φᵀq̇ and ṙ.
+template <class S, class I, class Qd>
+void take_plant_geometry(const Kinematics<I>& kin_ad, const ConstraintGeometry<I>& cg_ad, const Qd& qd, EvalT<S>& w) {
+  w.kin.g_wh.p = values(kin_ad.g_wh.p);
+  w.kin.g_wh.R = values(kin_ad.g_wh.R);
+  w.kin.J_pos = values(kin_ad.J_pos);
+  w.kin.J_b = values(kin_ad.J_b);
+  w.cg.phi = cg_ad.phi.value();
+  w.cg.grad = values(cg_ad.grad);
+  w.cg.grad_norm = cg_ad.grad_norm.value();
+  w.cg.J_phi = values(cg_ad.J_phi);
+  w.cg.rate = cg_ad.rate.value();
+  w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
+  w.rate_dot = cg_ad.rate.derivatives()(0);
+}
+
+/// Plant kinematics and J̇_φᵀ q̇ into w: the controller's when both have the same arm and the
+/// surface is still, else the plant's own along the same tangent. A moving wall (non-null; its
+/// tangents the time derivatives) has its own geometry, whose tangents are then total time
+/// derivatives.
 template <class S, class I, class Qd>
 void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I>& q_ad, const Qd& qd, EvalT<S>& w,
                       const PlaneAt<I>* wall) {
-  if (wall) {
-    std::optional<Kinematics<I>> own;
-    if (!M.same_robot) own = forward_kinematics<I>(M.plant.robot, q_ad);
-    const Kinematics<I>& kin_ad = own ? *own : sig.kin;
-    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(*wall, kin_ad);
-    w.kin.g_wh.p = values(kin_ad.g_wh.p);
-    w.kin.g_wh.R = values(kin_ad.g_wh.R);
-    w.kin.J_pos = values(kin_ad.J_pos);
-    w.kin.J_b = values(kin_ad.J_b);
-    w.cg.phi = cg_ad.phi.value();
-    w.cg.grad = values(cg_ad.grad);
-    w.cg.grad_norm = cg_ad.grad_norm.value();
-    w.cg.J_phi = values(cg_ad.J_phi);
-    w.cg.rate = cg_ad.rate.value();
-    w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
-    w.rate_dot = cg_ad.rate.derivatives()(0);
-  } else if (M.same_robot) {
+  if (M.same_robot && !wall) {
     w.kin.g_wh = Pose<S>();
     w.kin.g_wh.p = values(sig.kin.g_wh.p);
     w.kin.g_wh.R = values(sig.kin.g_wh.R);
@@ -88,19 +90,13 @@ void plant_kinematics(const Model& M, const ControlSignals<I>& sig, const VecN<I
     w.cg.grad_norm = sig.cg.grad_norm.value();
     w.cg.J_phi = w.J_phi_c;
     w.Jphi_dot_qd = tangents(sig.cg.J_phi).dot(qd);
-  } else {
-    const Kinematics<I> kin_ad = forward_kinematics<I>(M.plant.robot, q_ad);
-    const ConstraintGeometry<I> cg_ad = constraint_geometry<I>(M.plant.surface, kin_ad);
-    w.kin.g_wh.p = values(kin_ad.g_wh.p);
-    w.kin.g_wh.R = values(kin_ad.g_wh.R);
-    w.kin.J_pos = values(kin_ad.J_pos);
-    w.kin.J_b = values(kin_ad.J_b);
-    w.cg.phi = cg_ad.phi.value();
-    w.cg.grad = values(cg_ad.grad);
-    w.cg.grad_norm = cg_ad.grad_norm.value();
-    w.cg.J_phi = values(cg_ad.J_phi);
-    w.Jphi_dot_qd = tangents(cg_ad.J_phi).dot(qd);
+    return;
   }
+  std::optional<Kinematics<I>> own;
+  if (!M.same_robot) own = forward_kinematics<I>(M.plant.robot, q_ad);
+  const Kinematics<I>& kin_ad = own ? *own : sig.kin;
+  take_plant_geometry<S, I>(kin_ad, wall ? constraint_geometry<I>(*wall, kin_ad) : constraint_geometry<I>(M.plant.surface, kin_ad),
+                            qd, w);
 }
 
 /// The controller torque (18), affine in the measured λ: τ = τ0 + τ_λ λ with τ_λ = α M̂ Ĵ_φ.

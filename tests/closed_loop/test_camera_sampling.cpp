@@ -173,15 +173,7 @@ TEST_CASE("camera sampling: the budget closes through r_meas on sampled, delayed
                                                          {noisy30, "extrapolate"}};
   for (const auto& [cam, prediction] : cameras) {
     INFO(cam << ", " << prediction);
-    const Model m = with_prediction("paper_conveyor.yaml", cam, prediction, 1.0);
-    Integrator integ;
-    const SimulationResult r = simulate(m, integ);
-    INFO(r.outcome());
-    REQUIRE(r.outcome() == "finished");
-    const auto [with, without] = test::closure(r, &Diagnostics::r_meas);
-    CAPTURE(with, without);
-    CHECK(with <= 1e-8);
-    CHECK(without >= 1e-4);  // r_meas is what closes it
+    test::closes_through(with_prediction("paper_conveyor.yaml", cam, prediction, 1.0), &Diagnostics::r_meas);
   }
 }
 

@@ -35,14 +35,7 @@ TEST_CASE("moving target: the budget closes through r_w, and fails without it", 
                              R"({"kind": "oscillation", "amplitude": [0, 0.01, 0, 0, 0, 0.05], "frequency": 1.5})"}) {
     INFO(motion);
     const Model m = with_motion(motion);
-    Integrator integ;
-    const SimulationResult r = simulate(m, integ);
-    INFO(r.outcome());
-    REQUIRE(r.outcome() == "finished");
-    const auto [with, without] = test::closure(r, &Diagnostics::r_w);
-    CAPTURE(with, without);
-    CHECK(with <= 1e-8);
-    CHECK(without >= 1e-4);  // r_w is what closes it
+    const SimulationResult r = test::closes_through(m, &Diagnostics::r_w);
     const RunMetrics mt = run_metrics(m, r, 1e-15);
     CHECK(mt.impacts >= 1);
   }

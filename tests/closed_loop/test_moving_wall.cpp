@@ -105,14 +105,7 @@ TEST_CASE("moving wall: the hand rides on the moving plane, and an impact leaves
 TEST_CASE("moving wall: the budget closes on a moving constraint, rigid and compliant", "[closed_loop][wall]") {
   for (const char* model : {"rigid", "compliant"}) {
     INFO(model);
-    const Model m = wall_on(kBreathing, true, model);
-    Integrator integ;
-    const SimulationResult r = simulate(m, integ);
-    INFO(r.outcome());
-    REQUIRE(r.outcome() == "finished");
-    const auto [with, without] = test::closure(r, &Diagnostics::r_free);
-    CAPTURE(with, without);
-    CHECK(with <= 1e-8);
+    test::closes_through(wall_on(kBreathing, true, model), &Diagnostics::r_free);
   }
 }
 

@@ -86,15 +86,7 @@ TEST_CASE("target path: equal segments are the constant twist, and the knots are
 TEST_CASE("target path: the budget closes through r_w across the jumps of w, and fails without it", "[closed_loop][path]") {
   for (const char* camera : {"{}", R"({"latency": 0.05})", R"({"rate": 30, "latency": 0.0333})"}) {
     INFO(camera);
-    const Model m = on_path(kBackAndForth, camera);
-    Integrator integ;
-    const SimulationResult r = simulate(m, integ);
-    INFO(r.outcome());
-    REQUIRE(r.outcome() == "finished");
-    const auto [with, without] = test::closure(r, &Diagnostics::r_w);
-    CAPTURE(with, without);
-    CHECK(with <= 1e-8);
-    CHECK(without >= 1e-4);
+    const SimulationResult r = test::closes_through(on_path(kBackAndForth, camera), &Diagnostics::r_w);
     // Rows on both sides of each knot: the clock's segment before and after.
     int sides = 0;
     const Trajectory& tr = r.run.traj;

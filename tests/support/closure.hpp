@@ -6,6 +6,8 @@
 #include <cmath>
 #include <utility>
 
+#include <catch2/catch.hpp>
+
 #include "closed_loop/simulate.hpp"
 
 namespace vff::test {
@@ -24,6 +26,20 @@ inline std::pair<double, double> closure(const SimulationResult& r, double Diagn
     without = std::max(without, std::abs(d.Vdot - (d.budget_Vdot() - d.*dropped)) / den);
   }
   return {with, without};
+}
+
+/// Simulate m (with diagnostics), require the run to finish, and check that the budget closes
+/// (≤ 1e-8) and that without `needed` it does not (≥ 1e-4): the residual is what closes it.
+inline SimulationResult closes_through(const Model& m, double Diagnostics::*needed) {
+  Integrator integ;
+  SimulationResult r = simulate(m, integ);
+  INFO(r.outcome());
+  REQUIRE(r.outcome() == "finished");
+  const auto [with, without] = closure(r, needed);
+  CAPTURE(with, without);
+  CHECK(with <= 1e-8);
+  CHECK(without >= 1e-4);
+  return r;
 }
 
 }  // namespace vff::test
