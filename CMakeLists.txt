@@ -22,6 +22,14 @@ find_package(CLI11 2.1 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(urdfdom REQUIRED)  # robot.kind urdf (targets urdfdom::urdfdom_model, no version file)
+# MPFI (rigorous interval arithmetic on MPFR, the proven estimator level): Debian ships no
+# CMake or pkg-config file for it, so its header and library are found directly.
+pkg_check_modules(MPFR REQUIRED IMPORTED_TARGET mpfr)
+find_path(MPFI_INCLUDE_DIR mpfi.h REQUIRED)
+find_library(MPFI_LIBRARY mpfi REQUIRED)
+add_library(MPFI::MPFI INTERFACE IMPORTED)
+target_include_directories(MPFI::MPFI INTERFACE ${MPFI_INCLUDE_DIR})
+target_link_libraries(MPFI::MPFI INTERFACE ${MPFI_LIBRARY} PkgConfig::MPFR)
 
 add_library(vff_warnings INTERFACE)
 target_compile_options(vff_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${VFF_WERROR}>:-Werror>)

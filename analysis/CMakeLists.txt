@@ -43,7 +43,10 @@ add_library(vff_analysis STATIC
   tune/nlp.cpp
   tune/tune.cpp
   margins/parameter.cpp
-  margins/margins.cpp)
+  margins/margins.cpp
+  proof/interval.cpp
+  proof/estimator_box.cpp
+  proof/estimator_proof.cpp)
 add_library(vff::analysis ALIAS vff_analysis)
 target_include_directories(vff_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vff_analysis PUBLIC vff::core PRIVATE vff_warnings PkgConfig::IPOPT vff::geometry)
+target_link_libraries(vff_analysis PUBLIC vff::core MPFI::MPFI PRIVATE vff_warnings PkgConfig::IPOPT vff::geometry)

@@ -1,0 +1,177 @@
+#include "proof/interval.hpp"
+
+#include <mpfr.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <utility>
+
+namespace vff::proof {
+namespace {
+
+thread_local long tl_precision = 53;
+thread_local bool tl_nearest_product = false;
+
+double to_double(mpfr_srcptr x, mpfr_rnd_t rnd) { return mpfr_get_d(x, rnd); }
+
+/// The injected bug: the four endpoint products rounded to nearest, their min and max.
+void nearest_product(mpfi_ptr out, mpfi_srcptr a, mpfi_srcptr b) {
+  mpfr_t p[4];
+  for (auto& x : p) mpfr_init2(x, mpfi_get_prec(out));
+  mpfr_mul(p[0], &a->left, &b->left, MPFR_RNDN);
+  mpfr_mul(p[1], &a->left, &b->right, MPFR_RNDN);
+  mpfr_mul(p[2], &a->right, &b->left, MPFR_RNDN);
+  mpfr_mul(p[3], &a->right, &b->right, MPFR_RNDN);
+  mpfr_srcptr lo = p[0], hi = p[0];
+  for (const auto& x : p) {
+    if (mpfr_less_p(x, lo)) lo = x;
+    if (mpfr_greater_p(x, hi)) hi = x;
+  }
+  mpfi_interv_fr(out, lo, hi);
+  for (auto& x : p) mpfr_clear(x);
+}
+
+}  // namespace
+
+Interval::Interval() {
+  mpfi_init2(v_, tl_precision);
+  mpfi_set_d(v_, 0.0);
+}
+
+Interval::Interval(double x) {
+  mpfi_init2(v_, tl_precision);
+  mpfi_set_d(v_, x);  // exact: the precision is at least a double's
+}
+
+Interval::Interval(double lo, double hi) {
+  mpfi_init2(v_, tl_precision);
+  if (std::isnan(lo) || std::isnan(hi) || lo > hi) {
+    mpfr_set_d(&v_->left, 1.0, MPFR_RNDN);  // an empty interval: left > right
+    mpfr_set_d(&v_->right, 0.0, MPFR_RNDN);
+  } else {
+    mpfi_interv_d(v_, lo, hi);
+  }
+}
+
+Interval::Interval(const Interval& o) {
+  mpfi_init2(v_, mpfi_get_prec(o.v_));
+  mpfi_set(v_, o.v_);
+}
+
+Interval::Interval(Interval&& o) noexcept {
+  mpfi_init2(v_, mpfi_get_prec(o.v_));
+  mpfi_swap(v_, o.v_);
+}
+
+Interval& Interval::operator=(const Interval& o) {
+  if (this != &o) {
+    mpfi_set_prec(v_, mpfi_get_prec(o.v_));
+    mpfi_set(v_, o.v_);
+  }
+  return *this;
+}
+
+Interval& Interval::operator=(Interval&& o) noexcept {
+  mpfi_swap(v_, o.v_);
+  return *this;
+}
+
+Interval::~Interval() { mpfi_clear(v_); }
+
+double Interval::lower() const { return to_double(&v_->left, MPFR_RNDD); }
+double Interval::upper() const { return to_double(&v_->right, MPFR_RNDU); }
+
+double Interval::mid() const {
+  mpfr_t m;
+  mpfr_init2(m, mpfi_get_prec(v_));
+  mpfi_mid(m, v_);
+  const double d = mpfr_get_d(m, MPFR_RNDN);
+  mpfr_clear(m);
+  return d;
+}
+
+double Interval::width() const {
+  mpfr_t w;
+  mpfr_init2(w, mpfi_get_prec(v_));
+  mpfi_diam_abs(w, v_);
+  const double d = mpfr_get_d(w, MPFR_RNDU);
+  mpfr_clear(w);
+  return d;
+}
+
+bool Interval::contains(double x) const { return mpfi_is_inside_d(x, v_) > 0; }
+bool Interval::contains(const Interval& o) const { return mpfi_is_inside(o.v_, v_) > 0; }
+bool Interval::strictly_positive() const { return !is_empty() && mpfr_sgn(&v_->left) > 0; }
+bool Interval::strictly_negative() const { return !is_empty() && mpfr_sgn(&v_->right) < 0; }
+bool Interval::has_zero() const { return mpfi_has_zero(v_) > 0; }
+bool Interval::is_empty() const { return mpfi_is_empty(v_) > 0 || mpfr_nan_p(&v_->left) || mpfr_nan_p(&v_->right); }
+
+std::string Interval::str() const {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%.17g, %.17g]", lower(), upper());
+  return buf;
+}
+
+Interval& Interval::operator+=(const Interval& o) {
+  mpfi_add(v_, v_, o.v_);
+  return *this;
+}
+Interval& Interval::operator-=(const Interval& o) {
+  mpfi_sub(v_, v_, o.v_);
+  return *this;
+}
+Interval& Interval::operator*=(const Interval& o) {
+  if (tl_nearest_product) {
+    Interval r;
+    nearest_product(r.v_, v_, o.v_);
+    mpfi_swap(v_, r.v_);
+  } else {
+    mpfi_mul(v_, v_, o.v_);
+  }
+  return *this;
+}
+Interval& Interval::operator/=(const Interval& o) {
+  mpfi_div(v_, v_, o.v_);  // a divisor holding 0 gives (−∞, +∞) or NaN bounds: never strictly signed
+  return *this;
+}
+
+Interval operator-(const Interval& a) {
+  Interval r;
+  mpfi_neg(r.v_, a.v_);
+  return r;
+}
+
+Interval sqr(const Interval& a) {
+  Interval r;
+  mpfi_sqr(r.v_, a.v_);
+  return r;
+}
+
+Interval sqrt(const Interval& a) {
+  Interval r;
+  mpfi_sqrt(r.v_, a.v_);  // MPFI: the square root of a ∩ [0, +∞)
+  return r;
+}
+
+bool operator==(const Interval& a, const Interval& b) {
+  return mpfr_equal_p(&a.v_->left, &b.v_->left) && mpfr_equal_p(&a.v_->right, &b.v_->right);
+}
+
+Interval hull(const Interval& a, const Interval& b) {
+  Interval r;
+  mpfi_union(r.v_, a.v_, b.v_);
+  return r;
+}
+
+Interval intersect(const Interval& a, const Interval& b) {
+  Interval r;
+  mpfi_intersect(r.v_, a.v_, b.v_);
+  return r;
+}
+
+void Interval::set_precision(long bits) { tl_precision = bits; }
+long Interval::precision() { return tl_precision; }
+void Interval::inject_nearest_product(bool on) { tl_nearest_product = on; }
+
+}  // namespace vff::proof
