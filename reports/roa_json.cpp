@@ -1,7 +1,9 @@
 // roa.json and estimator.json: the one place the ROA results become JSON.
 #include "roa_json.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "json_number.hpp"
@@ -129,7 +131,41 @@ json conservativeness_json(const roa::Conservativeness& k) {
 
 }  // namespace
 
-json estimator_json(const roa::EstimatorRoa& r) {
+json proof_json(const proof::ProofResult& p, double c_hi) {
+  json box = json::array();
+  for (size_t i = 0; i < 6; ++i) box.push_back({p.resisting_box.lo[i], p.resisting_box.hi[i]});
+  return {{"c_lo", p.c_lo},
+          {"c_lo_is", "proven_lower_bound"},
+          {"claim", "proven: every g_ee with 0 < E(g_ee) < c_lo has D > 0, |e_hat_R| < 1, every estimated feature "
+                    "deeper than z_min and a regular image Jacobian (interval arithmetic with outward rounding, MPFI)"},
+          {"method", "quadratic form D = x^T S x with an interval Cholesky near g_ee = I, breadth-first interval "
+                     "branch and bound over (p, quaternion vector part) elsewhere"},
+          {"c_hi", finite_or_null(c_hi)},
+          {"gap_ratio", c_hi > 0 && std::isfinite(c_hi) ? json(p.c_lo / c_hi) : json(nullptr)},
+          {"c_in", p.c_in},
+          {"boxes", p.boxes},
+          {"verified", p.verified},
+          {"discarded", p.discarded},
+          {"split", p.split},
+          {"unverified", p.unverified},
+          {"depth", p.depth},
+          {"boxes_by_depth", p.boxes_by_depth},
+          {"resisting", p.resisting},
+          {"resisting_box", p.resisting.empty() ? json(nullptr) : box},
+          {"wall_time_s", p.wall_time_s}};
+}
+
+std::string proof_line(const proof::ProofResult& p, double c_hi) {
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "proven: c* >= c_lo = %.6g (interval proof: inner level %.3g, %ld boxes, depth %d%s%s, %.2f s); "
+                "sampled: c* <= %.6g; ratio %.3g\n",
+                p.c_lo, p.c_in, p.boxes, p.depth, p.resisting.empty() ? "" : ", stopped by ", p.resisting.c_str(),
+                p.wall_time_s, c_hi, c_hi > 0 && std::isfinite(c_hi) ? p.c_lo / c_hi : 0.0);
+  return buf;
+}
+
+json estimator_json(const roa::EstimatorRoa& r, const proof::ProofResult* proven) {
   nlohmann::json J;
   J["schema"] = "vff.roa_estimator/1";
   J["outcome"] = roa::outcome_name(r.outcome);
@@ -158,6 +194,7 @@ json estimator_json(const roa::EstimatorRoa& r) {
     }
     J["per_condition"].push_back(c);
   }
+  J["proven"] = proven ? proof_json(*proven, std::min(r.c_star, r.c_analytic)) : json(nullptr);
   J["c_analytic"] = r.c_analytic;
   J["c_analytic_reason"] = "(11): E(g_ee) < 1 => phi(R_ee) < 1 => |theta_ee| < pi/2";
   J["c_effective"] = finite_or_null(r.c_effective);

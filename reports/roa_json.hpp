@@ -6,13 +6,19 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "roa/summary.hpp"
 
 namespace vff::reports {
 
-/// The estimator.json document of an estimate (schema vff.roa_estimator/1).
-nlohmann::json estimator_json(const roa::EstimatorRoa& r);
+/// The estimator.json document of an estimate (schema vff.roa_estimator/1), with its member
+/// "proven" (the proof of the lower level c_lo, or null when it was not run).
+nlohmann::json estimator_json(const roa::EstimatorRoa& r, const proof::ProofResult* proven = nullptr);
+/// The "proven" member: c_lo with what proved it, and the gap to the sampled c_hi.
+nlohmann::json proof_json(const proof::ProofResult& p, double c_hi);
+/// One line for the terminal.
+std::string proof_line(const proof::ProofResult& p, double c_hi);
 
 /// The document of one sweep (the top of roa.json, or one of its "variants").
 nlohmann::json sweep_json(const roa::SweepSummary& s);

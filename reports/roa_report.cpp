@@ -136,7 +136,7 @@ Figure slice_map(const json& doc, const std::vector<json>& others) {
     f.series.push_back(rings_series(cell_rings(doc, "converged"), gnuplot_literal("converged region (cells)"),
                                     Style::line, "#000000"));
     const std::string c = fmt(number(at(doc, "c_star")));
-    f.series.push_back(rings_series(cell_rings(doc, "certified"), gnuplot_literal("certified: E(g_ee(0)) = c* = " + c),
+    f.series.push_back(rings_series(cell_rings(doc, "certified"), gnuplot_literal("sampled level: E(g_ee(0)) = c* = " + c),
                                     Style::dashed, "#1f78b4"));
     for (const json& o : others)
       f.series.push_back(rings_series(cell_rings(o, "converged"),
@@ -187,8 +187,8 @@ std::string regions_table(const json& doc, const std::vector<json>& variants) {
   const char* regions[][2] = {{"converged", "converged"},
                               {"converged_any", "converged or converged_outside_domain"},
                               {"estimator_converged", "estimator alone converges (|ê_R| ≤ 1, E non-increasing)"},
-                              {"certified_samples", "certified: E(g_ee(0)) < c*, sweep cells"},
-                              {"certified", "certified: E(g_ee(0)) < c*, 4× finer grid"}};
+                              {"certified_samples", "sampled level set: E(g_ee(0)) < c*, sweep cells"},
+                              {"certified", "sampled level set: E(g_ee(0)) < c*, 4× finer grid"}};
   for (const auto& r : regions)
     for (const char* method : {"cells", "alpha_shape"}) {
       if (std::string(method) == "alpha_shape" && std::string(r[0]).rfind("certified", 0) == 0) continue;
@@ -205,7 +205,7 @@ std::string regions_table(const json& doc, const std::vector<json>& variants) {
 
 std::string estimator_section(const json& doc) {
   const json& e = at(doc, "estimator");
-  std::string s = "<p>Level of the certified set: <b>c* = " + html::escape(fmt(number(at(doc, "c_star")), "%.6g")) +
+  std::string s = "<p>Level of the sampled set (an upper bound on the true c*, not a proof): <b>c* = " + html::escape(fmt(number(at(doc, "c_star")), "%.6g")) +
                   "</b> (" + html::escape(text(at(doc, "c_source"))) + "); the analytic level of (11) is 1 " +
                   "(E(g_ee) &lt; 1 ⇒ |θ_ee| &lt; π/2), so the effective level is min(c*, 1) = " +
                   html::escape(fmt(std::min(number(at(doc, "c_star")), 1.0), "%.6g")) + ".</p>\n";
@@ -237,26 +237,36 @@ std::string estimator_section(const json& doc) {
     s += html::table(c);
   }
   s += "<p class=\"note\">" + html::escape(text(at(e, "statement"))) + "</p>\n";
+  const json& pr = at(e, "proven");
+  if (pr.is_object())
+    s += "<p class=\"verdict-line\"><span class=\"badge pass\">PROVEN</span> c* ≥ c_lo = " +
+         html::escape(fmt(number(at(pr, "c_lo")), "%.6g")) + " (" + html::escape(text(at(pr, "method"))) + "; " +
+         html::escape(text(at(pr, "boxes"))) + " boxes, depth " + html::escape(text(at(pr, "depth"))) + ", " +
+         html::escape(text(at(pr, "wall_time_s"))) + " s); the ratio to the sampled upper bound is " +
+         html::escape(fmt(number(at(pr, "gap_ratio")), "%.3g")) + ".</p>\n";
+  else
+    s += "<p>No level is proven here (a sweep does not run the proof: <code>vff roa estimator</code> does); every "
+         "level on this page is the sampled upper bound.</p>\n";
   return s;
 }
 
 std::string soundness_section(const json& doc) {
   const json& s = at(doc, "soundness");
   const bool sound = at(s, "sound").is_boolean() && at(s, "sound").get<bool>();
-  std::string out = "<p class=\"verdict-line\">" + std::string(sound ? "<span class=\"badge pass\">SOUND</span> "
+  std::string out = "<p class=\"verdict-line\">" + std::string(sound ? "<span class=\"badge pass\">SAMPLED CHECK PASSED</span> "
                                                                      : "<span class=\"badge fail\">VIOLATED</span> ") +
                     html::escape(text(at(s, "verdict"))) + "</p>\n";
-  out += "<p>Samples inside the certified set: " + html::escape(text(at(s, "inside"))) + "; their loop-(B) runs reached the horizon in " +
+  out += "<p>Samples inside the sampled level set: " + html::escape(text(at(s, "inside"))) + "; their loop-(B) runs reached the horizon in " +
          html::escape(text(at(s, "reached_horizon"))) + " cases and ended in an arm failure in " +
          html::escape(text(at(s, "arm_failures"))) +
-         " (an arm failure is not a violation: the estimator certificate does not speak of the arm).</p>\n";
+         " (an arm failure is not a violation: the estimator's level does not speak of the arm).</p>\n";
   const json& il = at(s, "inside_labels");
   if (il.is_object() && !il.empty()) {
     html::Table t;
-    t.header = {"label of loop (B) inside the certified set", "samples"};
+    t.header = {"label of loop (B) inside the sampled level set", "samples"};
     for (const auto& [k, v] : il.items()) t.rows.push_back({html::Cell(k), html::Cell(text(v))});
-    t.caption = "Where the estimator is certified and the arm still fails, the failure is the arm's (label), "
-                "not the certificate's.";
+    t.caption = "Where the estimator's sampled level holds and the arm still fails, the failure is the arm's (label), "
+                "not the estimator's.";
     out += html::table(t);
   }
   const json& v = at(s, "violations");
@@ -310,7 +320,7 @@ std::string roa_brief(const json& doc) {
     for (const auto& [k, v] : at(d, "labels").items()) s += " " + k + " " + text(v);
     s += "\n  converged region " + fmt(number(at(at(at(d, "regions"), "converged"), "measure"))) +
          ", estimator region " + fmt(number(at(at(at(d, "regions"), "estimator_converged"), "measure"))) +
-         ", certified " + fmt(number(at(at(d, "conservativeness"), "certified_measure"))) + " (c* = " +
+         ", sampled level set " + fmt(number(at(at(d, "conservativeness"), "certified_measure"))) + " (c* = " +
          fmt(number(at(d, "c_star")), "%.6g") + ", " + text(at(d, "c_source")) + "), conservativeness ratio " +
          fmt(number(at(at(d, "conservativeness"), "ratio"))) + "\n  soundness: " +
          text(at(at(d, "soundness"), "verdict")) + "\n";
@@ -342,7 +352,7 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
           "</span></p>\n";
   const bool sound = at(at(doc, "soundness"), "sound") == true;
   body += "<p class=\"verdict-line\">Estimator certificate: " +
-          std::string(sound ? "<span class=\"badge pass\">SOUND</span>" : "<span class=\"badge fail\">VIOLATED</span>") +
+          std::string(sound ? "<span class=\"badge pass\">SAMPLED CHECK PASSED</span>" : "<span class=\"badge fail\">VIOLATED</span>") +
           " &nbsp; c* = " + html::escape(fmt(number(at(doc, "c_star")), "%.6g")) + " &nbsp; conservativeness ratio " +
           html::escape(fmt(number(at(at(doc, "conservativeness"), "ratio")))) + "</p>\n";
   body += "<nav><a href=\"#map\">Slice map</a><a href=\"#labels\">Labels</a><a href=\"#regions\">Regions</a><a "
@@ -352,7 +362,7 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
   body += "<section id=\"map\">\n<h2>1. Slice map</h2>\n";
   body += html::figure("map-main", render_svg(slice_map(doc, variants), out_dir),
                        "Samples coloured by label; solid: boundary of the converged region (cells); dashed blue: the "
-                       "certified estimator set E(g_ee(0)) = c*" +
+                       "sampled estimator level set E(g_ee(0)) = c*" +
                            std::string(variants.empty() ? "" : "; dashed brown: the converged region of the variant") +
                            ".");
   for (size_t i = 0; i < variants.size(); ++i)
@@ -363,12 +373,12 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
   body += "</section>\n";
   body += "<section id=\"labels\">\n<h2>2. Labels</h2>\n" + labels_table(doc, variants) + "</section>\n";
   body += "<section id=\"regions\">\n<h2>3. Regions and conservativeness</h2>\n" + regions_table(doc, variants);
-  body += "<p>Conservativeness ratio (certified / estimator-converged measure, both about the estimator only): <b>" +
+  body += "<p>Conservativeness ratio (sampled level set / estimator-converged measure, both about the estimator only): <b>" +
           html::escape(fmt(number(at(at(doc, "conservativeness"), "ratio")))) + "</b>. " +
           html::escape(text(at(at(doc, "conservativeness"), "meaning"))) + ".</p>\n</section>\n";
-  body += "<section id=\"estimator\">\n<h2>4. The certified level c* and how it was found</h2>\n" + estimator_section(doc) +
+  body += "<section id=\"estimator\">\n<h2>4. The estimator level c* (sampled: an upper bound) and how it was found</h2>\n" + estimator_section(doc) +
           "</section>\n";
-  body += "<section id=\"soundness\">\n<h2>5. Soundness of the certificate</h2>\n" + soundness_section(doc);
+  body += "<section id=\"soundness\">\n<h2>5. Sampled soundness check</h2>\n" + soundness_section(doc);
   for (const json& v : variants) body += "<h3>" + html::escape(variant_name(v)) + "</h3>\n" + soundness_section(v);
   body += "</section>\n";
   body += "<section id=\"throughput\">\n<h2>6. Throughput</h2>\n" + throughput_section(doc, variants) + "</section>\n";
@@ -378,10 +388,12 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
   write_text((fs::path(out_dir) / "roa.html").string(), page);
 }
 
-std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r) {
+std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r,
+                                    const proof::ProofResult* proven) {
   ensure_directory(out_dir);
-  write_json(out_dir + "/estimator.json", estimator_json(r));
-  return r.full() + "\nwrote " + out_dir + "/estimator.json\n";
+  write_json(out_dir + "/estimator.json", estimator_json(r, proven));
+  return r.full() + "\n" + (proven ? proof_line(*proven, std::min(r.c_star, r.c_analytic)) : std::string()) + "wrote " +
+         out_dir + "/estimator.json\n";
 }
 
 std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r) {

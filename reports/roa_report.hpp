@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "roa/region_sweep.hpp"
 
@@ -22,9 +23,10 @@ void write_roa_report(const std::string& out_dir, const nlohmann::json& doc);
 /// A few lines for the terminal: labels, c*, areas, ratio, soundness, throughput.
 std::string roa_brief(const nlohmann::json& doc);
 
-/// Writes out_dir/estimator.json (reports/roa_json). \return the text for the terminal
-/// (r.full() and what was written)
-std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r);
+/// Writes out_dir/estimator.json (reports/roa_json), with the proven lower level if given.
+/// \return the text for the terminal (r.full(), the proof's line and what was written)
+std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r,
+                                    const proof::ProofResult* proven = nullptr);
 
 /// Writes out_dir/roa.json and out_dir/roa.html of a summarised region sweep.
 /// \pre r.summarised()

@@ -22,8 +22,8 @@ namespace vff::proof {
 
 struct ProofOptions {
   double c_hi = 1.0;       ///< the level to prove up to (the sampled upper bound), ≤ 1
-  int max_depth = 40;      ///< bisections of a box at most
-  long max_boxes = 2000000;  ///< boxes evaluated at most (beyond: the rest count as unverified)
+  int max_depth = 12;      ///< bisections of a box at most
+  long max_boxes = 200000;  ///< boxes evaluated at most (beyond: the rest count as unverified)
   int threads = 1;
 };
 

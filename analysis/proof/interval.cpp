@@ -15,6 +15,16 @@ thread_local bool tl_nearest_product = false;
 
 double to_double(mpfr_srcptr x, mpfr_rnd_t rnd) { return mpfr_get_d(x, rnd); }
 
+/// A number MPFI computes into an MPFR variable (midpoint, diameter), as a double rounded rnd.
+double through_mpfr(mpfi_srcptr v, int (*f)(mpfr_ptr, mpfi_srcptr), mpfr_rnd_t rnd) {
+  mpfr_t m;
+  mpfr_init2(m, mpfi_get_prec(v));
+  f(m, v);
+  const double d = mpfr_get_d(m, rnd);
+  mpfr_clear(m);
+  return d;
+}
+
 /// The injected bug: the four endpoint products rounded to nearest, their min and max.
 void nearest_product(mpfi_ptr out, mpfi_srcptr a, mpfi_srcptr b) {
   mpfr_t p[4];
@@ -82,23 +92,8 @@ Interval::~Interval() { mpfi_clear(v_); }
 double Interval::lower() const { return to_double(&v_->left, MPFR_RNDD); }
 double Interval::upper() const { return to_double(&v_->right, MPFR_RNDU); }
 
-double Interval::mid() const {
-  mpfr_t m;
-  mpfr_init2(m, mpfi_get_prec(v_));
-  mpfi_mid(m, v_);
-  const double d = mpfr_get_d(m, MPFR_RNDN);
-  mpfr_clear(m);
-  return d;
-}
-
-double Interval::width() const {
-  mpfr_t w;
-  mpfr_init2(w, mpfi_get_prec(v_));
-  mpfi_diam_abs(w, v_);
-  const double d = mpfr_get_d(w, MPFR_RNDU);
-  mpfr_clear(w);
-  return d;
-}
+double Interval::mid() const { return through_mpfr(v_, mpfi_mid, MPFR_RNDN); }
+double Interval::width() const { return through_mpfr(v_, mpfi_diam_abs, MPFR_RNDU); }
 
 bool Interval::contains(double x) const { return mpfi_is_inside_d(x, v_) > 0; }
 bool Interval::contains(const Interval& o) const { return mpfi_is_inside(o.v_, v_) > 0; }

@@ -1,9 +1,10 @@
-// The certified estimator level c* of MODEL.md §9 (`vff roa estimator`).
+// The estimator level c* of MODEL.md §9 (`vff roa estimator`): its sampled upper bound (the
+// proven lower bound is analysis/proof).
 //
 // Definitions. With a static target the estimator is autonomous: ḡ_co = g_co g_ee⁻¹, so
 // ê_e = J†(ḡ_co)(f − f̄) (7) is a function of g_ee alone, and along V̄_co^b = u_e
 //   dE(g_ee)/dt = −e_eᵀ u_e(g_ee) =: −D(g_ee),   u_e = ±K_e ê_e (33)
-// (minus under the fault flip_u_e). The certified ROA is the largest sublevel set
+// (minus under the fault flip_u_e). The estimator ROA is the largest sublevel set
 // {E(g_ee) < c*} on which no EstimatorCondition is violated for g ≠ I:
 //   c* = inf { E(g) : E(g) ≥ e_min, some condition violated }.
 // Near g = I, D ≈ e_eᵀK_e e_e → 0, so the neighbourhood {E < e_min} is excluded. The true
@@ -21,7 +22,7 @@
 
 namespace vff::roa {
 
-/// The conditions of MODEL.md §9 whose violation bounds the certified level.
+/// The conditions of MODEL.md §9 whose violation bounds the level.
 enum class EstimatorCondition : int {
   D_nonpositive = 0,             ///< "D<=0": D(g) ≤ 0 (a non-finite D counts: it cannot be certified)
   eR_outside_domain = 1,         ///< "|eR|>1": |ê_R(g)| > 1, outside the domain of (11)

@@ -177,7 +177,7 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
     R.c_effective = 0;
     R.binding = condition_name(EstimatorCondition::feature_behind_camera);
     R.message = "a true feature is at depth " + sig(c.min_depth_true) + " m <= z_min = " + sig(c.z_min) + " m";
-    R.statement = "The certified set is empty: the true target is not in front of the camera.";
+    R.statement = "The estimator set is empty: the true target is not in front of the camera.";
     return finish();
   }
 

@@ -125,7 +125,7 @@ void conclude(RegionSweepResult& R) {
   bool sound = R.main.soundness.sound();
   for (const SweepSummary& v : R.variants) sound = sound && v.soundness.sound();
   R.outcome = sound ? RegionSweepOutcome::sound : RegionSweepOutcome::violated;
-  R.message = sound ? "every certified set is sound" : "a certified set is violated";
+  R.message = sound ? "every sampled level set passes the sampled soundness check" : "a sampled level set is violated";
 }
 
 void check_options(const Model& base, const RegionSweepOptions& opt) {

@@ -6,6 +6,7 @@
 // (sweep and merge refuse a directory in use, a resume or shards of another sweep: roa/sweep_dir.hpp)
 // (MODEL.md §9; analysis/roa; the report is reports/roa_report.)
 #include <algorithm>
+#include <optional>
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -15,6 +16,7 @@
 
 #include "commands.hpp"
 #include "control/gain_layout.hpp"
+#include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "roa/region_sweep.hpp"
 #include "roa_report.hpp"
@@ -42,6 +44,8 @@ struct RoaArgs {
   bool no_resume = false;
   std::string progress = "auto";
   std::vector<std::string> shards;  ///< merge
+  proof::ProofOptions proof;        ///< estimator: --prove-depth, --prove-boxes, --threads
+  bool no_prove = false;
 };
 
 ScenarioArgs loop_b(ScenarioArgs sc) {
@@ -121,7 +125,14 @@ int run_estimator(const RoaArgs& a) {
   if (auto e = a.o.level.validate(); !e.empty()) throw ScenarioError(e);
   prepare_out(a.o.out_dir);
   const roa::EstimatorRoa r = roa::estimate_c_star(m, a.o.level);
-  std::fputs(reports::write_estimator_outputs(a.o.out_dir, r).c_str(), stdout);
+  // The proven lower level below the sampled upper one (MODEL.md §9, "The proven level").
+  std::optional<proof::ProofResult> proven;
+  if (!a.no_prove && r.outcome != roa::EstimatorRoaOutcome::true_feature_behind_camera) {
+    proof::ProofOptions po = a.proof;
+    po.c_hi = std::min(r.c_star, r.c_analytic);
+    proven = proof::prove_estimator_level(proof::estimator_data(m), po);
+  }
+  std::fputs(reports::write_estimator_outputs(a.o.out_dir, r, proven ? &*proven : nullptr).c_str(), stdout);
   return kExitOk;
 }
 
@@ -163,7 +174,7 @@ void add_sweep_options(CLI::App& sub, RoaArgs& a) {
                                     "p_ee_angle, theta_ec, p_ec_x, p_ec_y, K_e, K_c.1, …, or a scenario parameter such as "
                                     "camera.latency or focal_error; see analysis/roa/initial.hpp)")
       ->required();
-  add_number(sub, "--c-star", a.o.c_star, "level of the certified set instead of estimating it (e.g. to test soundness)",
+  add_number(sub, "--c-star", a.o.c_star, "the level c* of the estimator set instead of estimating it (e.g. to test the sampled soundness check)",
              0, kInf);
   add_number(sub, "--output-dt", a.o.output_dt, "[s] grid on which each run is checked", 0, kInf, true)
       ->default_str(shortest(a.o.output_dt));
@@ -178,10 +189,17 @@ void register_roa(CLI::App& app, Registry& r) {
   CLI::App* roa = app.add_subcommand("roa", "regions of attraction of the small-angle assumption (MODEL.md §9)");
   roa->require_subcommand(1);
 
-  CLI::App* est = roa->add_subcommand("estimator", "the certified estimator level c*; writes estimator.json");
+  CLI::App* est = roa->add_subcommand("estimator", "the estimator level c*: sampled (an upper bound) and proven (a lower bound); writes estimator.json");
   add_scenario_options(*est, a->sc);
   est->add_option("--out", a->o.out_dir, "output directory (created)")->capture_default_str();
   add_estimator_options(*est, *a);
+  add_number(*est, "--prove-depth", a->proof.max_depth, "bisections of a box in the proof of the lower level c_lo", 0, 200)
+      ->default_str(std::to_string(a->proof.max_depth));
+  add_number(*est, "--prove-boxes", a->proof.max_boxes, "boxes the proof evaluates at most", 1, kMaxExact)
+      ->default_str(std::to_string(a->proof.max_boxes));
+  add_number(*est, "--threads", a->proof.threads, "threads of the proof (its result does not depend on them)", 1, kMaxThreads)
+      ->default_str(std::to_string(a->proof.threads));
+  est->add_flag("--no-prove", a->no_prove, "skip the proof of c_lo (the sampled c* only)");
   r.push_back({est, [a] { return run_estimator(*a); }});
 
   CLI::App* sw = roa->add_subcommand("sweep", "label loop-(B) runs over a grid of initial conditions; writes "

@@ -5,12 +5,14 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -82,10 +84,10 @@ struct Outcome {
   fs::path dir;
 };
 
-/// Run `vff ARGS --out DIR` from the repository root (a variant scenario if ARGS has overrides).
-Outcome execute(const Run& r, const fs::path& work) {
-  Outcome o;
-  o.dir = work / r.name;
+/// The command of `vff ARGS --out DIR` from the repository root (a variant scenario, written
+/// now, if ARGS has overrides), and the directory it writes.
+std::pair<std::string, fs::path> command(const Run& r, const fs::path& work) {
+  const fs::path dir = work / r.name;
   std::vector<std::string> overrides, tokens;
   size_t at = std::string::npos;  // the scenario: the first *.yaml token
   for (const std::string& t : split_ws(r.args)) {
@@ -108,10 +110,36 @@ Outcome execute(const Run& r, const fs::path& work) {
   tokens[at] = quoted(path.string());
   std::string cmd = "cd " + quoted(VFF_SOURCE_DIR) + " && " + quoted(VFF_CLI);
   for (const std::string& t : tokens) cmd += " " + t;
-  cmd += " --out " + quoted(o.dir.string()) + " > " + quoted((work / (r.name + ".log")).string()) + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  o.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  return o;
+  cmd += " --out " + quoted(dir.string()) + " > " + quoted((work / (r.name + ".log")).string()) + " 2>&1";
+  return {cmd, dir};
+}
+
+/// Each run's command, two at a time (the runs are independent; no test macro in the threads).
+std::map<std::string, Outcome> execute_all(const std::map<std::string, Run>& runs, const std::set<std::string>& used,
+                                           const fs::path& work) {
+  std::vector<std::string> names;
+  std::vector<std::string> cmds;
+  std::map<std::string, Outcome> done;
+  for (const std::string& name : used)
+    if (runs.count(name)) {
+      auto [cmd, dir] = command(runs.at(name), work);
+      names.push_back(name);
+      cmds.push_back(cmd);
+      done[name].dir = dir;
+    }
+  std::vector<int> status(cmds.size(), -1);
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    for (size_t i; (i = next++) < cmds.size();) {
+      const int rc = std::system(cmds[i].c_str());
+      status[i] = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    }
+  };
+  std::thread a(worker), b(worker);
+  a.join();
+  b.join();
+  for (size_t i = 0; i < names.size(); ++i) done[names[i]].status = status[i];
+  return done;
 }
 
 }  // namespace
@@ -135,9 +163,7 @@ TEST_CASE("every number tagged in README.md and docs/*.md is what vff computes n
   const fs::path work = fs::temp_directory_path() / ("vff_test_docs_" + std::to_string(::getpid()));
   fs::remove_all(work);
   fs::create_directories(work);
-  std::map<std::string, Outcome> done;
-  for (const std::string& name : used)
-    if (all.runs.count(name)) done[name] = execute(all.runs.at(name), work);
+  const std::map<std::string, Outcome> done = execute_all(all.runs, used, work);
 
   for (const Check& c : all.checks) {
     INFO(c.where << ": " << c.tag);

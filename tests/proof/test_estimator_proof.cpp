@@ -161,3 +161,17 @@ TEST_CASE("estimator proof: under the flip_u_e fault nothing above 0 is proven",
   CHECK(r.c_lo == 0);
   CHECK(!r.resisting.empty());
 }
+
+TEST_CASE("estimator proof: how the enclosure of D widens with the box (a measurement, run by hand)", "[.measure]") {
+  const Model m = paper();
+  const proof::EstimatorData d = proof::estimator_data(m);
+  std::mt19937_64 rng(11);
+  const std::array<double, 6> x = random_x(rng, 0.04);
+  for (double w : {1e-12, 1e-10, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4}) {
+    const proof::Enclosure en = proof::enclose(d, point_box(x, w));
+    std::printf("half-width %.0e: solved %d, D %s, width/D %.3g, width/(2w) %.3g\n", w, en.solved ? 1 : 0,
+                en.solved ? en.D.str().c_str() : "-", en.solved ? en.D.width() / std::abs(en.D.mid()) : 0.0,
+                en.solved ? en.D.width() / (2 * w) : 0.0);
+  }
+  for (double c : {1e-13, 1e-12, 1e-11, 1e-10}) std::printf("inner level %.0e: %d\n", c, proof::inner_level_holds(d, c) ? 1 : 0);
+}

@@ -76,7 +76,7 @@ TEST_CASE("roa report: the page and the brief show the sweep's own numbers", "[r
   CHECK(page.find("<tr><td>total</td><td>9</td></tr>") != std::string::npos);
   CHECK(brief.find(r.main.soundness.verdict()) != std::string::npos);
   CHECK(page.find(reports::html::escape(r.main.soundness.verdict())) != std::string::npos);
-  CHECK(page.find(r.main.soundness.sound() ? ">SOUND</span>" : ">VIOLATED</span>") != std::string::npos);
+  CHECK(page.find(r.main.soundness.sound() ? ">SAMPLED CHECK PASSED</span>" : ">VIOLATED</span>") != std::string::npos);
   // the slice map is drawn (inline SVG)
   CHECK(page.find("<svg") != std::string::npos);
 }
