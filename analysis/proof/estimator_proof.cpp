@@ -116,6 +116,7 @@ ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o)
           r.resisting_box = b;
         }
       }
+      r.boxes += static_cast<long>(boxes.size());
       r.unverified += static_cast<long>(boxes.size());
       break;
     }

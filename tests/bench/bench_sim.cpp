@@ -6,16 +6,18 @@
 // BDF and Adams (3 s, rtol from the scenario, output every 1 ms) with their step and
 // evaluation counts, and the accuracy of each against an rtol = 1e-11 reference; the moving
 // target's run with a continuous camera and with frames at 30 Hz and 1 kHz; one
-// tuning gradient both ways, and the c* constraint at a new K_e (scenarios with tuning:).
+// tuning gradient both ways, and the c* constraint at a new K_e (scenarios with tuning:); the
+// proof of the estimator's lower level (analysis/proof) on 1 and 2 threads.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <string>
 
-#include "common/study.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
+#include "common/study.hpp"
+#include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "roa/estimator_system.hpp"
 #include "roa/runner.hpp"
@@ -218,20 +220,46 @@ void bench_tune_run(const Model& m, const TuningSpec& spec) {
               kkt, r.before.objective, r.after.objective, r.wall_time);
 }
 
+/// The proof of the estimator's lower level (analysis/proof) on the scenario, to depth 8, 10
+/// and 12, on 1 and 2 threads: boxes per second, and the same result for both.
+void bench_proof(const Model& m, int runs) {
+  const proof::EstimatorData d = proof::estimator_data(m);
+  std::printf("\n%-22s %8s %10s %10s %12s %12s\n", "proof (c_hi 0.0792)", "threads", "wall [s]", "boxes", "boxes/s",
+              "c_lo");
+  for (int depth : {8, 10, 12})
+    for (int threads : {1, 2}) {
+      proof::ProofOptions o;
+      o.c_hi = 0.0792;
+      o.max_depth = depth;
+      o.threads = threads;
+      std::vector<double> wall;
+      proof::ProofResult r;
+      for (int k = 0; k < std::max(1, runs / 2); ++k) {
+        const auto t0 = Clock::now();
+        r = proof::prove_estimator_level(d, o);
+        wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      }
+      char name[32];
+      std::snprintf(name, sizeof name, "depth %d", depth);
+      std::printf("%-22s %8d %10.3f %10ld %12.0f %12.4g\n", name, threads, median(wall), r.boxes,
+                  static_cast<double>(r.boxes) / median(wall), r.c_lo);
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
   int runs = 7;
-  std::string only;  // one section (for a profiler): evaluations, methods, camera, roa, tuning; or tune-run
+  std::string only;  // one section (for a profiler): evaluations, methods, camera, roa, tuning, proof; or tune-run
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else file = argv[i];
   }
   if (!only.empty() && only != "evaluations" && only != "methods" && only != "camera" && only != "roa" &&
-      only != "tuning" && only != "tune-run") {
-    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, camera, roa, tuning or tune-run, got '%s'\n",
+      only != "tuning" && only != "tune-run" && only != "proof") {
+    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, camera, roa, tuning, proof or tune-run, got '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -257,6 +285,7 @@ int main(int argc, char** argv) {
   if (section("camera")) bench_camera(integ, runs);
   if (section("roa")) bench_roa_sample(m, runs);
   if (section("tuning")) bench_tuning(m, spec, runs);
+  if (section("proof")) bench_proof(m, runs);
   if (only == "tune-run") bench_tune_run(m, spec);
   return 0;
 }

@@ -132,6 +132,21 @@ TEST_CASE("vff roa estimator writes estimator.json with c*, its binding conditio
   CHECK(e["c_star"].get<double>() < 1);
   CHECK(e["binding"] == "D<=0");
   CHECK(e["statement"].get<std::string>().find("UPPER bound") != std::string::npos);
+  // The proven lower level beside it, called what it is, and below it.
+  const json& p = e["proven"];
+  REQUIRE(p.is_object());
+  CHECK(p["c_lo_is"] == "proven_lower_bound");
+  CHECK(p["c_lo"].get<double>() > 0);
+  CHECK(p["c_lo"].get<double>() <= e["c_star"].get<double>());
+  CHECK(p["gap_ratio"].get<double>() == Approx(p["c_lo"].get<double>() / e["c_star"].get<double>()));
+  CHECK(p["boxes"].get<long>() == p["verified"].get<long>() + p["discarded"].get<long>() + p["split"].get<long>() +
+                                      p["unverified"].get<long>());
+  CHECK(r.out.find("proven: c* >= c_lo = ") != std::string::npos);
+  CHECK(r.out.find("sampled: c* <= ") != std::string::npos);
+  // --no-prove: the sampled level only, and the document says the proof did not run.
+  const Run q = run_vff("roa estimator " + kPaper + " --samples 256 --no-prove --out " + (d / "np").string(), d);
+  REQUIRE(q.status == 0);
+  CHECK(json::parse(vff::test::read_file(d / "np" / "estimator.json"))["proven"].is_null());
   fs::remove_all(d);
 }
 
