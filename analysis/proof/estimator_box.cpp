@@ -165,10 +165,15 @@ bool interval_solve(const MatXI& A, const MatXI& B, MatXI& X) {
   return true;
 }
 
+Interval energy(const Box& b) {
+  const Vec6I x = b.intervals();
+  return Interval(0.5) * (sqr(x(0)) + sqr(x(1)) + sqr(x(2))) + Interval(2.0) * (sqr(x(3)) + sqr(x(4)) + sqr(x(5)));
+}
+
 Enclosure enclose(const EstimatorData& d, const Box& b) {
   Enclosure out;
   const BoxPose g = box_pose(b.intervals());
-  out.E = Interval(0.5) * (sqr(g.p(0)) + sqr(g.p(1)) + sqr(g.p(2))) + Interval(2.0) * g.u2;
+  out.E = energy(b);
   const Estimate e = estimate_on(d, g);
   out.min_depth = min_depth(e);
   if (!out.min_depth.strictly_positive()) return out;  // f̄ is unbounded on the box

@@ -51,6 +51,9 @@ struct Enclosure {
   bool solved = false;  ///< the normal equations' interval solve succeeded (JᵀJ regular on the box)
 };
 
+/// E = ½|p|² + 2|u|² over the box (what enclose() gives as E, without the rest).
+Interval energy(const Box& b);
+
 /// E, D, |ê_R|² and the estimated features' depths over the box (natural interval extension;
 /// ê_e = (JᵀJ)⁻¹Jᵀ(f − f̄) by a preconditioned interval Gauss elimination).
 Enclosure enclose(const EstimatorData& d, const Box& b);

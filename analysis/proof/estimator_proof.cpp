@@ -29,8 +29,7 @@ struct Outcome {
 
 Outcome judge(const EstimatorData& d, const Box& b, double level, const Box& inner, bool have_inner) {
   Outcome o;
-  const Enclosure en = enclose(d, b);
-  o.E_lo = std::max(0.0, en.E.lower());
+  o.E_lo = std::max(0.0, energy(b).lower());
   if (o.E_lo >= level) {
     o.v = Verdict::discarded;
     return o;
@@ -39,6 +38,7 @@ Outcome judge(const EstimatorData& d, const Box& b, double level, const Box& inn
     o.v = Verdict::verified;
     return o;
   }
+  const Enclosure en = enclose(d, b);  // only the boxes neither discarded nor inside the inner box
   if (!(en.min_depth.lower() > d.z_min)) {
     o.resisting = "depth";
   } else if (!en.solved) {
@@ -109,7 +109,7 @@ ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o)
     r.boxes_by_depth.push_back(static_cast<long>(boxes.size()));
     if (r.boxes + static_cast<long>(boxes.size()) > o.max_boxes) {  // out of budget: the rest is unverified
       for (const Box& b : boxes) {
-        const double E_lo = std::max(r.c_in, enclose(d, b).E.lower());
+        const double E_lo = std::max(r.c_in, energy(b).lower());
         if (E_lo < level) {
           level = E_lo;
           r.resisting = "budget";
