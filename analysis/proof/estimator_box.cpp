@@ -85,6 +85,74 @@ Interval min_depth(const Estimate& e) {
   return z;
 }
 
+
+/// T(x) with ∂f̄/∂x = −J(ḡ) T(x): Ad_g blockdiag(Rᵀ, Ω(u)) = [[I, hat(p) R Ω], [0, R Ω]], Ω(u) =
+/// 2 (w I + u uᵀ/w − hat(u)) the body angular velocity of R(u) under δu.
+MatXI tangent_map(const BoxPose& g) {
+  Mat3I Om = Interval(2.0) * ((g.u * g.u.transpose()) / g.w - hat_i(g.u));
+  for (int i = 0; i < 3; ++i) Om(i, i) += Interval(2.0) * g.w;
+  const Mat3I ROm = g.R * Om;
+  MatXI T = MatXI::Zero(6, 6);
+  for (int i = 0; i < 3; ++i) T(i, i) = Interval(1.0);
+  T.block(0, 3, 3, 3) = hat_i(g.p) * ROm;
+  T.block(3, 3, 3, 3) = ROm;
+  return T;
+}
+
+/// Everything the enclosures read at x ∈ X: the pose, the estimate, f̄ and J.
+struct Frame {
+  BoxPose g;
+  Estimate e;
+  VecXI fbar;
+  MatXI J;
+  bool ok = false;  ///< every estimated depth strictly positive (else f̄ is unbounded)
+};
+
+Frame frame_on(const EstimatorData& d, const Vec6I& x) {
+  Frame f;
+  f.g = box_pose(x);
+  f.e = estimate_on(d, f.g);
+  f.ok = min_depth(f.e).strictly_positive();
+  if (f.ok) image_and_jacobian(d, f.e, f.fbar, f.J);
+  return f;
+}
+
+/// ê_e over X, enclosed twice and intersected (MODEL.md §9, "The proven level"): naively,
+/// J(X)†(f − f̄(X)), and in the centred form around the box's centre x_c. With r = f − f̄,
+/// A = JᵀJ, ê_c and ρ_c = r_c − J_c ê_c at x_c (J_cᵀρ_c = 0) and f̄(x) − f̄(x_c) =
+/// −∫J(y)T(y)dt (x − x_c) along the segment y ∈ [x_c, x] ⊂ X:
+///   ê(x) = ê_c + J(x)†(J_c − J(x)) ê_c + A(x)⁻¹ J(x)ᵀ ρ_c + [I + J(x)†(J(y) − J(x))] T(y) (x − x_c).
+/// The wide enclosures of J(X)† and A(X)⁻¹ (their width grows with cond(J)² × the box) only
+/// multiply differences of J, which vanish with the box, so that the leading term T (x − x_c)
+/// is as tight as T: the naive form loses the identity J†J = I. One interval solve of the
+/// normal equations on X serves both. False if it fails (A(X) not proven regular).
+bool e_hat_on(const EstimatorData& d, const Frame& fx, const Vec6I& x, Vec6I& e_hat) {
+  const int m = static_cast<int>(fx.J.rows());
+  const MatXI Jt = fx.J.transpose();
+  MatXI rhs(6, m + 7), sol;  // [Jᵀ | Jᵀ(f − f̄) | I]: J(X)†, the naive ê_e and A(X)⁻¹
+  rhs.leftCols(m) = Jt;
+  rhs.col(m) = Jt * (d.f - fx.fbar);
+  rhs.rightCols(6) = MatXI::Identity(6, 6);
+  if (!interval_solve(MatXI(Jt * fx.J), rhs, sol)) return false;
+  e_hat = sol.col(m);
+  Vec6I xc;
+  for (int i = 0; i < 6; ++i) xc(i) = Interval(x(i).mid());
+  const Frame fc = frame_on(d, xc);
+  if (!fc.ok) return true;
+  const MatXI Jct = fc.J.transpose();
+  const VecXI rc = d.f - fc.fbar;
+  MatXI ec;
+  if (!interval_solve(MatXI(Jct * fc.J), MatXI(Jct * rc), ec)) return true;
+  const VecXI rho = rc - fc.J * ec;
+  const MatXI dJ1 = fc.J - fx.J;                          // J_c − J(x)
+  const VecXI Jx_rho = Jct * rho - dJ1.transpose() * rho;  // J(x)ᵀρ_c, J_cᵀρ_c ∋ 0 kept as enclosed
+  const MatXI Jpinv = sol.leftCols(m);
+  MatXI M = Jpinv * MatXI(fx.J - fx.J);  // J(y) − J(x), y and x in X
+  for (int i = 0; i < 6; ++i) M(i, i) += Interval(1.0);
+  const Vec6I c = ec.col(0) + Jpinv * (dJ1 * ec.col(0)) + sol.rightCols(6) * Jx_rho + M * (tangent_map(fx.g) * (x - xc));
+  for (int i = 0; i < 6; ++i) e_hat(i) = intersect(e_hat(i), c(i));  // both hold ê_e(x) for every x in X
+  return true;
+}
 }  // namespace
 
 Vec6I Box::intervals() const {
@@ -172,19 +240,14 @@ Interval energy(const Box& b) {
 
 Enclosure enclose(const EstimatorData& d, const Box& b) {
   Enclosure out;
-  const BoxPose g = box_pose(b.intervals());
+  const Vec6I x = b.intervals();
+  const Frame fx = frame_on(d, x);
+  const BoxPose& g = fx.g;
   out.E = energy(b);
-  const Estimate e = estimate_on(d, g);
-  out.min_depth = min_depth(e);
-  if (!out.min_depth.strictly_positive()) return out;  // f̄ is unbounded on the box
-  VecXI fbar;
-  MatXI J;
-  image_and_jacobian(d, e, fbar, J);
-  const MatXI Jt = J.transpose();
-  MatXI X;
-  out.solved = interval_solve(MatXI(Jt * J), MatXI(Jt * (d.f - fbar)), X);
+  out.min_depth = min_depth(fx.e);
+  if (!fx.ok) return out;
+  out.solved = e_hat_on(d, fx, x, out.e_hat);
   if (!out.solved) return out;
-  out.e_hat = X.col(0);
   out.D = Interval(0.0);
   for (int i = 0; i < 3; ++i) out.D += Interval(d.gain[static_cast<size_t>(i)]) * g.p(i) * out.e_hat(i);
   for (int i = 0; i < 3; ++i)
@@ -194,28 +257,22 @@ Enclosure enclose(const EstimatorData& d, const Box& b) {
 }
 
 bool quadratic_form(const EstimatorData& d, const Box& b, Mat6I& S, Mat6I& B) {
-  const BoxPose g = box_pose(b.intervals());
-  const Estimate e = estimate_on(d, g);
-  if (!min_depth(e).strictly_positive()) return false;
-  VecXI fbar;
-  MatXI J;
-  image_and_jacobian(d, e, fbar, J);
-  // ∂f̄/∂x = −J(ḡ) Ad_g blockdiag(Rᵀ, Ω(u)) = −J [[I, hat(p) R Ω], [0, R Ω]], with the body
-  // angular velocity of R(u) under δu, Ω(u) = 2 (w I + u uᵀ/w − hat(u)).
-  Mat3I Om = Interval(2.0) * ((g.u * g.u.transpose()) / g.w - hat_i(g.u));
-  for (int i = 0; i < 3; ++i) Om(i, i) += Interval(2.0) * g.w;
-  const Mat3I ROm = g.R * Om;
-  MatXI T = MatXI::Zero(6, 6);
-  for (int i = 0; i < 3; ++i) T(i, i) = Interval(1.0);
-  T.block(0, 3, 3, 3) = hat_i(g.p) * ROm;
-  T.block(3, 3, 3, 3) = ROm;
-  const MatXI G = -(J * T);
-  const MatXI Jt = J.transpose();
+  const Frame fx = frame_on(d, b.intervals());
+  if (!fx.ok) return false;
+  const BoxPose& g = fx.g;
+  const MatXI T = tangent_map(g);
+  const MatXI Jt = fx.J.transpose();
   MatXI Jpinv;
-  if (!interval_solve(MatXI(Jt * J), Jt, Jpinv)) return false;
-  B = -(Jpinv * G);  // ê_e = B x: f − f̄(x) = F(0) − F(x) = −[∂F/∂x] x
+  if (!interval_solve(MatXI(Jt * fx.J), Jt, Jpinv)) return false;
+  // ê_e = B x with B = J(x)† ∫J(tx)T(tx)dt (f − f̄(x) = f̄(0) − f̄(x)): enclosed both as
+  // [J†][J][T] and, keeping J(x)†J(x) = I, as [I + J†(J(X) − J(X))][T]; both hold B.
+  const MatXI naive = Jpinv * (fx.J * T);
+  MatXI M = Jpinv * MatXI(fx.J - fx.J);
+  for (int i = 0; i < 6; ++i) M(i, i) += Interval(1.0);
+  const MatXI kept = M * T;
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j) {
+      B(i, j) = intersect(naive(i, j), kept(i, j));
       const Interval n = i < 3 ? Interval(1.0) : Interval(2.0) * g.w;
       S(i, j) = Interval(d.gain[static_cast<size_t>(i)]) * n * B(i, j);
     }

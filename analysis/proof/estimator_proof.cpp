@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <queue>
 #include <thread>
 
 namespace vff::proof {
@@ -12,6 +13,21 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 /// Split scale: E = ½|p|² + 2|u|², so a width of 2 in p weighs as 1 in u.
 constexpr std::array<double, 6> kScale{2, 2, 2, 1, 1, 1};
+
+/// Boxes judged together (a fixed number, so that the order of the work is the thread count's
+/// no more than the verdicts are).
+constexpr size_t kBatch = 512;
+
+/// A box waiting to be judged: the lowest E_lo first, ties in the order the boxes were made.
+struct Pending {
+  double E_lo;
+  long seq;
+  int depth;
+  Box box;
+};
+struct Later {
+  bool operator()(const Pending& a, const Pending& b) const { return a.E_lo != b.E_lo ? a.E_lo > b.E_lo : a.seq > b.seq; }
+};
 
 bool inside(const Box& b, const Box& outer) {
   for (size_t i = 0; i < 6; ++i)
@@ -100,48 +116,56 @@ ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o)
   const bool have_inner = lo > 0;
   const Box inner = level_box(lo);
 
-  // Branch and bound on {E < level}, breadth first.
+  // Branch and bound on {E < level}, lowest E first: the level is the smallest E of a box that
+  // did not verify, so the boxes that can lower it are judged first. A batch of the kBatch
+  // lowest boxes is judged in parallel against the level of its start and its verdicts are
+  // applied in the batch's order, so that the result does not depend on the thread count.
   double level = std::min(o.c_hi, 1.0);
-  std::vector<Box> boxes{level_box(level)};
+  std::priority_queue<Pending, std::vector<Pending>, Later> heap;
+  long seq = 0;
+  const Box root = level_box(level);
+  heap.push({std::max(0.0, energy(root).lower()), seq++, 0, root});
   const int threads = std::max(1, o.threads);
-  for (int depth = 0; !boxes.empty(); ++depth) {
-    r.depth = depth;
-    r.boxes_by_depth.push_back(static_cast<long>(boxes.size()));
-    if (r.boxes + static_cast<long>(boxes.size()) > o.max_boxes) {  // out of budget: the rest is unverified
-      for (const Box& b : boxes) {
-        const double E_lo = std::max(r.c_in, energy(b).lower());
-        if (E_lo < level) {
-          level = E_lo;
-          r.resisting = "budget";
-          r.resisting_box = b;
-        }
-      }
-      r.boxes += static_cast<long>(boxes.size());
-      r.unverified += static_cast<long>(boxes.size());
+  std::vector<Pending> batch;
+  std::vector<Outcome> out;
+  while (!heap.empty() && heap.top().E_lo < level) {
+    if (r.boxes >= o.max_boxes) {  // out of budget: the lowest box left is unverified
+      const Pending& p = heap.top();
+      level = std::max(r.c_in, p.E_lo);
+      r.resisting = "budget";
+      r.resisting_box = p.box;
       break;
     }
-    std::vector<Outcome> out(boxes.size());
+    batch.clear();
+    while (!heap.empty() && heap.top().E_lo < level && batch.size() < kBatch &&
+           r.boxes + static_cast<long>(batch.size()) < o.max_boxes) {
+      batch.push_back(heap.top());
+      heap.pop();
+    }
+    out.assign(batch.size(), Outcome{});
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t)
       pool.emplace_back([&, t] {
-        for (size_t i = static_cast<size_t>(t); i < boxes.size(); i += static_cast<size_t>(threads))
-          out[i] = judge(d, boxes[i], level, inner, have_inner);
+        for (size_t i = static_cast<size_t>(t); i < batch.size(); i += static_cast<size_t>(threads))
+          out[i] = judge(d, batch[i].box, level, inner, have_inner);
       });
     for (auto& th : pool) th.join();
-    r.boxes += static_cast<long>(boxes.size());
-    std::vector<Box> next;
-    const bool last = depth >= o.max_depth;
-    for (size_t i = 0; i < boxes.size(); ++i) {
+    r.boxes += static_cast<long>(batch.size());
+    for (size_t i = 0; i < batch.size(); ++i) {
+      const Pending& p = batch[i];
       const Outcome& oc = out[i];
-      if (oc.v == Verdict::discarded) {
+      if (static_cast<size_t>(p.depth) >= r.boxes_by_depth.size()) r.boxes_by_depth.resize(static_cast<size_t>(p.depth) + 1);
+      ++r.boxes_by_depth[static_cast<size_t>(p.depth)];
+      r.depth = std::max(r.depth, p.depth);
+      if (oc.v == Verdict::discarded || p.E_lo >= level) {
         ++r.discarded;
       } else if (oc.v == Verdict::verified) {
         ++r.verified;
-      } else if (!last) {
+      } else if (p.depth < o.max_depth) {
         ++r.split;
-        auto [a, b] = boxes[i].split(kScale);
-        next.push_back(a);
-        next.push_back(b);
+        auto [lo, hi] = p.box.split(kScale);
+        heap.push({std::max(0.0, energy(lo).lower()), seq++, p.depth + 1, lo});
+        heap.push({std::max(0.0, energy(hi).lower()), seq++, p.depth + 1, hi});
       } else {
         ++r.unverified;
         // Its points with E < c_in are the inner stage's: the level drops to no less.
@@ -149,13 +173,13 @@ ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o)
         if (floor < level) {
           level = floor;
           r.resisting = oc.resisting;
-          r.resisting_box = boxes[i];
+          r.resisting_box = p.box;
         }
       }
     }
-    boxes.clear();
-    for (Box& b : next) boxes.push_back(b);  // pruned against the new level when judged
   }
+  for (; !heap.empty(); heap.pop())
+    if (heap.top().E_lo < level) ++r.pending;
   r.c_lo = level;
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

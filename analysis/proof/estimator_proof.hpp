@@ -5,11 +5,11 @@
 //
 // Two stages: near g_ee = I, where D vanishes quadratically, the quadratic form D = xᵀS(x)x
 // with [S] positive definite on the bounding box of {E < c_in}; on the rest of {E < c_hi},
-// branch and bound over boxes of x = (p, u), breadth first: a box is discarded when E ≥ the
+// branch and bound over boxes of x = (p, u), lowest E first: a box is discarded when E ≥ the
 // level on it, verified when its enclosures prove every condition, split otherwise, and at
-// the depth limit it lowers the level to its smallest E. The boxes of one depth are evaluated
-// in parallel and the level is updated between depths, so the result does not depend on the
-// thread count.
+// the depth limit it lowers the level to its smallest E; when the box budget ends, the lowest
+// box left does. Boxes are judged in fixed batches in parallel and the verdicts applied in the
+// batch's order, so that the result does not depend on the thread count.
 #pragma once
 
 #include <string>
@@ -22,8 +22,8 @@ namespace vff::proof {
 
 struct ProofOptions {
   double c_hi = 1.0;       ///< the level to prove up to (the sampled upper bound), ≤ 1
-  int max_depth = 12;      ///< bisections of a box at most
-  long max_boxes = 200000;  ///< boxes evaluated at most (beyond: the rest count as unverified)
+  int max_depth = 96;      ///< bisections of a box at most
+  long max_boxes = 50000;  ///< boxes judged at most (then the lowest box left ends the proof)
   int threads = 1;
 };
 
@@ -32,6 +32,7 @@ struct ProofResult {
   double c_in = 0;     ///< the inner stage's level (quadratic form)
   long boxes = 0;      ///< evaluated
   long verified = 0, discarded = 0, split = 0, unverified = 0;
+  long pending = 0;    ///< boxes below the level never judged (the budget ended the proof first)
   int depth = 0;       ///< the deepest level reached
   std::vector<long> boxes_by_depth;
   /// Where the proof stopped below c_hi: the condition a box at the depth limit did not prove

@@ -220,17 +220,18 @@ void bench_tune_run(const Model& m, const TuningSpec& spec) {
               kkt, r.before.objective, r.after.objective, r.wall_time);
 }
 
-/// The proof of the estimator's lower level (analysis/proof) on the scenario, to depth 8, 10
-/// and 12, on 1 and 2 threads: boxes per second, and the same result for both.
+/// The proof of the estimator's lower level (analysis/proof) on the scenario with budgets of
+/// 5,000, 20,000 and 60,000 boxes, on 1 and 2 threads: boxes per second, the level proven, and
+/// the same result for both thread counts.
 void bench_proof(const Model& m, int runs) {
   const proof::EstimatorData d = proof::estimator_data(m);
-  std::printf("\n%-22s %8s %10s %10s %12s %12s\n", "proof (c_hi 0.0792)", "threads", "wall [s]", "boxes", "boxes/s",
-              "c_lo");
-  for (int depth : {8, 10, 12})
+  std::printf("\n%-22s %8s %10s %10s %12s %12s %6s\n", "proof (c_hi 0.0792)", "threads", "wall [s]", "boxes", "boxes/s",
+              "c_lo", "depth");
+  for (long budget : {5000L, 20000L, 60000L})
     for (int threads : {1, 2}) {
       proof::ProofOptions o;
       o.c_hi = 0.0792;
-      o.max_depth = depth;
+      o.max_boxes = budget;
       o.threads = threads;
       std::vector<double> wall;
       proof::ProofResult r;
@@ -240,9 +241,9 @@ void bench_proof(const Model& m, int runs) {
         wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
       }
       char name[32];
-      std::snprintf(name, sizeof name, "depth %d", depth);
-      std::printf("%-22s %8d %10.3f %10ld %12.0f %12.4g\n", name, threads, median(wall), r.boxes,
-                  static_cast<double>(r.boxes) / median(wall), r.c_lo);
+      std::snprintf(name, sizeof name, "budget %ld", budget);
+      std::printf("%-22s %8d %10.3f %10ld %12.0f %12.4g %6d\n", name, threads, median(wall), r.boxes,
+                  static_cast<double>(r.boxes) / median(wall), r.c_lo, r.depth);
     }
 }
 

@@ -125,7 +125,7 @@ TEST_CASE("vff roa: bad axes and variants are one-line errors (exit 2), a violat
 
 TEST_CASE("vff roa estimator writes estimator.json with c*, its binding condition and the upper-bound statement", "[cli][roa]") {
   const fs::path d = fresh("estimator");
-  const Run r = run_vff("roa estimator " + kPaper + " --samples 256 --out " + d.string(), d);
+  const Run r = run_vff("roa estimator " + kPaper + " --samples 256 --prove-boxes 4000 --out " + d.string(), d);
   REQUIRE(r.status == 0);
   const json e = json::parse(vff::test::read_file(d / "estimator.json"));
   CHECK(e["c_star"].get<double>() > 0);

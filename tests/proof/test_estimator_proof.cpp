@@ -105,7 +105,7 @@ TEST_CASE("estimator proof: the quadratic form xᵀSx holds D and [B]x holds ê_
   const Model m = paper();
   const proof::EstimatorData d = proof::estimator_data(m);
   const roa::est::Context ctx = roa::est::make_context(m);
-  const double c = 1e-12;  // the inner stage's scale on paper_fig4 (see the proof test below)
+  const double c = 1e-9;  // the inner stage's scale on paper_fig4 (see the proof test below)
   const Box X = proof::level_box(c);
   proof::Mat6I S, B;
   REQUIRE(proof::quadratic_form(d, X, S, B));
@@ -136,7 +136,7 @@ TEST_CASE("estimator proof: c_lo on paper_fig4 is positive, below the sampled c_
   const roa::EstimatorRoa sampled = roa::estimate_c_star(m, so);
   proof::ProofOptions o;
   o.c_hi = std::min(1.0, sampled.c_star);
-  o.max_depth = 8;
+  o.max_boxes = 4000;
   o.threads = 1;
   const proof::ProofResult a = proof::prove_estimator_level(d, o);
   o.threads = 2;
@@ -155,7 +155,7 @@ TEST_CASE("estimator proof: under the flip_u_e fault nothing above 0 is proven",
   const proof::EstimatorData d = proof::estimator_data(paper("flip_u_e"));
   proof::ProofOptions o;
   o.c_hi = 0.08;
-  o.max_depth = 12;
+  o.max_boxes = 5000;
   const proof::ProofResult r = proof::prove_estimator_level(d, o);
   CHECK(r.c_in == 0);
   CHECK(r.c_lo == 0);
@@ -167,11 +167,47 @@ TEST_CASE("estimator proof: how the enclosure of D widens with the box (a measur
   const proof::EstimatorData d = proof::estimator_data(m);
   std::mt19937_64 rng(11);
   const std::array<double, 6> x = random_x(rng, 0.04);
-  for (double w : {1e-12, 1e-10, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4}) {
+  const roa::est::Context ctx = roa::est::make_context(m);
+  std::mt19937_64 rs(2);
+  for (double w : {1e-12, 1e-10, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2}) {
     const proof::Enclosure en = proof::enclose(d, point_box(x, w));
+    double lo = 1e300, hi = -1e300;  // the sampled range of D on the box (an inner estimate)
+    std::uniform_int_distribution<int> corner(0, 1);
+    for (int k = 0; k < 2000; ++k) {
+      std::array<double, 6> y = x;
+      for (size_t i = 0; i < 6; ++i) y[i] += corner(rs) ? w : -w;
+      const double D = roa::est::evaluate<double>(ctx, pose_of(y)).D;
+      lo = std::min(lo, D);
+      hi = std::max(hi, D);
+    }
+    std::printf("sampled corners: [%.6g, %.6g] width/(2w) %.3g\n", lo, hi, (hi - lo) / (2 * w));
     std::printf("half-width %.0e: solved %d, D %s, width/D %.3g, width/(2w) %.3g\n", w, en.solved ? 1 : 0,
                 en.solved ? en.D.str().c_str() : "-", en.solved ? en.D.width() / std::abs(en.D.mid()) : 0.0,
                 en.solved ? en.D.width() / (2 * w) : 0.0);
   }
-  for (double c : {1e-13, 1e-12, 1e-11, 1e-10}) std::printf("inner level %.0e: %d\n", c, proof::inner_level_holds(d, c) ? 1 : 0);
+  for (double c : {1e-13, 1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5}) std::printf("inner level %.0e: %d\n", c, proof::inner_level_holds(d, c) ? 1 : 0);
+}
+
+TEST_CASE("estimator proof: the largest box around a point that the enclosure verifies (a measurement, run by hand)", "[.measure]") {
+  const Model m = paper();
+  const proof::EstimatorData d = proof::estimator_data(m);
+  std::mt19937_64 rng(17);
+  for (double c : {1e-8, 1e-6, 1e-4, 1e-2, 4e-2}) {
+    for (int k = 0; k < 4; ++k) {
+      std::array<double, 6> x = random_x(rng, 1.0);
+      const double E = 0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) + 2 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
+      for (double& v : x) v *= std::sqrt(c / E);
+      double norm = 0;
+      for (double v : x) norm = std::max(norm, std::abs(v));
+      double best = 0;
+      for (double f = 1; f > 1e-4; f *= 0.7) {
+        const proof::Enclosure en = proof::enclose(d, point_box(x, f * norm));
+        if (en.solved && en.D.strictly_positive()) {
+          best = f;
+          break;
+        }
+      }
+      std::printf("E %.0e: largest verified half-width / max|x_i| = %.3g\n", c, best);
+    }
+  }
 }
