@@ -46,6 +46,7 @@ add_library(vff_analysis STATIC
   margins/margins.cpp
   proof/interval.cpp
   proof/estimator_box.cpp
+  proof/estimator_structured.cpp
   proof/estimator_proof.cpp)
 add_library(vff::analysis ALIAS vff_analysis)
 target_include_directories(vff_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

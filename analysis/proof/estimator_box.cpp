@@ -1,121 +1,21 @@
 #include "proof/estimator_box.hpp"
 
+#include "proof/estimator_geometry.hpp"
+
 #include <Eigen/LU>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
 namespace vff::proof {
 namespace {
 
-Mat3I hat_i(const Vec3I& a) {
-  Mat3I m;
-  m << Interval(0.0), -a(2), a(1), a(2), Interval(0.0), -a(0), -a(1), a(0), Interval(0.0);
-  return m;
-}
-
-Mat3I to_interval(const Mat3d& a) {
-  Mat3I m;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) m(i, j) = Interval(a(i, j));
-  return m;
-}
-
-Vec3I to_interval(const Vec3d& a) { return Vec3I(Interval(a(0)), Interval(a(1)), Interval(a(2))); }
-
-/// The pose of g_ee on the box: R(u), w, p, u.
-struct BoxPose {
-  Vec3I p, u;
-  Interval w, u2;
-  Mat3I R;
-};
-
-BoxPose box_pose(const Vec6I& x) {
-  BoxPose g;
-  g.p = x.head<3>();
-  g.u = x.tail<3>();
-  g.u2 = sqr(g.u(0)) + sqr(g.u(1)) + sqr(g.u(2));
-  g.w = sqrt(Interval(1.0) - g.u2);
-  const Interval diag = Interval(1.0) - Interval(2.0) * g.u2;  // w² − |u|²
-  g.R = Interval(2.0) * (g.u * g.u.transpose()) + Interval(2.0) * g.w * hat_i(g.u);
-  for (int i = 0; i < 3; ++i) g.R(i, i) += diag;
-  return g;
-}
-
-/// The estimate ḡ_co = g_co g_ee⁻¹ on the box: its rotation, and each feature in the camera
-/// frame, c_i = p_co + R_co Rᵀ (s_i − p).
-struct Estimate {
-  Mat3I Rbar;
-  std::vector<Vec3I> c;
-};
-
-Estimate estimate_on(const EstimatorData& d, const BoxPose& g) {
-  Estimate e;
-  const Mat3I Rco = to_interval(d.g_co.R);
-  const Vec3I pco = to_interval(d.g_co.p);
-  const Mat3I Rt = g.R.transpose();
-  e.Rbar = Rco * Rt;
-  for (const Vec3d& s : d.features) e.c.push_back(pco + Rco * (Rt * (to_interval(s) - g.p)));
-  return e;
-}
-
-/// f̄ and the image Jacobian J(ḡ_co) (MODEL.md §4) at the estimate.
-void image_and_jacobian(const EstimatorData& d, const Estimate& e, VecXI& fbar, MatXI& J) {
-  const int m = static_cast<int>(d.features.size());
-  fbar.resize(2 * m);
-  J.resize(2 * m, 6);
-  for (int i = 0; i < m; ++i) {
-    const Vec3I& c = e.c[static_cast<size_t>(i)];
-    const Interval iz = Interval(1.0) / c(2);
-    const Interval xz = c(0) * iz, yz = c(1) * iz;
-    fbar(2 * i) = Interval(d.fx) * xz + Interval(d.cx);
-    fbar(2 * i + 1) = Interval(d.fy) * yz + Interval(d.cy);
-    Eigen::Matrix<Interval, 2, 3> P;
-    P << Interval(d.fx) * iz, Interval(0.0), -(Interval(d.fx) * iz * xz), Interval(0.0), Interval(d.fy) * iz,
-        -(Interval(d.fy) * iz * yz);
-    const Eigen::Matrix<Interval, 2, 3> PR = P * e.Rbar;
-    J.block(2 * i, 0, 2, 3) = PR;
-    J.block(2 * i, 3, 2, 3) = -(PR * hat_i(to_interval(d.features[static_cast<size_t>(i)])));
-  }
-}
-
-Interval min_depth(const Estimate& e) {
-  Interval z = e.c.front()(2);
-  for (const Vec3I& c : e.c)
-    if (c(2).lower() < z.lower()) z = c(2);
-  return z;
-}
-
-
-/// T(x) with ∂f̄/∂x = −J(ḡ) T(x): Ad_g blockdiag(Rᵀ, Ω(u)) = [[I, hat(p) R Ω], [0, R Ω]], Ω(u) =
-/// 2 (w I + u uᵀ/w − hat(u)) the body angular velocity of R(u) under δu.
-MatXI tangent_map(const BoxPose& g) {
-  Mat3I Om = Interval(2.0) * ((g.u * g.u.transpose()) / g.w - hat_i(g.u));
-  for (int i = 0; i < 3; ++i) Om(i, i) += Interval(2.0) * g.w;
-  const Mat3I ROm = g.R * Om;
-  MatXI T = MatXI::Zero(6, 6);
-  for (int i = 0; i < 3; ++i) T(i, i) = Interval(1.0);
-  T.block(0, 3, 3, 3) = hat_i(g.p) * ROm;
-  T.block(3, 3, 3, 3) = ROm;
-  return T;
-}
-
-/// Everything the enclosures read at x ∈ X: the pose, the estimate, f̄ and J.
-struct Frame {
-  BoxPose g;
-  Estimate e;
-  VecXI fbar;
-  MatXI J;
-  bool ok = false;  ///< every estimated depth strictly positive (else f̄ is unbounded)
-};
-
-Frame frame_on(const EstimatorData& d, const Vec6I& x) {
-  Frame f;
-  f.g = box_pose(x);
-  f.e = estimate_on(d, f.g);
-  f.ok = min_depth(f.e).strictly_positive();
-  if (f.ok) image_and_jacobian(d, f.e, f.fbar, f.J);
-  return f;
-}
+using geom::Frame;
+using geom::frame_on;
+using geom::min_depth;
+using geom::tangent_map;
+inline Vec3I to_interval(const Vec3d& a) { return geom::exact<Interval>(a); }
 
 /// ê_e over X, enclosed twice and intersected (MODEL.md §9, "The proven level"): naively,
 /// J(X)†(f − f̄(X)), and in the centred form around the box's centre x_c. With r = f − f̄,
@@ -196,7 +96,7 @@ EstimatorData estimator_data(const Model& m) {
   const int n = static_cast<int>(s_true.size());
   d.f.resize(2 * n);
   for (int i = 0; i < n; ++i) {
-    const Vec3I c = to_interval(d.g_co.p) + to_interval(d.g_co.R) * to_interval(s_true[static_cast<size_t>(i)]);
+    const Vec3I c = to_interval(d.g_co.p) + geom::exact<Interval>(d.g_co.R) * to_interval(s_true[static_cast<size_t>(i)]);
     d.f(2 * i) = Interval(cam.fx) * c(0) / c(2) + Interval(cam.cx);
     d.f(2 * i + 1) = Interval(cam.fy) * c(1) / c(2) + Interval(cam.cy);
   }
@@ -242,11 +142,12 @@ Enclosure enclose(const EstimatorData& d, const Box& b) {
   Enclosure out;
   const Vec6I x = b.intervals();
   const Frame fx = frame_on(d, x);
-  const BoxPose& g = fx.g;
+  const geom::BoxPose<Interval>& g = fx.g;
   out.E = energy(b);
   out.min_depth = min_depth(fx.e);
   if (!fx.ok) return out;
-  out.solved = e_hat_on(d, fx, x, out.e_hat);
+  // The structured centred form first (tight to first order); the forms of e_hat_on when it fails.
+  out.solved = structured_e_hat(d, b, out.e_hat) || e_hat_on(d, fx, x, out.e_hat);
   if (!out.solved) return out;
   out.D = Interval(0.0);
   for (int i = 0; i < 3; ++i) out.D += Interval(d.gain[static_cast<size_t>(i)]) * g.p(i) * out.e_hat(i);
@@ -256,27 +157,24 @@ Enclosure enclose(const EstimatorData& d, const Box& b) {
   return out;
 }
 
-bool quadratic_form(const EstimatorData& d, const Box& b, Mat6I& S, Mat6I& B) {
-  const Frame fx = frame_on(d, b.intervals());
-  if (!fx.ok) return false;
-  const BoxPose& g = fx.g;
-  const MatXI T = tangent_map(g);
-  const MatXI Jt = fx.J.transpose();
-  MatXI Jpinv;
-  if (!interval_solve(MatXI(Jt * fx.J), Jt, Jpinv)) return false;
-  // ê_e = B x with B = J(x)† ∫J(tx)T(tx)dt (f − f̄(x) = f̄(0) − f̄(x)): enclosed both as
-  // [J†][J][T] and, keeping J(x)†J(x) = I, as [I + J†(J(X) − J(X))][T]; both hold B.
-  const MatXI naive = Jpinv * (fx.J * T);
-  MatXI M = Jpinv * MatXI(fx.J - fx.J);
-  for (int i = 0; i < 6; ++i) M(i, i) += Interval(1.0);
-  const MatXI kept = M * T;
-  for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 6; ++j) {
-      B(i, j) = intersect(naive(i, j), kept(i, j));
-      const Interval n = i < 3 ? Interval(1.0) : Interval(2.0) * g.w;
-      S(i, j) = Interval(d.gain[static_cast<size_t>(i)]) * n * B(i, j);
-    }
-  return true;
+std::vector<MatXI> jacobian_derivatives(const EstimatorData& d, const Box& b) {
+  using geom::IntervalAD;
+  const Vec6I x = b.intervals();
+  Eigen::Matrix<IntervalAD, 6, 1> xa;
+  for (int i = 0; i < 6; ++i) {
+    Vec6I e = Vec6I::Zero();
+    e(i) = Interval(1.0);
+    xa(i) = IntervalAD(x(i), e);
+  }
+  const geom::Estimate<IntervalAD> e = geom::estimate_on<IntervalAD>(d, geom::box_pose<IntervalAD>(xa));
+  geom::VecX<IntervalAD> fbar;
+  geom::MatX<IntervalAD> J;
+  geom::image_and_jacobian<IntervalAD>(d, e, fbar, J);
+  std::vector<MatXI> dJ(6, MatXI(J.rows(), 6));
+  for (Eigen::Index r = 0; r < J.rows(); ++r)
+    for (Eigen::Index c = 0; c < 6; ++c)
+      for (int k = 0; k < 6; ++k) dJ[static_cast<size_t>(k)](r, c) = J(r, c).derivatives()(k);
+  return dJ;
 }
 
 bool positive_definite(const Mat6I& S) {

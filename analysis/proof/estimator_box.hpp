@@ -59,9 +59,18 @@ Interval energy(const Box& b);
 Enclosure enclose(const EstimatorData& d, const Box& b);
 
 /// On a box X that holds x = 0 (convex), the matrices S(x) with D(x) = xᵀS(x)x for every x ∈ X
-/// are enclosed by [S] = ±[N] K_e [B], [B] = −[J†(X)] [∂f̄/∂x (X)] (the mean-value theorem
-/// along [0, x] ⊂ X) and [N] = diag(1, 1, 1, 2w, 2w, 2w). False if a solve failed.
+/// are enclosed by [S] = ±[N] K_e [B], [N] = diag(1, 1, 1, 2w, 2w, 2w), and [B] ∋ B(x) =
+/// ∫J(x)†J(tx)T(tx)dt (the mean-value theorem along [0, x] ⊂ X: ê_e = B(x) x), the
+/// intersection of three enclosures (estimator_box.cpp). False if a solve failed.
 bool quadratic_form(const EstimatorData& d, const Box& b, Mat6I& S, Mat6I& B);
+
+/// ê_e over the box in the structured centred form (estimator_structured.cpp), tight to first
+/// order in the box's width however ill-conditioned J is. False if a solve fails.
+bool structured_e_hat(const EstimatorData& d, const Box& b, Vec6I& e_hat);
+
+/// The six matrices ∂J/∂x_k of the image Jacobian J(ḡ_co(x)), enclosed over the box (interval
+/// forward-mode AD through the same evaluation as J).
+std::vector<MatXI> jacobian_derivatives(const EstimatorData& d, const Box& b);
 
 /// Interval Cholesky of the symmetric part of [S]: true if every pivot is strictly positive, so
 /// that every symmetric matrix (M + Mᵀ)/2 with M ∈ [S] is positive definite.

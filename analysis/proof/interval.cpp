@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace vff::proof {
@@ -17,12 +19,12 @@ double to_double(mpfr_srcptr x, mpfr_rnd_t rnd) { return mpfr_get_d(x, rnd); }
 
 /// A number MPFI computes into an MPFR variable (midpoint, diameter), as a double rounded rnd.
 double through_mpfr(mpfi_srcptr v, int (*f)(mpfr_ptr, mpfi_srcptr), mpfr_rnd_t rnd) {
+  mp_limb_t limbs[4];  // Interval::kMaxPrecision bits
   mpfr_t m;
-  mpfr_init2(m, mpfi_get_prec(v));
+  mpfr_custom_init(limbs, mpfi_get_prec(v));
+  mpfr_custom_init_set(m, MPFR_ZERO_KIND, 0, mpfi_get_prec(v), limbs);
   f(m, v);
-  const double d = mpfr_get_d(m, rnd);
-  mpfr_clear(m);
-  return d;
+  return mpfr_get_d(m, rnd);
 }
 
 /// The injected bug: the four endpoint products rounded to nearest, their min and max.
@@ -44,18 +46,22 @@ void nearest_product(mpfi_ptr out, mpfi_srcptr a, mpfi_srcptr b) {
 
 }  // namespace
 
-Interval::Interval() {
-  mpfi_init2(v_, tl_precision);
-  mpfi_set_d(v_, 0.0);
+void Interval::init(long prec) {
+  mpfr_custom_init(limbs_, prec);
+  mpfr_custom_init_set(&v_->left, MPFR_ZERO_KIND, 0, prec, limbs_);
+  mpfr_custom_init(limbs_ + kMaxLimbs, prec);
+  mpfr_custom_init_set(&v_->right, MPFR_ZERO_KIND, 0, prec, limbs_ + kMaxLimbs);
 }
 
+Interval::Interval() { init(tl_precision); }
+
 Interval::Interval(double x) {
-  mpfi_init2(v_, tl_precision);
+  init(tl_precision);
   mpfi_set_d(v_, x);  // exact: the precision is at least a double's
 }
 
 Interval::Interval(double lo, double hi) {
-  mpfi_init2(v_, tl_precision);
+  init(tl_precision);
   if (std::isnan(lo) || std::isnan(hi) || lo > hi) {
     mpfr_set_d(&v_->left, 1.0, MPFR_RNDN);  // an empty interval: left > right
     mpfr_set_d(&v_->right, 0.0, MPFR_RNDN);
@@ -64,30 +70,26 @@ Interval::Interval(double lo, double hi) {
   }
 }
 
+// Copies and moves copy the endpoints into the new object's own storage (a swap of the MPFR
+// structs would leave them pointing into another object).
 Interval::Interval(const Interval& o) {
-  mpfi_init2(v_, mpfi_get_prec(o.v_));
+  init(mpfi_get_prec(o.v_));
   mpfi_set(v_, o.v_);
 }
 
-Interval::Interval(Interval&& o) noexcept {
-  mpfi_init2(v_, mpfi_get_prec(o.v_));
-  mpfi_swap(v_, o.v_);
-}
+Interval::Interval(Interval&& o) noexcept : Interval(static_cast<const Interval&>(o)) {}
 
 Interval& Interval::operator=(const Interval& o) {
   if (this != &o) {
-    mpfi_set_prec(v_, mpfi_get_prec(o.v_));
+    if (mpfi_get_prec(v_) != mpfi_get_prec(o.v_)) init(mpfi_get_prec(o.v_));
     mpfi_set(v_, o.v_);
   }
   return *this;
 }
 
-Interval& Interval::operator=(Interval&& o) noexcept {
-  mpfi_swap(v_, o.v_);
-  return *this;
-}
+Interval& Interval::operator=(Interval&& o) noexcept { return *this = static_cast<const Interval&>(o); }
 
-Interval::~Interval() { mpfi_clear(v_); }
+Interval::~Interval() = default;  // nothing on the heap
 
 double Interval::lower() const { return to_double(&v_->left, MPFR_RNDD); }
 double Interval::upper() const { return to_double(&v_->right, MPFR_RNDU); }
@@ -120,7 +122,7 @@ Interval& Interval::operator*=(const Interval& o) {
   if (tl_nearest_product) {
     Interval r;
     nearest_product(r.v_, v_, o.v_);
-    mpfi_swap(v_, r.v_);
+    mpfi_set(v_, r.v_);
   } else {
     mpfi_mul(v_, v_, o.v_);
   }
@@ -165,7 +167,12 @@ Interval intersect(const Interval& a, const Interval& b) {
   return r;
 }
 
-void Interval::set_precision(long bits) { tl_precision = bits; }
+void Interval::set_precision(long bits) {
+  if (bits < 53 || bits > kMaxPrecision)
+    throw std::invalid_argument("proof: interval precision must be 53 to " + std::to_string(kMaxPrecision) + " bits, got " +
+                                std::to_string(bits));
+  tl_precision = bits;
+}
 long Interval::precision() { return tl_precision; }
 void Interval::inject_nearest_product(bool on) { tl_nearest_product = on; }
 

@@ -60,7 +60,8 @@ class Interval {
   friend Interval intersect(const Interval& a, const Interval& b);
 
   /// The working precision of intervals made from now on in this thread [bits] (53 by
-  /// default; a reference evaluation in a test uses more).
+  /// default; a reference evaluation in a test uses more), at most kMaxPrecision.
+  /// \throws std::invalid_argument beyond it or below 53.
   static void set_precision(long bits);
   static long precision();
   /// Test only: multiplication rounds its endpoints to nearest instead of outward (the bug the
@@ -69,8 +70,17 @@ class Interval {
 
   const __mpfi_struct* raw() const { return v_; }
 
+  /// The largest precision an interval holds (its endpoints' limbs are stored inline).
+  static constexpr long kMaxPrecision = 256;
+
  private:
+  static constexpr int kMaxLimbs = 4;  // ⌈256 / 64⌉
+  void init(long prec);
   mpfi_t v_;
+  // The endpoints' significands live in the object, not on the heap (MPFR's custom interface):
+  // an interval is made and destroyed without an allocation. MPFI never changes the precision
+  // of its operands, so the storage never has to grow.
+  mp_limb_t limbs_[2 * kMaxLimbs];
 };
 
 }  // namespace vff::proof
