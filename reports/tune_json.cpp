@@ -1,5 +1,7 @@
 #include "tune_json.hpp"
 
+#include "roa_json.hpp"
+
 #include <cmath>
 
 #include "json_number.hpp"
@@ -46,7 +48,11 @@ nlohmann::json tune_json(const TuneResult& r) {
              {"c_star_before", r.c_star_before},
              {"c_star_after", r.c_star_after},
              {"c_star_after_source", r.c_star_after_source},
-             {"met", r.level_met}};
+             {"met", r.level_met},
+             // tuning.c_req_proven: the proven lower levels (null when not asked)
+             {"proven_before", r.proven_before ? proof_json(*r.proven_before, r.c_star_before) : nlohmann::json(nullptr)},
+             {"proven_after", r.proven_after ? proof_json(*r.proven_after, r.c_star_after) : nlohmann::json(nullptr)},
+             {"proven_met", r.proven_after ? nlohmann::json(r.proven_met) : nlohmann::json(nullptr)}};
   nlohmann::json hist = nlohmann::json::array();
   for (const auto& it : r.history)
     hist.push_back({{"iter", it.iter}, {"restoration", it.restoration}, {"objective", it.objective},

@@ -138,22 +138,38 @@ Interval energy(const Box& b) {
   return Interval(0.5) * (sqr(x(0)) + sqr(x(1)) + sqr(x(2))) + Interval(2.0) * (sqr(x(3)) + sqr(x(4)) + sqr(x(5)));
 }
 
-Enclosure enclose(const EstimatorData& d, const Box& b) {
-  Enclosure out;
-  const Vec6I x = b.intervals();
-  const Frame fx = frame_on(d, x);
-  const geom::BoxPose<Interval>& g = fx.g;
-  out.E = energy(b);
-  out.min_depth = min_depth(fx.e);
-  if (!fx.ok) return out;
-  // The structured centred form first (tight to first order); the forms of e_hat_on when it fails.
-  out.solved = structured_e_hat(d, b, out.e_hat) || e_hat_on(d, fx, x, out.e_hat);
-  if (!out.solved) return out;
+namespace {
+
+/// D and |ê_R|² from the box's ê_e.
+void finish(const EstimatorData& d, const geom::BoxPose<Interval>& g, Enclosure& out) {
   out.D = Interval(0.0);
   for (int i = 0; i < 3; ++i) out.D += Interval(d.gain[static_cast<size_t>(i)]) * g.p(i) * out.e_hat(i);
   for (int i = 0; i < 3; ++i)
     out.D += Interval(d.gain[static_cast<size_t>(i + 3)]) * Interval(2.0) * g.w * g.u(i) * out.e_hat(i + 3);
   out.eR2 = sqr(out.e_hat(3)) + sqr(out.e_hat(4)) + sqr(out.e_hat(5));
+}
+
+}  // namespace
+
+Enclosure enclose(const EstimatorData& d, const Box& b, bool full) {
+  Enclosure out;
+  const Vec6I x = b.intervals();
+  const Frame fx = frame_on(d, x);
+  out.E = energy(b);
+  out.min_depth = min_depth(fx.e);
+  if (!fx.ok || (!full && !(out.min_depth.lower() > d.z_min))) return out;
+  // The cheap forms of e_hat_on first; the structured centred form (tight to first order, and
+  // five times dearer) when they fail or do not prove D > 0 and |ê_R| < 1, intersected with them.
+  out.solved = e_hat_on(d, fx, x, out.e_hat);
+  if (out.solved) {
+    finish(d, fx.g, out);
+    if (!full && out.D.strictly_positive() && out.eR2.upper() < 1.0) return out;
+  }
+  Vec6I s;
+  if (!structured_e_hat(d, b, s)) return out;
+  for (int i = 0; i < 6; ++i) out.e_hat(i) = out.solved ? intersect(out.e_hat(i), s(i)) : s(i);  // both hold ê_e(x)
+  out.solved = true;
+  finish(d, fx.g, out);
   return out;
 }
 

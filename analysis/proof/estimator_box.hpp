@@ -54,9 +54,11 @@ struct Enclosure {
 /// E = ½|p|² + 2|u|² over the box (what enclose() gives as E, without the rest).
 Interval energy(const Box& b);
 
-/// E, D, |ê_R|² and the estimated features' depths over the box (natural interval extension;
-/// ê_e = (JᵀJ)⁻¹Jᵀ(f − f̄) by a preconditioned interval Gauss elimination).
-Enclosure enclose(const EstimatorData& d, const Box& b);
+/// E, D, |ê_R|² and the estimated features' depths over the box; ê_e = J†(f − f̄) enclosed
+/// naively, in a centred form and in the structured centred form (MODEL.md §9). With full =
+/// false (the proof's use) it stops as soon as the verdict is known: at a depth ≤ z_min, or
+/// when the cheaper forms already prove D > 0 and |ê_R| < 1.
+Enclosure enclose(const EstimatorData& d, const Box& b, bool full = true);
 
 /// On a box X that holds x = 0 (convex), the matrices S(x) with D(x) = xᵀS(x)x for every x ∈ X
 /// are enclosed by [S] = ±[N] K_e [B], [N] = diag(1, 1, 1, 2w, 2w, 2w), and [B] ∋ B(x) =

@@ -54,7 +54,7 @@ Outcome judge(const EstimatorData& d, const Box& b, double level, const Box& inn
     o.v = Verdict::verified;
     return o;
   }
-  const Enclosure en = enclose(d, b);  // only the boxes neither discarded nor inside the inner box
+  const Enclosure en = enclose(d, b, false);  // only the boxes neither discarded nor inside the inner box
   if (!(en.min_depth.lower() > d.z_min)) {
     o.resisting = "depth";
   } else if (!en.solved) {
@@ -89,7 +89,7 @@ bool inner_level_holds(const EstimatorData& d, double c) {
   if (!quadratic_form(d, b, S, B) || !positive_definite(S)) return false;
   const Vec6I e_hat = B * b.intervals();
   const Interval eR2 = sqr(e_hat(3)) + sqr(e_hat(4)) + sqr(e_hat(5));
-  const Enclosure en = enclose(d, b);
+  const Enclosure en = enclose(d, b, false);
   return eR2.upper() < 1.0 && en.min_depth.lower() > d.z_min;
 }
 

@@ -59,7 +59,7 @@ nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model
   tun.present = top.has("tuning");
   if (!tun.present) return nullptr;
   const Section us = r.child(top, "tuning", {"free", "lower", "upper", "t_end", "w_c", "w_e", "w_lambda", "w_tau",
-                                             "tau_max", "overshoot", "terminal_error", "c_req", "aggregate_p",
+                                             "tau_max", "overshoot", "terminal_error", "c_req", "c_req_proven", "aggregate_p",
                                              "aggregate_window", "initial_conditions", "max_iterations", "tol", "rtol",
                                              "atol", "threads"});
   tun.free = read_free(r, us, def.free);
@@ -102,6 +102,8 @@ nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model
   if (tun.c_req == 0 || tun.c_req > 1)
     r.fail(us.at("c_req"), "must be in (0, 1] (a level of E; 1 is the analytic bound of (11)) or negative (no "
                            "constraint), got " + shortest(tun.c_req));
+  tun.c_req_proven = r.boolean(us, "c_req_proven", def.c_req_proven);
+  if (tun.c_req_proven && tun.c_req < 0) r.fail(us.at("c_req_proven"), "needs tuning.c_req (a level to prove), which is negative");
   tun.aggregate_p = static_cast<int>(r.integer(us, "aggregate_p", def.aggregate_p, 1, kMaxAggregateP));
   tun.aggregate_window = r.scalar(us, "aggregate_window", def.aggregate_window, Rule::positive);
   const json jics = read_initial_conditions(r, us, tun.extra_g_ee);
@@ -122,6 +124,7 @@ nlohmann::json read_tuning_spec(const Reader& r, const Section& top, const Model
               {"overshoot", tun.overshoot},
               {"terminal_error", tun.terminal_error},
               {"c_req", tun.c_req},
+              {"c_req_proven", tun.c_req_proven},
               {"aggregate_p", tun.aggregate_p},
               {"aggregate_window", tun.aggregate_window},
               {"initial_conditions", jics},

@@ -34,6 +34,10 @@ struct TuningSpec {
   double terminal_error = -1;
   /// Required certified estimator level: c*(K_e) ≥ c_req (MODEL.md §9, §10), in (0, 1]; < 0: none.
   double c_req = -1;
+  /// c_req must hold for the proven level c_lo (MODEL.md §9, "The proven level"): the
+  /// optimisation follows the sampled level, and the proof runs at the start and at the tuned
+  /// gains after it (too slow to run inside). Needs c_req.
+  bool c_req_proven = false;
   int aggregate_p = 8;                 ///< the aggregates use the (2p)-th power of the ratio
   double aggregate_window = 1e-4;      ///< δ [s]: (1/δ ∫ ratio^{2p} dt)^{1/(2p)} ≤ 1
   std::vector<Pose<double>> extra_g_ee;///< further initial estimation errors (robust tuning)

@@ -197,6 +197,17 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
                                     sig(R.c_req, 10) + ": the constraint is not met"
                               : "; the global search at the returned gains finds c* = " + sig(R.c_star_after, 10) +
                                     " below c_req = " + sig(R.c_req, 10) + ": a branch of D<=0 that was not followed";
+    if (spec.c_req_proven) {
+      proof::ProofOptions po = opt.proof;
+      po.c_hi = std::min(1.0, R.c_star_before);
+      R.proven_before = proof::prove_estimator_level(proof::estimator_data(m), po);
+      po.c_hi = std::min(1.0, R.c_star_after);
+      R.proven_after = proof::prove_estimator_level(proof::estimator_data(R.tuned), po);
+      R.proven_met = R.proven_after->c_lo >= R.c_req;
+      if (!R.proven_met)
+        R.status_meaning += "; the proven level at the returned gains is c_lo = " + sig(R.proven_after->c_lo, 6) +
+                            " < c_req = " + sig(R.c_req, 10) + ": c_req is not proven";
+    }
   }
   R.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return R;
@@ -225,6 +236,9 @@ std::string TuneResult::brief() const {
     else
       s << " (global search, " << level_after->binding << ")";
     s << (level_met ? "" : "  BELOW c_req") << "\n";
+    if (proven_before && proven_after)
+      s << "proven c_lo [c_req " << c_req << "]: " << proven_before->c_lo << " -> " << proven_after->c_lo
+        << (proven_met ? " (c_req proven)" : "  c_req NOT PROVEN") << "\n";
   }
   if (grad_check_error)
     s << "gradient check (sensitivities vs central differences, tight tolerances): max relative error "

@@ -15,6 +15,7 @@
 #include "certificate/certificate.hpp"
 #include "closed_loop/loop_b.hpp"
 #include "closed_loop/simulate.hpp"
+#include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "common/ipopt_status.hpp"
 #include "common/study.hpp"
@@ -217,6 +218,9 @@ struct TuneOptions {
   /// Of the global estimates of c* at the start and at the tuned gains (tuning.c_req set):
   /// the defaults are those of `vff roa estimator`.
   roa::EstimatorRoaOptions level_options;
+  /// The proof of the level at the start and at the tuned gains (tuning.c_req_proven; c_hi
+  /// is set to each sampled level).
+  proof::ProofOptions proof;
   std::string validate() const;
 };
 
@@ -269,6 +273,10 @@ struct TuneResult {
   double c_star_after = -1;              ///< the same at the tuned gains
   std::string c_star_after_source;       ///< "global search" or "followed branch"
   bool level_met = true;                 ///< c_star_after ≥ c_req
+  /// tuning.c_req_proven: the proven lower levels at the start and at the tuned gains, and
+  /// whether the tuned one proves c_req.
+  std::optional<proof::ProofResult> proven_before, proven_after;
+  bool proven_met = true;
   Model tuned;                           ///< the model with the tuned gains
   std::string brief() const;
 };

@@ -3,8 +3,10 @@
 // Tunes the gains of the scenario's `tuning:` section (MODEL.md §10) with Ipopt and exact
 // sensitivity gradients; writes tuned.yaml (the scenario with the tuned gains, a valid input
 // to simulate, certify and roa), tune.json and tune.html (before/after, certificates of both).
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <thread>
 
 #include "commands.hpp"
 #include "output.hpp"
@@ -36,6 +38,7 @@ int run_tune(const TuneArgs& a) {
   opt.tol = st.tuning.tol;
   opt.gradient_check = !a.no_check;
   opt.print_level = a.print_level;
+  opt.proof.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));  // the result is the same for any count
   if (const std::string msg = opt.validate(); !msg.empty()) throw ScenarioError("vff tune: " + msg);
   prepare_out(a.out);
   const TuneResult r = tune(m, st.tuning, opt);
@@ -62,7 +65,8 @@ int run_tune(const TuneArgs& a) {
                 lost.c_str());
   }
   std::printf("\nwrote %s/tuned.yaml, %s/tune.json, %s/tune.html\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
-  return r.success() ? kExitOk : kExitCheckFailed;
+  // tuning.c_req_proven asks for a proven level: not proving it fails the run.
+  return r.success() && r.proven_met ? kExitOk : kExitCheckFailed;
 }
 }  // namespace
 

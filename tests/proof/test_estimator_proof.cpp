@@ -9,6 +9,7 @@
 #include <random>
 
 #include "common/study.hpp"
+#include "proof/estimator_geometry.hpp"
 #include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "roa/estimator_eval.hpp"
@@ -105,7 +106,7 @@ TEST_CASE("estimator proof: the quadratic form xᵀSx holds D and [B]x holds ê_
   const Model m = paper();
   const proof::EstimatorData d = proof::estimator_data(m);
   const roa::est::Context ctx = roa::est::make_context(m);
-  const double c = 1e-9;  // the inner stage's scale on paper_fig4 (see the proof test below)
+  const double c = 5e-6;  // the inner stage's scale on paper_fig4 (see the proof test below)
   const Box X = proof::level_box(c);
   proof::Mat6I S, B;
   REQUIRE(proof::quadratic_form(d, X, S, B));
@@ -210,4 +211,65 @@ TEST_CASE("estimator proof: the largest box around a point that the enclosure ve
       std::printf("E %.0e: largest verified half-width / max|x_i| = %.3g\n", c, best);
     }
   }
+}
+
+TEST_CASE("estimator proof: ∂J/∂x of interval AD holds the central differences of J", "[proof][estimator][derivatives]") {
+  const proof::EstimatorData d = proof::estimator_data(paper());
+  std::mt19937_64 rng(23);
+  auto J_at = [&](const std::array<double, 6>& x) {
+    proof::Vec6I xi;
+    for (int i = 0; i < 6; ++i) xi(i) = Interval(x[static_cast<size_t>(i)]);
+    const proof::geom::Frame f = proof::geom::frame_on(d, xi);
+    REQUIRE(f.ok);
+    Eigen::MatrixXd J(f.J.rows(), 6);
+    for (Eigen::Index r = 0; r < J.rows(); ++r)
+      for (Eigen::Index c = 0; c < 6; ++c) J(r, c) = f.J(r, c).mid();
+    return J;
+  };
+  for (int n = 0; n < 20; ++n) {
+    const std::array<double, 6> x = random_x(rng, 0.08);
+    const std::vector<proof::MatXI> dJ = proof::jacobian_derivatives(d, point_box(x));
+    REQUIRE(dJ.size() == 6);
+    for (size_t k = 0; k < 6; ++k) {
+      const double h = 1e-6;
+      std::array<double, 6> a = x, b = x;
+      a[k] += h;
+      b[k] -= h;
+      const Eigen::MatrixXd fd = (J_at(a) - J_at(b)) / (2 * h);
+      for (Eigen::Index r = 0; r < fd.rows(); ++r)
+        for (Eigen::Index c = 0; c < 6; ++c) {
+          CAPTURE(n, k, r, c, fd(r, c), dJ[k](r, c).str());
+          CHECK(dJ[k](r, c).width() < 1e-12);
+          CHECK(std::abs(dJ[k](r, c).mid() - fd(r, c)) < 1e-7 * (1 + std::abs(fd(r, c))));
+        }
+    }
+  }
+}
+
+TEST_CASE("estimator proof: the structured centred form holds ê_e at random points of its box", "[proof][estimator]") {
+  const Model m = paper();
+  const proof::EstimatorData d = proof::estimator_data(m);
+  const roa::est::Context ctx = roa::est::make_context(m);
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int small = 0;
+  for (int n = 0; n < 40; ++n) {
+    const std::array<double, 6> c = random_x(rng, 0.08);
+    const double half = n % 2 ? 1e-3 : 1e-2;
+    const Box b = point_box(c, half);
+    proof::Vec6I e_hat;
+    if (!proof::structured_e_hat(d, b, e_hat)) continue;
+    if (half < 5e-3) ++small;
+    for (int k = 0; k < 50; ++k) {
+      std::array<double, 6> x = c;
+      for (double& v : x) v += half * u(rng);
+      const roa::est::Values<double> v = roa::est::evaluate<double>(ctx, pose_of(x));
+      for (int i = 0; i < 6; ++i) {
+        CAPTURE(n, k, i, v.e_hat(i), e_hat(i).str());
+        CHECK(e_hat(i).lower() - 1e-12 <= v.e_hat(i));
+        CHECK(v.e_hat(i) <= e_hat(i).upper() + 1e-12);
+      }
+    }
+  }
+  CHECK(small == 20);  // the form succeeds on every box of half-width 1e-3 (on some of 1e-2)
 }

@@ -394,10 +394,13 @@ TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it
   spec.tau_max = 0;  // τ(0) hardly depends on K_e: the torque bound would be infeasible here
   spec.terminal_error = -1;
   spec.c_req = 0.1;
+  spec.c_req_proven = true;  // and the proof at both gains (tuning.c_req_proven)
   TuneOptions opt;
   opt.max_iterations = 10;
   opt.gradient_check = false;
   opt.level_options = level_options();
+  opt.proof.max_boxes = 500;
+  opt.proof.threads = 2;
   const TuneResult r = tune(m, spec, opt);
   INFO(r.brief());
   REQUIRE(r.before.ok);
@@ -419,6 +422,18 @@ TEST_CASE("c*(K_e) >= c_req: tuning K_e from the paper's gains, which violate it
   const nlohmann::json j = reports::tune_json(r);
   CHECK(j["level"]["met"].get<bool>());
   CHECK(j["level"]["global_after"]["binding"] == r.level_after->binding);
+  // The proven levels lie below the sampled ones; on the paper's 6 cm target they are far below
+  // c_req (MODEL.md §9), and the result says that c_req is not proven.
+  REQUIRE(r.proven_before);
+  REQUIRE(r.proven_after);
+  CHECK(r.proven_before->c_lo > 0);
+  CHECK(r.proven_after->c_lo > 0);
+  CHECK(r.proven_after->c_lo <= r.c_star_after);
+  CHECK_FALSE(r.proven_met);
+  CHECK_THAT(r.status_meaning, Catch::Contains("c_req is not proven"));
+  CHECK_THAT(r.brief(), Catch::Contains("c_req NOT PROVEN"));
+  CHECK(j["level"]["proven_after"]["c_lo_is"] == "proven_lower_bound");
+  CHECK(j["level"]["proven_met"] == false);
 }
 
 TEST_CASE("a 7-joint URDF arm in 3-D: tuned within each joint's effort limit (tuning.tau_max: effort)", "[tune][urdf]") {
