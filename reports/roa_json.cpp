@@ -138,8 +138,9 @@ json proof_json(const proof::ProofResult& p, double c_hi) {
           {"c_lo_is", "proven_lower_bound"},
           {"claim", "proven: every g_ee with 0 < E(g_ee) < c_lo has D > 0, |e_hat_R| < 1, every estimated feature "
                     "deeper than z_min and a regular image Jacobian (interval arithmetic with outward rounding, MPFI)"},
-          {"method", "quadratic form D = x^T S x with an interval Cholesky near g_ee = I, breadth-first interval "
-                     "branch and bound over (p, quaternion vector part) elsewhere"},
+          {"method", "quadratic form D = x^T S x with an interval Cholesky near g_ee = I, interval branch and bound "
+                     "over (p, quaternion vector part), lowest E first, elsewhere; e_hat_e enclosed in a structured "
+                     "centred form (J = J0 L + F, dJ/dx by interval AD) that never encloses J(X)^+"},
           {"c_hi", finite_or_null(c_hi)},
           {"gap_ratio", c_hi > 0 && std::isfinite(c_hi) ? json(p.c_lo / c_hi) : json(nullptr)},
           {"c_in", p.c_in},
@@ -148,6 +149,7 @@ json proof_json(const proof::ProofResult& p, double c_hi) {
           {"discarded", p.discarded},
           {"split", p.split},
           {"unverified", p.unverified},
+          {"pending", p.pending},
           {"depth", p.depth},
           {"boxes_by_depth", p.boxes_by_depth},
           {"resisting", p.resisting},
@@ -259,7 +261,8 @@ json sweep_json(const roa::SweepSummary& s) {
       {"c_star", finite_or_null(s.level.c)},
       {"c_source", s.level.source},
       {"c_analytic", s.c_analytic},
-      {"estimator", s.level.estimate ? estimator_json(*s.level.estimate) : json(nullptr)},
+      {"estimator", s.level.estimate ? estimator_json(*s.level.estimate, s.level.proven ? &*s.level.proven : nullptr)
+                                     : json(nullptr)},
       {"regions",
        {{"converged", region_json(R.converged)},
         {"converged_any", region_json(R.converged_any)},

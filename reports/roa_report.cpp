@@ -245,7 +245,7 @@ std::string estimator_section(const json& doc) {
          html::escape(text(at(pr, "wall_time_s"))) + " s); the ratio to the sampled upper bound is " +
          html::escape(fmt(number(at(pr, "gap_ratio")), "%.3g")) + ".</p>\n";
   else
-    s += "<p>No level is proven here (a sweep does not run the proof: <code>vff roa estimator</code> does); every "
+    s += "<p>No level is proven here (the sweep ran with <code>--prove-boxes 0</code> or <code>--c-star</code>); every "
          "level on this page is the sampled upper bound.</p>\n";
   return s;
 }

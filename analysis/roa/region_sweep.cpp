@@ -41,11 +41,20 @@ std::string slug(const std::string& spec) {
   return s;
 }
 
-CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level) {
-  if (!std::isnan(c_override)) return {c_override, "--c-star", std::nullopt};
+CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level, long prove_boxes,
+                               int prove_threads) {
+  if (!std::isnan(c_override)) return {c_override, "--c-star", std::nullopt, std::nullopt};
   EstimatorRoa r = estimate_c_star(m, level);
   const double c = r.c_star;
-  return {c, "estimate_c_star", std::move(r)};
+  std::optional<proof::ProofResult> proven;
+  if (prove_boxes > 0 && r.outcome != EstimatorRoaOutcome::true_feature_behind_camera) {
+    proof::ProofOptions po;
+    po.c_hi = std::min(r.c_star, r.c_analytic);
+    po.max_boxes = prove_boxes;
+    po.threads = prove_threads;
+    proven = proof::prove_estimator_level(proof::estimator_data(m), po);
+  }
+  return {c, "estimate_c_star", std::move(r), std::move(proven)};
 }
 
 std::string region_axes_error(const Model& m, const std::vector<Axis>& axes) {
@@ -111,7 +120,7 @@ SweepSummary summarise(const Model& m, const RegionSweepOptions& opt, std::vecto
   in.base = &m;
   in.axes = opt.axes;
   in.samples = std::move(samples);
-  in.level = certified_level(m, opt.c_star, opt.level);
+  in.level = certified_level(m, opt.c_star, opt.level, opt.prove_boxes, opt.prove_threads);
   in.tol = runner.tolerance();
   in.output_dt = opt.output_dt;
   in.variant = variant;

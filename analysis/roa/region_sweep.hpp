@@ -30,7 +30,8 @@ std::string slug(const std::string& spec);
 
 /// The level the certified set is summarised with: c_override if it is not NaN (source
 /// "--c-star"), else estimate_c_star(m, level) (source "estimate_c_star").
-CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level);
+CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level, long prove_boxes = 0,
+                               int prove_threads = 1);
 
 /// Empty if `axes` can span a region sweep of m (2 or 3 valid axes naming initial-condition
 /// parameters of m), else a one-line message.
@@ -46,6 +47,10 @@ struct RegionSweepOptions {
   /// Level of the certified set instead of estimating it (NaN: estimate_c_star).
   double c_star = std::numeric_limits<double>::quiet_NaN();
   EstimatorRoaOptions level;        ///< of estimate_c_star
+  /// The proof of the lower level below the estimated c* (MODEL.md §9), with this box budget
+  /// (its inner stage alone takes a fraction of a second); 0: not run. Not with c_star given.
+  long prove_boxes = 500;
+  int prove_threads = 1;            ///< its threads (the result does not depend on them)
   double output_dt = 0.01;          ///< [s] grid on which each run is checked (> 0)
   long max_steps = 20000;           ///< integrator steps per run (> 0)
   /// Convergence tolerance of every run (> 0): the scenario's certificate.convergence_tol.

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "proof/estimator_proof.hpp"
 #include "closed_loop/model.hpp"
 #include "roa/estimator.hpp"
 #include "roa/geometry.hpp"
@@ -88,6 +89,7 @@ struct CertifiedLevel {
   double c = 0;
   std::string source;                    ///< "estimate_c_star" or "--c-star"
   std::optional<EstimatorRoa> estimate;  ///< the estimate, when it was estimated
+  std::optional<proof::ProofResult> proven;  ///< the proven lower level below it (when estimated and asked)
 };
 
 /// What a finished sweep says (one scenario variant).

@@ -6,13 +6,14 @@
 // (sweep and merge refuse a directory in use, a resume or shards of another sweep: roa/sweep_dir.hpp)
 // (MODEL.md §9; analysis/roa; the report is reports/roa_report.)
 #include <algorithm>
-#include <optional>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <optional>
+#include <thread>
 
 #include "commands.hpp"
 #include "control/gain_layout.hpp"
@@ -89,6 +90,7 @@ roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
   require_paper_world(m, "vff roa sweep", false);
   roa::RegionSweepOptions o = a.o;
   o.convergence_tol = st.cert.convergence_tol;
+  o.prove_threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   check_sweep_output_dt(m, o.output_dt);
   o.axes = parse_axes(a.axes, m);
   try {
@@ -180,6 +182,9 @@ void add_sweep_options(CLI::App& sub, RoaArgs& a) {
       ->default_str(shortest(a.o.output_dt));
   add_number(sub, "--max-steps", a.o.max_steps, "integrator steps per run (more: failed:too_many_steps)", 1, kMaxExact)
       ->default_str(std::to_string(a.o.max_steps));
+  add_number(sub, "--prove-boxes", a.o.prove_boxes,
+             "boxes of the proof of the lower level c_lo below the estimated c* (0: no proof; not with --c-star)", 0, kMaxExact)
+      ->default_str(std::to_string(a.o.prove_boxes));
 }
 
 }  // namespace

@@ -43,7 +43,17 @@ TEST_CASE("vff roa sweep: files, exit 0, and every sample equals a single vff si
   CHECK(doc["samples"] == 4);
   CHECK(doc["c_source"] == "estimate_c_star");
   CHECK(doc["soundness"]["sound"] == true);
-  CHECK(vff::test::read_file(d / "out" / "roa.html").find("<svg") != std::string::npos);
+  const std::string page = vff::test::read_file(d / "out" / "roa.html");
+  CHECK(page.find("<svg") != std::string::npos);
+  // The sweep proves the lower level below its sampled c* (--prove-boxes, default 500) and the
+  // page shows both, the badge PROVEN only beside the proven one.
+  const json& proven = doc["estimator"]["proven"];
+  REQUIRE(proven.is_object());
+  CHECK(proven["c_lo_is"] == "proven_lower_bound");
+  CHECK(proven["c_lo"].get<double>() > 0);
+  CHECK(proven["c_lo"].get<double>() <= doc["c_star"].get<double>());
+  CHECK(proven["boxes"] == 500);
+  CHECK(page.find(">PROVEN</span> c* ≥ c_lo = ") != std::string::npos);
 
   // Each row against `vff simulate` on the scenario with that row's initial estimate.
   const vff::Model base = vff::load_study(kPaper).model;
@@ -125,7 +135,7 @@ TEST_CASE("vff roa: bad axes and variants are one-line errors (exit 2), a violat
 
 TEST_CASE("vff roa estimator writes estimator.json with c*, its binding condition and the upper-bound statement", "[cli][roa]") {
   const fs::path d = fresh("estimator");
-  const Run r = run_vff("roa estimator " + kPaper + " --samples 256 --prove-boxes 4000 --out " + d.string(), d);
+  const Run r = run_vff("roa estimator " + kPaper + " --samples 256 --prove-boxes 500 --out " + d.string(), d);
   REQUIRE(r.status == 0);
   const json e = json::parse(vff::test::read_file(d / "estimator.json"));
   CHECK(e["c_star"].get<double>() > 0);

@@ -184,7 +184,7 @@ TEST_CASE("roa: soundness holds at the estimated c* and fires on a deliberately 
   in.base = &base;
   in.axes = axes;
   in.samples = r.samples;
-  in.level = {10.0, "--c-star", std::nullopt};
+  in.level = {10.0, "--c-star", std::nullopt, std::nullopt};
   in.tol = paper_convergence_tol();
   in.output_dt = 0.01;
   const SweepSummary sum = summarise_sweep(in);
