@@ -221,13 +221,13 @@ void bench_tune_run(const Model& m, const TuningSpec& spec) {
 }
 
 /// The proof of the estimator's lower level (analysis/proof) on the scenario with budgets of
-/// 5,000, 20,000 and 60,000 boxes, on 1 and 2 threads: boxes per second, the level proven, and
+/// 2,000, 5,000 and 20,000 boxes, on 1 and 2 threads: boxes per second, the level proven, and
 /// the same result for both thread counts.
 void bench_proof(const Model& m, int runs) {
   const proof::EstimatorData d = proof::estimator_data(m);
   std::printf("\n%-22s %8s %10s %10s %12s %12s %6s\n", "proof (c_hi 0.0792)", "threads", "wall [s]", "boxes", "boxes/s",
               "c_lo", "depth");
-  for (long budget : {5000L, 20000L, 60000L})
+  for (long budget : {2000L, 5000L, 20000L})
     for (int threads : {1, 2}) {
       proof::ProofOptions o;
       o.c_hi = 0.0792;
