@@ -123,7 +123,7 @@ tuning:                       # vff tune: gain optimisation (MODEL.md §10); opt
   tau_max: 400                # peak |tau_i| bound [N m] (the paper's gains reach 820 N m at t = 0)
   overshoot: -1               # allowed relative overshoot of f_n; negative: no overshoot constraint
   terminal_error: 1.0e-4      # each of e_c(T), e_e(T), e_lambda(T)/lambda_d within +-r; negative: none
-  c_req: 0.1                  # certified estimator level c*(K_e) >= c_req (the paper's K_e: 0.079); negative: none
+  c_req: 0.1                  # sampled estimator level c*(K_e) >= c_req (an upper bound; the paper's K_e: 0.079); negative: none
   c_req_proven: false         # true: c_req must hold for the PROVEN level c_lo too (proven at the tuned gains after the optimisation, MODEL.md §9)
   aggregate_p: 8              # the aggregates use the 16th power of the ratio
   aggregate_window: 1.0e-4    # delta [s]; a peak wider than delta is bounded conservatively

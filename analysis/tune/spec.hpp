@@ -32,7 +32,7 @@ struct TuningSpec {
   double overshoot = -1;               ///< allowed relative overshoot of f_n; < 0: no constraint
   /// Bound r on each error component at T (e_c(T), e_e(T), e_λ(T)/λ_d); < 0: none.
   double terminal_error = -1;
-  /// Required certified estimator level: c*(K_e) ≥ c_req (MODEL.md §9, §10), in (0, 1]; < 0: none.
+  /// Required sampled estimator level (an upper bound): c*(K_e) ≥ c_req (MODEL.md §9, §10), in (0, 1]; < 0: none.
   double c_req = -1;
   /// c_req must hold for the proven level c_lo (MODEL.md §9, "The proven level"): the
   /// optimisation follows the sampled level, and the proof runs at the start and at the tuned
