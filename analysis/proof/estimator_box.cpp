@@ -3,8 +3,6 @@
 #include "proof/estimator_geometry.hpp"
 
 #include <Eigen/LU>
-#include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -159,7 +157,7 @@ Enclosure enclose(const EstimatorData& d, const Box& b, bool full) {
   out.min_depth = min_depth(fx.e);
   if (!fx.ok || (!full && !(out.min_depth.lower() > d.z_min))) return out;
   // The cheap forms of e_hat_on first; the structured centred form (tight to first order, and
-  // five times dearer) when they fail or do not prove D > 0 and |ê_R| < 1, intersected with them.
+  // several times dearer per box) when they fail or do not prove D > 0 and |ê_R| < 1, intersected with them.
   out.solved = e_hat_on(d, fx, x, out.e_hat);
   if (out.solved) {
     finish(d, fx.g, out);
