@@ -12,6 +12,7 @@ option(VFF_WERROR "Treat warnings in vff's own code as errors" OFF)
 option(VFF_SANITIZE "Build with -fsanitize=address,undefined (use with Debug)" OFF)
 option(VFF_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(VFF_BUILD_BENCH "Build the benchmark program" ON)
+option(VFF_WITH_MPI "Run vff roa sweep across MPI ranks when OpenMPI is found (docs/cluster.md)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
@@ -30,6 +31,18 @@ find_library(MPFI_LIBRARY mpfi REQUIRED)
 add_library(MPFI::MPFI INTERFACE IMPORTED)
 target_include_directories(MPFI::MPFI INTERFACE ${MPFI_INCLUDE_DIR})
 target_link_libraries(MPFI::MPFI INTERFACE ${MPFI_LIBRARY} PkgConfig::MPFR)
+
+# OpenMPI (optional): `mpirun -n N vff roa sweep …` (docs/cluster.md). Without it, or with
+# VFF_WITH_MPI=OFF, vff runs on one process and the MPI tests are not registered.
+if(VFF_WITH_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+set(VFF_HAVE_MPI ${MPI_C_FOUND})
+if(VFF_HAVE_MPI)
+  message(STATUS "vff: MPI sweeps on (MPI ${MPI_C_VERSION})")
+else()
+  message(STATUS "vff: MPI sweeps off (no MPI found or VFF_WITH_MPI=OFF)")
+endif()
 
 add_library(vff_warnings INTERFACE)
 target_compile_options(vff_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${VFF_WERROR}>:-Werror>)

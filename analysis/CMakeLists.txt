@@ -51,3 +51,16 @@ add_library(vff_analysis STATIC
 add_library(vff::analysis ALIAS vff_analysis)
 target_include_directories(vff_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vff_analysis PUBLIC vff::core MPFI::MPFI PRIVATE vff_warnings PkgConfig::IPOPT vff::geometry)
+
+# vff::cluster — roa/cluster.cpp, the one file that includes mpi.h, in an object library of
+# its own: Ipopt's include path carries MUMPS's sequential stub /usr/include/mumps_seq/mpi.h,
+# which must not shadow OpenMPI's header (with it, every rank thinks it is rank 0).
+add_library(vff_cluster OBJECT roa/cluster.cpp)
+target_include_directories(vff_cluster PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vff_cluster PRIVATE vff_warnings)
+if(VFF_HAVE_MPI)
+  # OMPI_SKIP_MPICXX: the C API only (OpenMPI's mpi.h would pull its deprecated C++ bindings).
+  target_compile_definitions(vff_cluster PRIVATE VFF_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+  target_link_libraries(vff_cluster PUBLIC MPI::MPI_C)
+endif()
+target_link_libraries(vff_analysis PRIVATE vff_cluster)

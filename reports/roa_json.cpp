@@ -97,6 +97,7 @@ json soundness_json(const roa::Soundness& s, const std::vector<roa::Axis>& axes)
 json throughput_json(const std::optional<roa::Throughput>& t) {
   if (!t) return nullptr;
   return {{"threads", t->threads},
+          {"ranks", t->ranks},
           {"computed", t->computed},
           {"resumed", t->resumed},
           {"wall_time_s", t->wall_time_s},

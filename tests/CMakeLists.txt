@@ -51,6 +51,11 @@ if(TARGET test_robot)
   target_link_libraries(test_robot PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
 endif()
 
+# tests/cluster: mpirun itself runs the MPI cases (skipped in a build without MPI).
+if(TARGET test_cluster AND VFF_HAVE_MPI)
+  target_compile_definitions(test_cluster PRIVATE VFF_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
+
 # tests/lint: the size limits (files ≤ 500 lines, functions ≤ 120) over src, analysis, reports, tests.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME "lint: no source file over 500 lines, no function over 120"

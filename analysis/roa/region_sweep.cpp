@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 
+#include "roa/cluster.hpp"
 #include "roa/initial.hpp"
 #include "roa/runner.hpp"
 #include "roa/sweep_dir.hpp"
@@ -83,6 +84,7 @@ const char* outcome_name(RegionSweepOutcome o) {
     case RegionSweepOutcome::violated: return "violated";
     case RegionSweepOutcome::interrupted: return "interrupted";
     case RegionSweepOutcome::shard_done: return "shard_done";
+    case RegionSweepOutcome::worker: return "worker";
     case RegionSweepOutcome::incomplete: return "incomplete";
   }
   return "unknown";
@@ -209,6 +211,24 @@ bool same_file(const std::string& a, const std::string& b) {
   return std::filesystem::equivalent(a, b, ec);
 }
 
+/// An MPI rank other than 0: the same sweeps, in the same order, computed for rank 0.
+RegionSweepResult work_region_sweep(const std::vector<std::pair<std::string, Model>>& models,
+                                    const RegionSweepOptions& opt, int threads) {
+  RegionSweepResult R;
+  R.outcome = RegionSweepOutcome::worker;
+  for (const auto& [variant, m] : models) {
+    LoopRunner runner(m, opt.axes, loop_options(opt), threads);
+    SweepOptions so;
+    so.axes = opt.axes;
+    so.threads = threads;
+    so.extra_columns = loop_extra_columns();
+    so.stop = opt.stop;
+    so.identity = origin_of(m, opt, opt.shard).hash();
+    R.runs.push_back(run_sweep(so, runner.runner()));
+  }
+  return R;
+}
+
 }  // namespace
 
 RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& opt) {
@@ -216,6 +236,7 @@ RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& 
   std::vector<std::pair<std::string, Model>> models = {{"", base}};
   for (const auto& spec : opt.compare) models.emplace_back(spec, variant_model(base, spec));
   const int threads = resolve_threads(opt.threads);
+  if (!cluster::is_master()) return work_region_sweep(models, opt, threads);
   // Every directory of the sweep is locked for the whole run, and checked (resume) or
   // cleared before any sample is computed.
   std::vector<std::unique_ptr<DirectoryLock>> locks;
@@ -239,8 +260,11 @@ RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& 
     so.progress = opt.progress;
     so.extra_columns = loop_extra_columns();
     so.stop = opt.stop;
+    so.identity = origin_of(m, opt, opt.shard).hash();
     say(opt, "sweep" + std::string(variant.empty() ? "" : " with ") + variant + ": " +
-                 std::to_string(grid_size(opt.axes)) + " samples on " + std::to_string(threads) + " threads -> " +
+                 std::to_string(grid_size(opt.axes)) + " samples on " +
+                 (cluster::distributed() ? std::to_string(cluster::size()) + " MPI ranks x " : std::string()) +
+                 std::to_string(threads) + " threads -> " +
                  so.csv_path);
     SweepResult r = run_sweep(so, runner.runner());
     say(opt, r.full());

@@ -71,8 +71,9 @@ enum class RegionSweepOutcome {
   interrupted,  ///< stopped before the grid was done (resume to finish)
   shard_done,   ///< one shard of several computed; merge the shards for the summary
   incomplete,   ///< merge: samples of the grid have no row yet
+  worker,       ///< an MPI rank other than 0: its samples went to rank 0, which reports
 };
-/// "sound", "violated", "interrupted", "shard_done", "incomplete".
+/// "sound", "violated", "interrupted", "shard_done", "incomplete", "worker".
 const char* outcome_name(RegionSweepOutcome o);
 
 struct RegionSweepResult {
@@ -92,6 +93,8 @@ struct RegionSweepResult {
 /// per variant, and summarises them. Each directory is locked while the sweep runs; a resume
 /// needs the recorded origin to be this sweep's and shard's (else std::invalid_argument,
 /// one line naming what differs); without resume the old files are removed first.
+/// Under MPI (roa/cluster.hpp) only rank 0 touches the directories; the other ranks compute
+/// the samples rank 0 hands out and return the outcome `worker`.
 /// \throws ScenarioError for unusable options, axes or variants; std::invalid_argument or
 /// std::runtime_error as run_sweep does
 RegionSweepResult run_region_sweep(const Model& base, const RegionSweepOptions& opt);

@@ -3,7 +3,8 @@
 // Determinism. samples.csv depends only on the grid, the shard and the runner's results:
 // rows sorted by index, numbers with 17 significant digits (they read back exactly); the
 // wall time of a sample, the one non-deterministic quantity, goes to the sibling
-// samples_timing.csv (`index,wall_time_s,thread`, also sorted by index). So `cmp` of two
+// samples_timing.csv (`index,wall_time_s,thread`, also sorted by index; under MPI the thread
+// column is rank × 1000 + the thread within the rank). So `cmp` of two
 // samples.csv files is the test of "same result", for any thread count, after any number
 // of interruptions, and after merging shards.
 #pragma once

@@ -40,6 +40,7 @@ std::string Soundness::verdict() const {
 Throughput throughput_of(const SweepResult& r) {
   Throughput t;
   t.threads = r.threads;
+  t.ranks = r.ranks;
   t.computed = r.computed;
   t.resumed = r.resumed;
   t.wall_time_s = r.wall_time_s;

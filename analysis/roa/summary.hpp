@@ -58,7 +58,8 @@ RegionSummary certified_region(const Model& base, const std::vector<Axis>& axes,
 
 /// Throughput of the run that computed a sweep (absent after a merge).
 struct Throughput {
-  int threads = 0;
+  int threads = 0;  ///< rank 0's under MPI
+  int ranks = 1;    ///< MPI ranks (1 without MPI)
   std::int64_t computed = 0, resumed = 0;
   double wall_time_s = 0, runner_time_s = 0;  ///< [s]
   double samples_per_s = 0;                   ///< computed / wall time

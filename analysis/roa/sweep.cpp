@@ -22,6 +22,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "roa/cluster.hpp"
 #include "roa/progress.hpp"
 #include "roa/samples_io.hpp"
 
@@ -88,8 +89,9 @@ std::string SweepResult::brief() const {
   s << "sweep " << (outcome == SweepOutcome::completed ? "completed" : "interrupted") << ": "
     << (resumed + computed) << "/" << shard_size << " samples";
   if (shard_size != grid_size) s << " (shard of a " << grid_size << "-sample grid)";
-  s << ", " << resumed << " resumed, " << computed << " computed on " << threads << " thread"
-    << (threads == 1 ? "" : "s");
+  s << ", " << resumed << " resumed, " << computed << " computed on ";
+  if (ranks > 1) s << ranks << " MPI ranks (rank 0: ";
+  s << threads << " thread" << (threads == 1 ? "" : "s") << (ranks > 1 ? ")" : "");
   char buf[32];
   std::snprintf(buf, sizeof buf, " in %.3g s", wall_time_s);
   s << buf;
@@ -116,6 +118,14 @@ std::string SweepResult::full() const {
                   wall_time_s > 0 ? static_cast<double>(computed) / wall_time_s : 0.0);
     s << buf;
   }
+  if (ranks > 1) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "  MPI: rank 0 served %lld requests in %.3f s (%.3g us each)\n",
+                  static_cast<long long>(rank0_requests), rank0_serve_s,
+                  rank0_requests > 0 ? 1e6 * rank0_serve_s / static_cast<double>(rank0_requests) : 0.0);
+    s << buf;
+  }
+  for (const std::string& d : departed) s << "  left the sweep: " << d << "\n";
   return s.str();
 }
 
@@ -203,15 +213,30 @@ class Workers {
   Workers(const Workers&) = delete;
   Workers& operator=(const Workers&) = delete;
 
-  /// Runs `threads` workers until `todo` is done, a write fails or opt.stop is set.
+  /// Runs `threads` workers until `todo` is done, a write fails or opt.stop is set. With
+  /// `sweep` >= 0 (rank 0 of several), this thread serves the other ranks meanwhile: they
+  /// take samples from the same list, and their rows are appended like this rank's.
   /// \throws std::runtime_error when a row cannot be written
-  void run(int threads, const std::function<void()>& on_start) {
+  void run(int threads, const std::function<void()>& on_start, int sweep = -1, const std::string& identity = "") {
     on_start();
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back([this, t] { work(t); });
-    work(0);
+    std::atomic<int> running{threads};
+    const int first = sweep >= 0 ? 0 : 1;
+    for (int t = first; t < threads; ++t)
+      pool.emplace_back([this, t, &running] {
+        work(t);
+        --running;
+      });
+    if (sweep < 0) {
+      work(0);
+    } else {
+      stats_ = cluster::serve(
+          sweep, identity, [this](int n) { return claim(n); }, [this](cluster::RemoteRow&& r) { deliver(std::move(r)); },
+          [&running] { return running.load() == 0; });
+    }
     for (auto& t : pool) t.join();
   }
+  const cluster::ServeStats& serve_stats() const { return stats_; }
   /// Closes the files. \throws std::runtime_error after a failed write or close
   void close() {
     const bool closed = std::fclose(csv_) == 0 && std::fclose(tcsv_) == 0;
@@ -230,9 +255,10 @@ class Workers {
   double runner_time() const { return runner_time_; }
 
  private:
+  bool stopping() const { return io_failed_.load() || (opt_.stop && opt_.stop->load()); }
   void work(int tid) {
     for (;;) {
-      if (io_failed_.load() || (opt_.stop && opt_.stop->load())) return;
+      if (stopping()) return;
       const size_t k = next_.fetch_add(1);
       if (k >= todo_.size()) return;
       Sample& s = computed_[k];
@@ -240,22 +266,53 @@ class Workers {
       s.x = grid_values(opt_.axes, s.index);
       s.result = run_one(runner_, s.x, tid);
       const std::string row = sample_row(s.index, s.x, s.result, opt_.extra_columns);
-      const std::string trow = timing_row(s.index, s.result.wall_time_s, tid);
+      const std::string trow = timing_row(s.index, s.result.wall_time_s, cluster::rank() * 1000 + tid);
       std::lock_guard<std::mutex> lock(write_mutex_);
-      // The sample row first: a timing row without its sample is dropped on resume.
-      const bool ok = std::fputs(row.c_str(), csv_) >= 0 && std::fflush(csv_) == 0 &&
-                      std::fputs(trow.c_str(), tcsv_) >= 0 && std::fflush(tcsv_) == 0;
-      if (!ok) {
-        io_failed_ = true;
-        io_error_ = opt_.csv_path + ": write failed";
-        return;
-      }
-      if (s.index < last_index_) in_order_ = false;
-      last_index_ = std::max(last_index_, s.index);
-      runner_time_ += s.result.wall_time_s;
-      finished_[k] = 1;
-      ++n_done_;
+      if (!append(k, s.index, row, trow, s.result.wall_time_s)) return;
     }
+  }
+  /// Appends one finished sample's rows (under write_mutex_); false after a failed write.
+  bool append(size_t k, std::int64_t index, const std::string& row, const std::string& trow, double wall) {
+    // The sample row first: a timing row without its sample is dropped on resume.
+    const bool ok = std::fputs(row.c_str(), csv_) >= 0 && std::fflush(csv_) == 0 &&
+                    std::fputs(trow.c_str(), tcsv_) >= 0 && std::fflush(tcsv_) == 0;
+    if (!ok) {
+      io_failed_ = true;
+      io_error_ = opt_.csv_path + ": write failed";
+      return false;
+    }
+    if (index < last_index_) in_order_ = false;
+    last_index_ = std::max(last_index_, index);
+    runner_time_ += wall;
+    finished_[k] = 1;
+    ++n_done_;
+    return true;
+  }
+  /// Up to n samples for another rank, as (position, grid index); none once stopping.
+  std::vector<std::pair<std::int64_t, std::int64_t>> claim(int n) {
+    std::vector<std::pair<std::int64_t, std::int64_t>> out;
+    if (stopping() || n <= 0) return out;
+    const size_t k0 = next_.fetch_add(static_cast<size_t>(n));
+    for (size_t k = k0; k < std::min(todo_.size(), k0 + static_cast<size_t>(n)); ++k)
+      out.emplace_back(static_cast<std::int64_t>(k), todo_[k]);
+    return out;
+  }
+  /// Another rank's finished sample: parsed (as a resume reads it) and appended.
+  void deliver(cluster::RemoteRow&& r) {
+    std::lock_guard<std::mutex> lock(write_mutex_);
+    if (io_failed_) return;
+    const auto k = static_cast<size_t>(r.k);
+    const auto fields = r.row.empty() ? std::vector<std::string>{} : split_csv(r.row.substr(0, r.row.size() - 1));
+    const std::int64_t index = fields.empty() ? -1 : parse_int(fields[0]).value_or(-1);
+    if (k >= todo_.size() || finished_[k] || index != todo_[k] ||
+        fields.size() != 1 + opt_.axes.size() + kResultColumns.size() + opt_.extra_columns.size()) {
+      io_failed_ = true;
+      io_error_ = opt_.csv_path + ": a rank sent a row that is not the sample it was given";
+      return;
+    }
+    computed_[k] = parse_sample(fields, opt_.axes, opt_.extra_columns);
+    computed_[k].result.wall_time_s = r.wall_time_s;
+    append(k, index, r.row, r.timing_row, r.wall_time_s);
   }
   const SweepOptions& opt_;
   const SampleRunner& runner_;
@@ -272,6 +329,7 @@ class Workers {
   bool in_order_ = true;
   double runner_time_ = 0;
   std::string io_error_;
+  cluster::ServeStats stats_;
 };
 
 /// Sorts samples.csv and its timing file by index (temp file + rename: a kill during the
@@ -285,8 +343,46 @@ void sort_files(const SweepOptions& opt, const std::string& header, size_t n_col
 
 }  // namespace
 
+namespace {
+
+std::string sweep_identity(const SweepOptions& opt) {
+  std::string id = opt.identity;
+  for (const Axis& a : opt.axes) {
+    id += ' ';
+    id += a.spec();
+  }
+  return id;
+}
+
+/// A rank other than 0: computes the samples rank 0 hands out; writes nothing.
+SweepResult work_for_rank0(int sweep, const SweepOptions& opt, const SampleRunner& runner) {
+  const auto wall0 = Clock::now();
+  SweepResult res;
+  res.grid_size = grid_size(opt.axes);
+  res.threads = resolve_threads(opt.threads);
+  res.ranks = cluster::size();
+  res.computed = cluster::work(
+      sweep, sweep_identity(opt), res.threads,
+      [&](std::int64_t index, int tid) {
+        cluster::RemoteRow r;
+        const std::vector<double> x = grid_values(opt.axes, index);
+        const SampleResult s = run_one(runner, x, tid);
+        r.wall_time_s = s.wall_time_s;
+        r.row = sample_row(index, x, s, opt.extra_columns);
+        r.timing_row = timing_row(index, s.wall_time_s, cluster::rank() * 1000 + tid);
+        return r;
+      },
+      opt.stop);
+  res.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace
+
 SweepResult run_sweep(const SweepOptions& opt, const SampleRunner& runner) {
   if (auto m = opt.validate(); !m.empty()) throw std::invalid_argument("sweep options: " + m);
+  const int sweep = cluster::distributed() ? cluster::next_sweep() : -1;
+  if (sweep >= 0 && !cluster::is_master()) return work_for_rank0(sweep, opt, runner);
   const auto wall0 = Clock::now();
   const SweepLock lock(opt.csv_path);
   const std::string header = samples_header(opt.axes, opt.extra_columns);
@@ -311,6 +407,7 @@ SweepResult run_sweep(const SweepOptions& opt, const SampleRunner& runner) {
   for (std::int64_t i : shard_indices)
     if (!done.count(i)) todo.push_back(i);
   res.threads = std::max(1, std::min<int>(resolve_threads(opt.threads), static_cast<int>(std::max<size_t>(todo.size(), 1))));
+  res.ranks = cluster::size();
 
   Workers workers(opt, runner, todo, kept.rows.empty() ? -1 : kept.rows.back().index, res.timing_csv_path);
   // Progress on stderr, at most 10 times a second, only when asked or on a terminal.
@@ -319,7 +416,7 @@ SweepResult run_sweep(const SweepOptions& opt, const SampleRunner& runner) {
   std::unique_ptr<ProgressDisplay> progress;
   workers.run(res.threads, [&] {
     progress = std::make_unique<ProgressDisplay>(show_progress, res.resumed, res.shard_size, workers.done());
-  });
+  }, sweep, sweep_identity(opt));
   progress->finish();
   workers.close();
   // Sorted by index at the end, unless it already is (one thread, no resume out of order).
@@ -331,6 +428,9 @@ SweepResult run_sweep(const SweepOptions& opt, const SampleRunner& runner) {
   for (const Sample& s : samples) ++res.labels[s.result.label];
   res.computed = workers.done().load();
   res.runner_time_s = workers.runner_time();
+  res.rank0_requests = workers.serve_stats().requests;
+  res.rank0_serve_s = workers.serve_stats().busy_s;
+  res.departed = workers.serve_stats().departed;
   res.samples = std::move(samples);
   const bool complete = res.resumed + res.computed == res.shard_size;
   res.outcome = complete ? SweepOutcome::completed : SweepOutcome::interrupted;

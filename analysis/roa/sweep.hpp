@@ -9,6 +9,11 @@
 //    torn last line, computes only what is missing and sorts the file at the end.
 //  * One writer. A sweep holds an flock on "<csv>.lock" while it runs; a second sweep on the
 //    same file fails at once instead of interleaving rows.
+//  * MPI (roa/cluster.hpp). Under mpirun, rank 0 runs this with its threads and serves
+//    the other ranks samples from the same list on request (dynamic: a rank asks for more
+//    when it has fewer than two per thread at hand); their rows are appended by rank 0 like
+//    its own, so samples.csv is byte-identical to the threaded run's. Other ranks compute
+//    only and return a SweepResult with `computed` set.
 //  * Threads. The runner is called from `threads` workers, each with a fixed thread_id in
 //    [0, threads): calls with the same id never overlap, so a caller keeps one workspace per
 //    id. Determinism of the file needs the runner's result to depend only on the axis values.
@@ -49,6 +54,9 @@ struct SweepOptions {
   /// When it becomes true, workers take no new sample; finished rows are kept and the
   /// result is `interrupted` (e.g. set from a SIGINT handler). May be null.
   const std::atomic<bool>* stop = nullptr;
+  /// Under MPI: what the runner computes (e.g. the origin hash of roa/sweep_dir.hpp); rank 0
+  /// gives no work to a rank whose sweep has another identity. Empty: the axes alone.
+  std::string identity;
   /// Empty if the options are usable, else a one-line message.
   std::string validate() const;
 };
@@ -62,7 +70,11 @@ struct SweepResult {
   std::int64_t shard_size = 0;  ///< samples of this shard
   std::int64_t resumed = 0;     ///< rows found in an existing samples.csv and kept
   std::int64_t computed = 0;    ///< runner calls of this run
-  int threads = 0;              ///< workers used
+  int threads = 0;              ///< workers used (under MPI: rank 0's, each rank has its own)
+  int ranks = 1;                ///< MPI processes of the sweep (1 without MPI)
+  std::int64_t rank0_requests = 0;  ///< under MPI: messages of other ranks rank 0 served
+  double rank0_serve_s = 0;     ///< [s] rank 0 spent serving them
+  std::vector<std::string> departed;  ///< under MPI: "rank K: why" of each rank that left
   double wall_time_s = 0;       ///< [s] of this run
   double runner_time_s = 0;     ///< [s] sum of the runner calls of this run
   std::map<std::string, std::int64_t> labels;  ///< label → count, over all rows of the shard

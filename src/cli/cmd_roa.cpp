@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -18,10 +19,12 @@
 #include "commands.hpp"
 #include "control/gain_layout.hpp"
 #include "proof/estimator_proof.hpp"
+#include "roa/cluster.hpp"
 #include "roa/estimator.hpp"
 #include "roa/region_sweep.hpp"
 #include "roa_report.hpp"
 #include "scenario/format.hpp"
+#include "scenario/number.hpp"
 #include "scenario/scenario.hpp"
 
 namespace vff::cli {
@@ -83,6 +86,38 @@ void check_sweep_output_dt(const Model& m, double output_dt) {
   if (!excess.empty()) throw ScenarioError("--output-dt: " + excess);
 }
 
+/// --shard: I/N, or `auto` from the Slurm job array's environment (docs/cluster.md).
+roa::Shard shard_of(const std::string& spec) {
+  if (spec != "auto") {
+    try {
+      return roa::parse_shard(spec);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(std::string("--shard: ") + e.what());
+    }
+  }
+  const auto env = [](const char* name, bool required) -> std::optional<long long> {
+    const char* v = std::getenv(name);
+    if (!v) {
+      if (required)
+        throw ScenarioError(std::string("--shard auto: ") + name +
+                            " is not set (not a task of a Slurm job array: sbatch --array=0-N; or give --shard I/N)");
+      return std::nullopt;
+    }
+    const std::optional<double> x = parse_number(v);
+    if (!x || *x != std::floor(*x) || std::fabs(*x) > kMaxInt)
+      throw ScenarioError(std::string("--shard auto: ") + name + " is not an integer: \"" + v + "\"");
+    return static_cast<long long>(*x);
+  };
+  const long long id = *env("SLURM_ARRAY_TASK_ID", true), count = *env("SLURM_ARRAY_TASK_COUNT", true);
+  const long long min = env("SLURM_ARRAY_TASK_MIN", false).value_or(0), step = env("SLURM_ARRAY_TASK_STEP", false).value_or(1);
+  // Task ids MIN, MIN+STEP, …: the shard index is the task's position in the array.
+  if (step < 1 || id < min || (id - min) % step != 0 || (id - min) / step >= count)
+    throw ScenarioError("--shard auto: task " + std::to_string(id) + " is not one of the " + std::to_string(count) +
+                        " tasks " + std::to_string(min) + ", " + std::to_string(min + step) +
+                        ", … of the array (a job array with gaps, e.g. --array=0,3,7, cannot be sharded: use 0-N)");
+  return roa::Shard{static_cast<int>((id - min) / step), static_cast<int>(count)};
+}
+
 roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
   const Model& m = st.model;
   // A sampled, delayed or noisy camera runs (its parameters may be axes); the estimator's level
@@ -93,11 +128,7 @@ roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
   o.prove_threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   check_sweep_output_dt(m, o.output_dt);
   o.axes = parse_axes(a.axes, m);
-  try {
-    o.shard = roa::parse_shard(a.shard);
-  } catch (const std::invalid_argument& e) {
-    throw ScenarioError(std::string("--shard: ") + e.what());
-  }
+  o.shard = shard_of(a.shard);
   o.resume = !a.no_resume;
   o.progress = a.progress == "on"    ? roa::ProgressMode::on
                : a.progress == "off" ? roa::ProgressMode::off
@@ -107,6 +138,10 @@ roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
   };
+  if (!roa::cluster::is_master()) {  // under MPI only rank 0 speaks
+    o.log = nullptr;
+    o.progress = roa::ProgressMode::off;
+  }
   return o;
 }
 
@@ -117,6 +152,7 @@ int exit_status(const roa::RegionSweepResult& r) {
     case roa::RegionSweepOutcome::violated: return kExitCheckFailed;
     case roa::RegionSweepOutcome::incomplete: return kExitCheckFailed;
     case roa::RegionSweepOutcome::interrupted: return 130;
+    case roa::RegionSweepOutcome::worker: return kExitOk;  // rank 0's status is the command's (main)
   }
   return kExitCheckFailed;
 }
@@ -150,10 +186,12 @@ int run_sweep_cmd(const RoaArgs& a) {
   const Study st = load_with_overrides(loop_b(a.sc));
   const Model& base = st.model;
   const roa::RegionSweepOptions o = sweep_options(a, st);
-  prepare_out(a.o.out_dir);
+  if (roa::cluster::is_master()) prepare_out(a.o.out_dir);
   std::signal(SIGINT, on_sigint);
   std::signal(SIGTERM, on_sigint);
-  return report(roa::run_region_sweep(base, o), a.o.out_dir);
+  const roa::RegionSweepResult r = roa::run_region_sweep(base, o);
+  if (!roa::cluster::is_master()) return exit_status(r);
+  return report(r, a.o.out_dir);
 }
 
 int run_merge(const RoaArgs& a) {
@@ -214,7 +252,10 @@ void register_roa(CLI::App& app, Registry& r) {
   add_sweep_options(*sw, *a);
   add_estimator_options(*sw, *a);
   add_number(*sw, "--threads", a->o.threads, "worker threads (0: all cores)", 0, kMaxThreads);
-  sw->add_option("--shard", a->shard, "I/N: compute only the samples with index % N == I")->capture_default_str();
+  sw->add_option("--shard", a->shard,
+                 "I/N: compute only the samples with index % N == I; auto: I and N of the Slurm job array "
+                 "(SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT)")
+      ->capture_default_str();
   sw->add_option("--compare", a->o.compare,
                  "KEY=VALUE: sweep the scenario with this change too and compare, e.g. "
                  "controller.project_in_free_flight=false");
@@ -222,7 +263,7 @@ void register_roa(CLI::App& app, Registry& r) {
   sw->add_option("--progress", a->progress, "progress bar on stderr")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
-  r.push_back({sw, [a] { return run_sweep_cmd(*a); }});
+  r.push_back({sw, [a] { return run_sweep_cmd(*a); }, true});
 
   CLI::App* mg = roa->add_subcommand("merge", "join the samples.csv of shards into one sweep; writes roa.json, roa.html");
   add_scenario_options(*mg, a->sc);

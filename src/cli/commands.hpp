@@ -22,6 +22,7 @@ constexpr int kExitIoError = 4;      ///< an output file could not be written (d
 struct Command {
   CLI::App* app = nullptr;
   std::function<int()> run;
+  bool mpi = false;  ///< runs across MPI ranks (roa/cluster.hpp); others refuse more than one rank
 };
 using Registry = std::vector<Command>;
 

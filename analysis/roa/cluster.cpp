@@ -1,0 +1,371 @@
+// MPI for the sweeps (roa/cluster.hpp): the session, rank 0's service loop, a worker's loop.
+#include "roa/cluster.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#ifdef VFF_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace vff::roa::cluster {
+
+namespace {
+
+int g_rank = 0, g_size = 1;
+int g_sweeps = 0;
+
+}  // namespace
+
+bool built_with_mpi() {
+#ifdef VFF_HAVE_MPI
+  return true;
+#else
+  return false;
+#endif
+}
+
+int rank() { return g_rank; }
+int size() { return g_size; }
+int next_sweep() { return g_sweeps++; }
+
+#ifndef VFF_HAVE_MPI
+
+Session::Session(int&, char**&) {}
+Session::~Session() = default;
+int finish(int code) { return code; }
+void leave(const std::string&) {}
+ServeStats serve(int, const std::string&, const std::function<std::vector<std::pair<std::int64_t, std::int64_t>>(int)>&,
+                 const std::function<void(RemoteRow&&)>&, const std::function<bool()>&) {
+  return {};
+}
+std::int64_t work(int, const std::string&, int, const std::function<RemoteRow(std::int64_t, int)>&, const std::atomic<bool>*) {
+  throw std::logic_error("cluster::work without MPI");
+}
+
+#else
+
+namespace {
+
+constexpr int kTagFinish = 1, kTagAssign = 2, kTagLeave = 3, kTagRequestBase = 100;
+bool g_mpi = false;
+bool g_finish_sent = false;
+bool g_finish_received = false;
+int g_finish_code = 0;
+std::set<int> g_departed;  // rank 0: workers that left
+
+/// Started by a launcher: mpirun/mpiexec (OpenMPI, PMIx) or srun (PMI, PMIx).
+bool launched() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+/// Sleeps between probes: 50 µs after a message, doubling to 2 ms while none arrives.
+class Backoff {
+ public:
+  void reset() { us_ = 50; }
+  void wait() {
+    std::this_thread::sleep_for(std::chrono::microseconds(us_));
+    us_ = std::min(us_ * 2, 2000);
+  }
+
+ private:
+  int us_ = 50;
+};
+
+void put(std::string& b, std::int64_t v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
+void put(std::string& b, double v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
+template <class T>
+T take(const std::string& b, size_t& at) {
+  if (at + sizeof(T) > b.size()) throw std::runtime_error("cluster: truncated message");
+  T v;
+  std::memcpy(&v, b.data() + at, sizeof v);
+  at += sizeof v;
+  return v;
+}
+
+/// A worker's message: its sweep's identity, want, final, the rows.
+struct Request {
+  std::string identity;
+  std::int64_t want = 0;
+  bool final = false;
+  std::vector<RemoteRow> rows;
+};
+
+std::string encode(const Request& r) {
+  std::string b;
+  put(b, static_cast<std::int64_t>(r.identity.size()));
+  b += r.identity;
+  put(b, r.want);
+  put(b, std::int64_t{r.final ? 1 : 0});
+  put(b, static_cast<std::int64_t>(r.rows.size()));
+  for (const RemoteRow& x : r.rows) {
+    put(b, x.k);
+    put(b, x.wall_time_s);
+    put(b, static_cast<std::int64_t>(x.row.size()));
+    put(b, static_cast<std::int64_t>(x.timing_row.size()));
+    b += x.row;
+    b += x.timing_row;
+  }
+  return b;
+}
+
+Request decode(const std::string& b) {
+  Request r;
+  size_t at = 0;
+  const auto n_id = static_cast<size_t>(take<std::int64_t>(b, at));
+  if (at + n_id > b.size()) throw std::runtime_error("cluster: truncated message");
+  r.identity = b.substr(at, n_id);
+  at += n_id;
+  r.want = take<std::int64_t>(b, at);
+  r.final = take<std::int64_t>(b, at) != 0;
+  const auto n = take<std::int64_t>(b, at);
+  for (std::int64_t i = 0; i < n; ++i) {
+    RemoteRow x;
+    x.k = take<std::int64_t>(b, at);
+    x.wall_time_s = take<double>(b, at);
+    const auto a = static_cast<size_t>(take<std::int64_t>(b, at)), c = static_cast<size_t>(take<std::int64_t>(b, at));
+    if (at + a + c > b.size()) throw std::runtime_error("cluster: truncated message");
+    x.row = b.substr(at, a);
+    x.timing_row = b.substr(at + a, c);
+    at += a + c;
+    r.rows.push_back(std::move(x));
+  }
+  return r;
+}
+
+/// Receives a message of bytes matched by a probe.
+std::string receive_bytes(MPI_Message& msg, MPI_Status& st) {
+  int n = 0;
+  MPI_Get_count(&st, MPI_BYTE, &n);
+  std::string b(static_cast<size_t>(n), '\0');
+  MPI_Mrecv(b.data(), n, MPI_BYTE, &msg, MPI_STATUS_IGNORE);
+  return b;
+}
+
+void send_bytes(const std::string& b, int to, int tag) {
+  MPI_Send(b.data(), static_cast<int>(b.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
+}
+
+/// A worker: true (and the code recorded) if rank 0 has sent the end of the command.
+bool finish_arrived() {
+  if (g_finish_received) return true;
+  int flag = 0;
+  MPI_Iprobe(0, kTagFinish, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE);
+  if (!flag) return false;
+  MPI_Recv(&g_finish_code, 1, MPI_INT, 0, kTagFinish, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  g_finish_received = true;
+  return true;
+}
+
+/// Rank 0: records the workers that left.
+bool take_departures(ServeStats& stats) {
+  bool any = false;
+  for (;;) {
+    int flag = 0;
+    MPI_Message msg;
+    MPI_Status st;
+    MPI_Improbe(MPI_ANY_SOURCE, kTagLeave, MPI_COMM_WORLD, &flag, &msg, &st);
+    if (!flag) return any;
+    const std::string why = receive_bytes(msg, st);
+    g_departed.insert(st.MPI_SOURCE);
+    stats.departed.push_back("rank " + std::to_string(st.MPI_SOURCE) + ": " + why);
+    any = true;
+  }
+}
+
+}  // namespace
+
+// MPI_Comm_rank and MPI_Finalize are called by their profiling names (PMPI_, the same
+// functions by the MPI standard): Ipopt's MUMPS (libdmumps_seq) exports sequential stubs
+// of MPI_Init, MPI_Comm_rank, MPI_Finalize and MPI_Wtime, which come first in the link and
+// would answer rank 0 on every rank and never finalise.
+Session::Session(int& argc, char**& argv) {
+  if (!launched()) return;
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  g_mpi = true;
+  PMPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+}
+
+Session::~Session() {
+  if (g_mpi) PMPI_Finalize();
+}
+
+int finish(int code) {
+  if (g_size <= 1) return code;
+  if (g_rank == 0) {
+    if (!g_finish_sent)
+      for (int r = 1; r < g_size; ++r) MPI_Send(&code, 1, MPI_INT, r, kTagFinish, MPI_COMM_WORLD);
+    g_finish_sent = true;
+    return code;
+  }
+  Backoff wait;
+  while (!finish_arrived()) wait.wait();
+  return g_finish_code;
+}
+
+void leave(const std::string& why) {
+  if (g_size <= 1 || g_rank == 0) return;
+  send_bytes(why.substr(0, 1000), 0, kTagLeave);
+}
+
+ServeStats serve(int sweep, const std::string& identity, const std::function<std::vector<std::pair<std::int64_t, std::int64_t>>(int)>& claim,
+                 const std::function<void(RemoteRow&&)>& deliver, const std::function<bool()>& local_done) {
+  ServeStats stats;
+  std::set<int> finals;
+  Backoff wait;
+  const auto all_final = [&] {
+    for (int r = 1; r < g_size; ++r)
+      if (!finals.count(r) && !g_departed.count(r)) return false;
+    return true;
+  };
+  while (!(all_final() && local_done())) {
+    bool any = take_departures(stats);
+    int flag = 0;
+    MPI_Message msg;
+    MPI_Status st;
+    MPI_Improbe(MPI_ANY_SOURCE, kTagRequestBase + sweep, MPI_COMM_WORLD, &flag, &msg, &st);
+    if (flag) {
+      const auto t0 = std::chrono::steady_clock::now();
+      Request q = decode(receive_bytes(msg, st));
+      const int from = st.MPI_SOURCE;
+      const bool foreign = q.identity != identity;
+      if (foreign && !g_departed.count(from)) {
+        g_departed.insert(from);
+        stats.departed.push_back("rank " + std::to_string(from) + ": runs another sweep (" + q.identity +
+                                 ", this one is " + identity + "); none of its samples is used");
+      }
+      if (!foreign)
+        for (RemoteRow& x : q.rows) deliver(std::move(x));
+      if (foreign && q.want > 0) {
+        MPI_Send(nullptr, 0, MPI_INT64_T, from, kTagAssign, MPI_COMM_WORLD);  // no work: it ends its sweep
+      } else if (q.want > 0) {
+        std::vector<std::int64_t> flat;
+        for (const auto& [k, index] : claim(static_cast<int>(q.want))) {
+          flat.push_back(k);
+          flat.push_back(index);
+        }
+        MPI_Send(flat.data(), static_cast<int>(flat.size()), MPI_INT64_T, from, kTagAssign, MPI_COMM_WORLD);
+      }
+      if (q.final) finals.insert(from);
+      ++stats.requests;
+      stats.busy_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      any = true;
+    }
+    if (any) wait.reset();
+    else wait.wait();
+  }
+  return stats;
+}
+
+std::int64_t work(int sweep, const std::string& identity, int threads, const std::function<RemoteRow(std::int64_t, int)>& compute,
+                  const std::atomic<bool>* stop) {
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<std::pair<std::int64_t, std::int64_t>> queue;  // (k, index)
+  std::vector<RemoteRow> outbox;
+  bool no_more = false, halt = false;
+  int busy = 0;
+  std::int64_t computed = 0;
+  const auto stopping = [&] { return halt || (stop && stop->load()); };
+
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (;;) {
+        std::unique_lock<std::mutex> lock(m);
+        cv.wait(lock, [&] { return !queue.empty() || no_more || stopping(); });
+        if (stopping() || queue.empty()) return;
+        const auto [k, index] = queue.front();
+        queue.pop_front();
+        ++busy;
+        lock.unlock();
+        RemoteRow row = compute(index, t);
+        row.k = k;
+        lock.lock();
+        outbox.push_back(std::move(row));
+        --busy;
+        ++computed;
+      }
+    });
+  const auto join = [&] {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      no_more = true;
+    }
+    cv.notify_all();
+    for (auto& th : pool) th.join();
+  };
+
+  Backoff wait;
+  bool outstanding = false;  // a request waits for rank 0's answer
+  for (;;) {
+    bool any = false;
+    if (finish_arrived()) {
+      {
+        std::lock_guard<std::mutex> lock(m);
+        halt = true;
+      }
+      join();
+      throw FinishedByMaster{g_finish_code};
+    }
+    if (outstanding) {
+      int flag = 0;
+      MPI_Status st;
+      MPI_Iprobe(0, kTagAssign, MPI_COMM_WORLD, &flag, &st);
+      if (flag) {
+        int n = 0;
+        MPI_Get_count(&st, MPI_INT64_T, &n);
+        std::vector<std::int64_t> flat(static_cast<size_t>(n));
+        MPI_Recv(flat.data(), n, MPI_INT64_T, 0, kTagAssign, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        {
+          std::lock_guard<std::mutex> lock(m);
+          if (flat.empty()) no_more = true;
+          for (size_t i = 0; i + 1 < flat.size(); i += 2) queue.emplace_back(flat[i], flat[i + 1]);
+        }
+        cv.notify_all();
+        outstanding = false;
+        any = true;
+      }
+    }
+    if (!outstanding) {
+      Request q;
+      q.identity = identity;
+      {
+        std::lock_guard<std::mutex> lock(m);
+        q.rows.swap(outbox);
+        const bool ending = no_more || stopping();
+        if (stopping()) queue.clear();
+        // Keep two samples per thread at hand, so that a thread never waits for rank 0.
+        if (!ending) q.want = std::max<std::int64_t>(0, 2 * threads - static_cast<std::int64_t>(queue.size()) - busy);
+        q.final = ending && queue.empty() && busy == 0;
+      }
+      if (q.final || q.want > 0 || !q.rows.empty()) {
+        send_bytes(encode(q), 0, kTagRequestBase + sweep);
+        outstanding = q.want > 0;
+        any = true;
+        if (q.final) break;
+      }
+    }
+    if (any) wait.reset();
+    else wait.wait();
+  }
+  join();
+  return computed;
+}
+
+#endif
+
+}  // namespace vff::roa::cluster
