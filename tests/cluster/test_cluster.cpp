@@ -118,7 +118,7 @@ TEST_CASE("mpirun: a rank killed mid-run, then the same command resumes and lose
   CHECK(read_file(out / "samples.csv") == ref);
 }
 
-TEST_CASE("mpirun: ranks of another sweep or a failed start get no work; rank 0 says so", "[cluster][mpi]") {
+TEST_CASE("mpirun: ranks of another sweep or a failed start get no work, and rank 0 says so", "[cluster][mpi]") {
   const fs::path d = fresh("foreign");
   const std::string ref = threaded_samples(d);
   const fs::path out = d / "mpmd";
@@ -158,7 +158,7 @@ TEST_CASE("mpirun tests", "[cluster][mpi]") { vff::test::skip("vff was built wit
 
 #endif
 
-TEST_CASE("--shard auto: I and N from the Slurm job array; shards merged equal the threaded run", "[cluster][slurm]") {
+TEST_CASE("roa sweep --shard auto: I and N from the Slurm job array, and shards merged equal the threaded run", "[cluster][slurm]") {
   const fs::path d = fresh("slurm");
   const std::string ref = threaded_samples(d);
   // An array --array=4-10:3 has tasks 4, 7, 10: task 7 is shard 1/3.
