@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <iterator>
+#include <list>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -70,11 +72,33 @@ bool launched() {
   return false;
 }
 
+/// Messages in flight. Every send is non-blocking: a blocking MPI_Send of even a small
+/// message waits (spinning) until the receiver's next probe returns the shared-memory
+/// fragment, which cost a worker 1.8 ms per request and kept both main threads busy.
+/// The buffers live in a list (stable addresses) until their request completes.
+struct InFlight {
+  MPI_Request req = MPI_REQUEST_NULL;
+  std::string bytes;
+  std::vector<std::int64_t> ints;
+  int code = 0;
+};
+std::list<InFlight> g_in_flight;
+
+/// Forgets the sends that have completed.
+void reap() {
+  for (auto it = g_in_flight.begin(); it != g_in_flight.end();) {
+    int done = 0;
+    MPI_Test(&it->req, &done, MPI_STATUS_IGNORE);
+    it = done ? g_in_flight.erase(it) : std::next(it);
+  }
+}
+
 /// Sleeps between probes: 50 µs after a message, doubling to 2 ms while none arrives.
 class Backoff {
  public:
   void reset() { us_ = 50; }
   void wait() {
+    reap();
     std::this_thread::sleep_for(std::chrono::microseconds(us_));
     us_ = std::min(us_ * 2, 2000);
   }
@@ -153,8 +177,22 @@ std::string receive_bytes(MPI_Message& msg, MPI_Status& st) {
   return b;
 }
 
-void send_bytes(const std::string& b, int to, int tag) {
-  MPI_Send(b.data(), static_cast<int>(b.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
+void send_bytes(std::string b, int to, int tag) {
+  InFlight& f = g_in_flight.emplace_back();
+  f.bytes = std::move(b);
+  MPI_Isend(f.bytes.data(), static_cast<int>(f.bytes.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD, &f.req);
+}
+
+void send_ints(std::vector<std::int64_t> v, int to, int tag) {
+  InFlight& f = g_in_flight.emplace_back();
+  f.ints = std::move(v);
+  MPI_Isend(f.ints.data(), static_cast<int>(f.ints.size()), MPI_INT64_T, to, tag, MPI_COMM_WORLD, &f.req);
+}
+
+void send_code(int code, int to) {
+  InFlight& f = g_in_flight.emplace_back();
+  f.code = code;
+  MPI_Isend(&f.code, 1, MPI_INT, to, kTagFinish, MPI_COMM_WORLD, &f.req);
 }
 
 /// A worker: true (and the code recorded) if rank 0 has sent the end of the command.
@@ -200,14 +238,21 @@ Session::Session(int& argc, char**& argv) {
 }
 
 Session::~Session() {
-  if (g_mpi) PMPI_Finalize();
+  if (!g_mpi) return;
+  // The last messages (the end of the command, a worker's last rows) complete once their
+  // receivers probe again, which they all do before MPI_Finalize; 10 s at most.
+  for (int k = 0; k < 5000 && !g_in_flight.empty(); ++k) {
+    reap();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  PMPI_Finalize();
 }
 
 int finish(int code) {
   if (g_size <= 1) return code;
   if (g_rank == 0) {
     if (!g_finish_sent)
-      for (int r = 1; r < g_size; ++r) MPI_Send(&code, 1, MPI_INT, r, kTagFinish, MPI_COMM_WORLD);
+      for (int r = 1; r < g_size; ++r) send_code(code, r);
     g_finish_sent = true;
     return code;
   }
@@ -250,14 +295,14 @@ ServeStats serve(int sweep, const std::string& identity, const std::function<std
       if (!foreign)
         for (RemoteRow& x : q.rows) deliver(std::move(x));
       if (foreign && q.want > 0) {
-        MPI_Send(nullptr, 0, MPI_INT64_T, from, kTagAssign, MPI_COMM_WORLD);  // no work: it ends its sweep
+        send_ints({}, from, kTagAssign);  // no work: it ends its sweep
       } else if (q.want > 0) {
         std::vector<std::int64_t> flat;
         for (const auto& [k, index] : claim(static_cast<int>(q.want))) {
           flat.push_back(k);
           flat.push_back(index);
         }
-        MPI_Send(flat.data(), static_cast<int>(flat.size()), MPI_INT64_T, from, kTagAssign, MPI_COMM_WORLD);
+        send_ints(std::move(flat), from, kTagAssign);
       }
       if (q.final) finals.insert(from);
       ++stats.requests;

@@ -8,6 +8,9 @@
 // target's run with a continuous camera and with frames at 30 Hz and 1 kHz; one
 // tuning gradient both ways, and the c* constraint at a new K_e (scenarios with tuning:); the
 // proof of the estimator's lower level (analysis/proof) on 1 and 2 threads.
+// --only cluster (minutes, not in the default run): the 41×41 sweep on threads and MPI ranks.
+#include "bench_cluster.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -252,15 +255,16 @@ void bench_proof(const Model& m, int runs) {
 int main(int argc, char** argv) {
   std::string file = std::string(VFF_SOURCE_DIR) + "/models/paper_fig4.yaml";
   int runs = 7;
-  std::string only;  // one section (for a profiler): evaluations, methods, camera, roa, tuning, proof; or tune-run
+  std::string only;  // one section (for a profiler): evaluations, methods, camera, roa, tuning, proof; or tune-run, cluster
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else file = argv[i];
   }
   if (!only.empty() && only != "evaluations" && only != "methods" && only != "camera" && only != "roa" &&
-      only != "tuning" && only != "tune-run" && only != "proof") {
-    std::fprintf(stderr, "vff_bench: --only: expected evaluations, methods, camera, roa, tuning, proof or tune-run, got '%s'\n",
+      only != "tuning" && only != "tune-run" && only != "proof" && only != "cluster") {
+    std::fprintf(stderr,
+                 "vff_bench: --only: expected evaluations, methods, camera, roa, tuning, proof, tune-run or cluster, got '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -288,5 +292,6 @@ int main(int argc, char** argv) {
   if (section("tuning")) bench_tuning(m, spec, runs);
   if (section("proof")) bench_proof(m, runs);
   if (only == "tune-run") bench_tune_run(m, spec);
+  if (only == "cluster") vff::bench::bench_cluster(std::min(runs, 3));
   return 0;
 }
