@@ -47,7 +47,7 @@ Session::~Session() = default;
 int finish(int code) { return code; }
 void leave(const std::string&) {}
 ServeStats serve(int, const std::string&, const std::function<std::vector<std::pair<std::int64_t, std::int64_t>>(int)>&,
-                 const std::function<void(RemoteRow&&)>&, const std::function<bool()>&) {
+                 const std::function<void(std::vector<RemoteRow>&&)>&, const std::function<bool()>&) {
   return {};
 }
 std::int64_t work(int, const std::string&, int, const std::function<RemoteRow(std::int64_t, int)>&, const std::atomic<bool>*) {
@@ -267,7 +267,7 @@ void leave(const std::string& why) {
 }
 
 ServeStats serve(int sweep, const std::string& identity, const std::function<std::vector<std::pair<std::int64_t, std::int64_t>>(int)>& claim,
-                 const std::function<void(RemoteRow&&)>& deliver, const std::function<bool()>& local_done) {
+                 const std::function<void(std::vector<RemoteRow>&&)>& deliver, const std::function<bool()>& local_done) {
   ServeStats stats;
   std::set<int> finals;
   Backoff wait;
@@ -293,7 +293,7 @@ ServeStats serve(int sweep, const std::string& identity, const std::function<std
                                  ", this one is " + identity + "); none of its samples is used");
       }
       if (!foreign)
-        for (RemoteRow& x : q.rows) deliver(std::move(x));
+        deliver(std::move(q.rows));
       if (foreign && q.want > 0) {
         send_ints({}, from, kTagAssign);  // no work: it ends its sweep
       } else if (q.want > 0) {
@@ -355,6 +355,8 @@ std::int64_t work(int sweep, const std::string& identity, int threads, const std
   };
 
   Backoff wait;
+  using clock = std::chrono::steady_clock;
+  auto last_send = clock::now();
   bool outstanding = false;  // a request waits for rank 0's answer
   for (;;) {
     bool any = false;
@@ -388,17 +390,24 @@ std::int64_t work(int sweep, const std::string& identity, int threads, const std
     if (!outstanding) {
       Request q;
       q.identity = identity;
+      bool send = false;
       {
         std::lock_guard<std::mutex> lock(m);
-        q.rows.swap(outbox);
         const bool ending = no_more || stopping();
         if (stopping()) queue.clear();
-        // Keep two samples per thread at hand, so that a thread never waits for rank 0.
-        if (!ending) q.want = std::max<std::int64_t>(0, 2 * threads - static_cast<std::int64_t>(queue.size()) - busy);
+        // Ask when fewer than one sample per thread is queued, for up to four per thread: a
+        // thread never waits for rank 0, and rank 0 answers one message per 3 samples or so.
+        const auto held = static_cast<std::int64_t>(queue.size()) + busy;
+        if (!ending && static_cast<std::int64_t>(queue.size()) < threads) q.want = std::max<std::int64_t>(0, 4 * threads - held);
         q.final = ending && queue.empty() && busy == 0;
+        // Rows go with a request, at the end, or after 100 ms (a kill loses little).
+        const bool due = !outbox.empty() && (ending || clock::now() - last_send > std::chrono::milliseconds(100));
+        send = q.final || q.want > 0 || due;
+        if (send) q.rows.swap(outbox);
       }
-      if (q.final || q.want > 0 || !q.rows.empty()) {
+      if (send) {
         send_bytes(encode(q), 0, kTagRequestBase + sweep);
+        last_send = clock::now();
         outstanding = q.want > 0;
         any = true;
         if (q.final) break;

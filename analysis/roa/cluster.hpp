@@ -64,7 +64,7 @@ struct RemoteRow {
 };
 
 /// Rank 0's side of one sweep. `claim(n)` hands out up to n samples as (k, grid index)
-/// pairs (none: no more work); `deliver` takes a worker's finished sample; `local_done`
+/// pairs (none: no more work); `deliver` takes a worker's finished samples; `local_done`
 /// says whether rank 0's own threads have finished. Returns when every worker has sent its
 /// last row of this sweep and local_done() is true. Calls all three from this thread.
 /// `identity` names what the sweep computes (the origin hash, roa/sweep_dir.hpp): a worker
@@ -76,7 +76,7 @@ struct ServeStats {
   std::vector<std::string> departed;  ///< "rank K: why" for each worker that left
 };
 ServeStats serve(int sweep, const std::string& identity, const std::function<std::vector<std::pair<std::int64_t, std::int64_t>>(int)>& claim,
-                 const std::function<void(RemoteRow&&)>& deliver, const std::function<bool()>& local_done);
+                 const std::function<void(std::vector<RemoteRow>&&)>& deliver, const std::function<bool()>& local_done);
 
 /// A worker's side of one sweep: computes what rank 0 hands out with `threads` threads,
 /// `compute(index, thread_id)` giving each sample's RemoteRow (k is filled in here), and

@@ -231,7 +231,7 @@ class Workers {
       work(0);
     } else {
       stats_ = cluster::serve(
-          sweep, identity, [this](int n) { return claim(n); }, [this](cluster::RemoteRow&& r) { deliver(std::move(r)); },
+          sweep, identity, [this](int n) { return claim(n); }, [this](std::vector<cluster::RemoteRow>&& r) { deliver(std::move(r)); },
           [&running] { return running.load() == 0; });
     }
     for (auto& t : pool) t.join();
@@ -268,51 +268,71 @@ class Workers {
       const std::string row = sample_row(s.index, s.x, s.result, opt_.extra_columns);
       const std::string trow = timing_row(s.index, s.result.wall_time_s, cluster::rank() * 1000 + tid);
       std::lock_guard<std::mutex> lock(write_mutex_);
-      if (!append(k, s.index, row, trow, s.result.wall_time_s)) return;
+      if (!append({{k, s.index, s.result.wall_time_s}}, row, trow)) return;
     }
   }
-  /// Appends one finished sample's rows (under write_mutex_); false after a failed write.
-  bool append(size_t k, std::int64_t index, const std::string& row, const std::string& trow, double wall) {
-    // The sample row first: a timing row without its sample is dropped on resume.
-    const bool ok = std::fputs(row.c_str(), csv_) >= 0 && std::fflush(csv_) == 0 &&
-                    std::fputs(trow.c_str(), tcsv_) >= 0 && std::fflush(tcsv_) == 0;
+  struct Finished {
+    size_t k;
+    std::int64_t index;
+    double wall;
+  };
+  /// Appends finished samples' rows, one write each for samples.csv and the timing file
+  /// (under write_mutex_); false after a failed write.
+  bool append(const std::vector<Finished>& done, const std::string& rows, const std::string& trows) {
+    // The sample rows first: a timing row without its sample is dropped on resume.
+    const bool ok = std::fputs(rows.c_str(), csv_) >= 0 && std::fflush(csv_) == 0 &&
+                    std::fputs(trows.c_str(), tcsv_) >= 0 && std::fflush(tcsv_) == 0;
     if (!ok) {
       io_failed_ = true;
       io_error_ = opt_.csv_path + ": write failed";
       return false;
     }
-    if (index < last_index_) in_order_ = false;
-    last_index_ = std::max(last_index_, index);
-    runner_time_ += wall;
-    finished_[k] = 1;
-    ++n_done_;
+    for (const Finished& f : done) {
+      if (f.index < last_index_) in_order_ = false;
+      last_index_ = std::max(last_index_, f.index);
+      runner_time_ += f.wall;
+      finished_[f.k] = 1;
+      ++n_done_;
+    }
     return true;
   }
-  /// Up to n samples for another rank, as (position, grid index); none once stopping.
+  /// Up to n samples for another rank, as (position, grid index); none once stopping. Near
+  /// the end a rank gets no more than its share of what is left (remaining / 2·ranks, at
+  /// least one), so that no rank holds a queue while the others have finished.
   std::vector<std::pair<std::int64_t, std::int64_t>> claim(int n) {
     std::vector<std::pair<std::int64_t, std::int64_t>> out;
     if (stopping() || n <= 0) return out;
+    const size_t taken = std::min(next_.load(), todo_.size());
+    n = static_cast<int>(std::min<size_t>(static_cast<size_t>(n),
+                                          std::max<size_t>(1, (todo_.size() - taken) / (2 * static_cast<size_t>(cluster::size())))));
     const size_t k0 = next_.fetch_add(static_cast<size_t>(n));
     for (size_t k = k0; k < std::min(todo_.size(), k0 + static_cast<size_t>(n)); ++k)
       out.emplace_back(static_cast<std::int64_t>(k), todo_[k]);
     return out;
   }
-  /// Another rank's finished sample: parsed (as a resume reads it) and appended.
-  void deliver(cluster::RemoteRow&& r) {
+  /// Another rank's finished samples: parsed (as a resume reads them) and appended.
+  void deliver(std::vector<cluster::RemoteRow>&& rows) {
     std::lock_guard<std::mutex> lock(write_mutex_);
     if (io_failed_) return;
-    const auto k = static_cast<size_t>(r.k);
-    const auto fields = r.row.empty() ? std::vector<std::string>{} : split_csv(r.row.substr(0, r.row.size() - 1));
-    const std::int64_t index = fields.empty() ? -1 : parse_int(fields[0]).value_or(-1);
-    if (k >= todo_.size() || finished_[k] || index != todo_[k] ||
-        fields.size() != 1 + opt_.axes.size() + kResultColumns.size() + opt_.extra_columns.size()) {
-      io_failed_ = true;
-      io_error_ = opt_.csv_path + ": a rank sent a row that is not the sample it was given";
-      return;
+    std::vector<Finished> done;
+    std::string text, ttext;
+    for (cluster::RemoteRow& r : rows) {
+      const auto k = static_cast<size_t>(r.k);
+      const auto fields = r.row.empty() ? std::vector<std::string>{} : split_csv(r.row.substr(0, r.row.size() - 1));
+      const std::int64_t index = fields.empty() ? -1 : parse_int(fields[0]).value_or(-1);
+      if (k >= todo_.size() || finished_[k] || index != todo_[k] ||
+          fields.size() != 1 + opt_.axes.size() + kResultColumns.size() + opt_.extra_columns.size()) {
+        io_failed_ = true;
+        io_error_ = opt_.csv_path + ": a rank sent a row that is not the sample it was given";
+        return;
+      }
+      computed_[k] = parse_sample(fields, opt_.axes, opt_.extra_columns);
+      computed_[k].result.wall_time_s = r.wall_time_s;
+      done.push_back({k, index, r.wall_time_s});
+      text += r.row;
+      ttext += r.timing_row;
     }
-    computed_[k] = parse_sample(fields, opt_.axes, opt_.extra_columns);
-    computed_[k].result.wall_time_s = r.wall_time_s;
-    append(k, index, r.row, r.timing_row, r.wall_time_s);
+    if (!done.empty()) append(done, text, ttext);
   }
   const SweepOptions& opt_;
   const SampleRunner& runner_;

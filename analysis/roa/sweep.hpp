@@ -10,8 +10,9 @@
 //  * One writer. A sweep holds an flock on "<csv>.lock" while it runs; a second sweep on the
 //    same file fails at once instead of interleaving rows.
 //  * MPI (roa/cluster.hpp). Under mpirun, rank 0 runs this with its threads and serves
-//    the other ranks samples from the same list on request (dynamic: a rank asks for more
-//    when it has fewer than two per thread at hand); their rows are appended by rank 0 like
+//    the other ranks samples from the same list on request (dynamic: a rank asks for up to
+//    four per thread when it has fewer than one per thread queued, no more than its share
+//    near the end); their rows are appended by rank 0 like
 //    its own, so samples.csv is byte-identical to the threaded run's. Other ranks compute
 //    only and return a SweepResult with `computed` set.
 //  * Threads. The runner is called from `threads` workers, each with a fixed thread_id in

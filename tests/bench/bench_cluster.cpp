@@ -27,7 +27,9 @@ namespace fs = std::filesystem;
 struct SweepRun {
   double wall_s = NAN;        ///< the sweep's own wall time (its "in X s")
   double serve_us = NAN;      ///< rank 0's time per request (MPI only)
+  double serve_s = NAN;       ///< rank 0's time serving in all
   long long requests = 0;
+  long long remote = 0;       ///< samples computed by other ranks (timing thread >= 1000)
   std::vector<double> costs;  ///< per-sample wall times (samples_timing.csv)
 };
 
@@ -51,14 +53,17 @@ SweepRun sweep_once(const std::string& launcher, const std::string& threads, con
   if (std::regex_search(log, m, std::regex("computed on [^;]* in ([0-9.eE+-]+) s"))) r.wall_s = std::stod(m[1]);
   if (std::regex_search(log, m, std::regex("served ([0-9]+) requests in ([0-9.eE+-]+) s"))) {
     r.requests = std::stoll(m[1]);
-    r.serve_us = r.requests > 0 ? 1e6 * std::stod(m[2]) / static_cast<double>(r.requests) : NAN;
+    r.serve_s = std::stod(m[2]);
+    r.serve_us = r.requests > 0 ? 1e6 * r.serve_s / static_cast<double>(r.requests) : NAN;
   }
   std::istringstream t(slurp(dir / "samples_timing.csv"));
   std::string line;
   std::getline(t, line);
   while (std::getline(t, line)) {
     const auto a = line.find(','), b = line.find(',', a + 1);
-    if (a != std::string::npos && b != std::string::npos) r.costs.push_back(std::stod(line.substr(a + 1, b - a - 1)));
+    if (a == std::string::npos || b == std::string::npos) continue;
+    r.costs.push_back(std::stod(line.substr(a + 1, b - a - 1)));
+    if (std::stol(line.substr(b + 1)) >= 1000) ++r.remote;
   }
   return r;
 }
@@ -95,21 +100,28 @@ void bench_cluster(int runs) {
   std::printf("%-30s %10s %10s %11s %14s\n", "configuration", "wall [s]", "samples/s", "efficiency", "rank 0 [us/req]");
   double wall_1 = NAN, wall_2 = NAN;
   std::vector<double> costs;
-  double serve_us = NAN;
-  long long requests = 0;
+  double serve_us = NAN, per_sample_us = NAN;
+  long long requests = 0, remote = 0;
   for (const Config& c : configs) {
-    std::vector<double> wall, serve;
+    std::vector<double> wall, serve, per_sample;
     for (int k = 0; k < runs; ++k) {
       SweepRun r = sweep_once(c.launcher, c.threads, base / "out");
       wall.push_back(r.wall_s);
       serve.push_back(r.serve_us);
+      per_sample.push_back(r.remote > 0 ? 1e6 * r.serve_s / static_cast<double>(r.remote) : NAN);
       if (c.launcher.empty() && c.threads == "1" && k == 0) costs = r.costs;
-      if (!c.launcher.empty() && c.threads == "1") requests = r.requests;
+      if (!c.launcher.empty() && c.threads == "1") {
+        requests = r.requests;
+        remote = r.remote;
+      }
     }
     const double w = median_of(wall);
     if (c.launcher.empty() && c.threads == "1") wall_1 = w;
     if (c.launcher.empty() && c.threads == "2") wall_2 = w;
-    if (!c.launcher.empty() && c.threads == "1") serve_us = median_of(serve);
+    if (!c.launcher.empty() && c.threads == "1") {
+      serve_us = median_of(serve);
+      per_sample_us = median_of(per_sample);
+    }
     const double eff = wall_1 / (w * std::min(c.cores_used, 2));  // 2 cores on this machine
     std::printf("%-30s %10.3f %10.1f %11.3f %14.3g\n", c.name, w, 1681.0 / w, eff, median_of(serve));
     if (!c.launcher.empty() && c.threads == "1")
@@ -124,12 +136,14 @@ void bench_cluster(int runs) {
               "(max/median %.0f)\n",
               costs.size(), 1e3 * mean, 1e3 * quantile(costs, 0.5), 1e3 * quantile(costs, 0.9), 1e3 * quantile(costs, 0.99),
               1e3 * tmax, tmax / quantile(costs, 0.5));
-  if (!std::isfinite(serve_us)) return;
-  std::printf("rank 0: %.3g us per request (%lld requests for 1681 samples: %.2f samples per request)\n", serve_us, requests,
-              1681.0 / static_cast<double>(std::max(1LL, requests)));
-  // Projection: N samples, P ranks of one thread; rank 0 serves one request per sample and a
+  if (!std::isfinite(per_sample_us)) return;
+  std::printf("rank 0: %.3g us per request, %lld requests for the %lld samples of rank 1 (%.2f per request): "
+              "%.3g us per sample served\n",
+              serve_us, requests, remote, static_cast<double>(remote) / static_cast<double>(std::max(1LL, requests)),
+              per_sample_us);
+  // Projection: N samples, P ranks of one thread; rank 0 spends c per sample it serves and a
   // rank waits for its last sample: T = max(N·mean/P, N·c) + t_max, efficiency N·mean/(P·T).
-  const double N = 200.0 * 200.0, c = 1e-6 * serve_us;
+  const double N = 200.0 * 200.0, c = 1e-6 * per_sample_us;
   for (int P : {64, 1024}) {
     const double compute = N * mean / P, serve_total = N * c, T = std::max(compute, serve_total) + tmax;
     std::printf("projection 200x200 on %4d ranks: compute %.3g s, rank 0 busy %.3g s (%.0f %%), tail %.3g s: "
