@@ -84,7 +84,7 @@ json margins_json(const MarginsResult& r) {
           {"all_start_pass", r.all_start_pass},
           {"evaluations", r.evaluations},
           {"parameters", params},
-          {"timing", {{"wall_time_s", finite_or_null(r.wall_time_s)}, {"threads", r.threads}}}};
+          {"timing", {{"wall_time_s", finite_or_null(r.wall_time_s)}, {"threads", r.threads}, {"ranks", r.ranks}}}};
 }
 
 void write_margins(const std::string& out_dir, const MarginsResult& r) {

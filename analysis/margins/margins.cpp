@@ -5,11 +5,14 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <thread>
 
 #include "closed_loop/simulate.hpp"
+#include "roa/cluster.hpp"
 #include "roa/label.hpp"
+#include "roa/sweep_dir.hpp"
 #include "scenario/format.hpp"
 
 namespace vff::margins {
@@ -17,20 +20,58 @@ namespace vff::margins {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/// Runs job(i, thread) for i in [0, n) on `threads` threads (each index once; thread ids
-/// 0 … threads − 1, so that each thread can own a workspace).
-void parallel_for(int n, int threads, const std::function<void(int, int)>& job) {
-  if (threads <= 1 || n <= 1) {
-    for (int i = 0; i < n; ++i) job(i, 0);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::min(threads, n); ++t)
-    pool.emplace_back([&, t] {
-      for (int i = next++; i < n; i = next++) job(i, t);
-    });
-  for (auto& th : pool) th.join();
+namespace cluster = roa::cluster;
+
+/// An evaluation as bytes, every number bit for bit (the results of cluster::map).
+std::string encode(const Evaluation& e) {
+  cluster::ByteWriter w;
+  w.f64(e.value);
+  w.i64(e.pass);
+  w.str(e.label);
+  w.str(e.reason);
+  w.f64(e.metric);
+  for (double x : e.residual_integral) w.f64(x);
+  w.f64(e.nuKnu_integral);
+  w.i64(e.dominant ? static_cast<int>(*e.dominant) : -1);
+  w.i64(e.growing ? static_cast<int>(*e.growing) : -1);
+  w.f64(e.growth);
+  w.i64(e.steps);
+  w.f64(e.t_final);
+  w.i64(e.scanned);
+  return std::move(w.bytes);
+}
+
+Evaluation decode(const std::string& b) {
+  cluster::ByteReader in(b);
+  Evaluation e;
+  e.value = in.f64();
+  e.pass = in.i64() != 0;
+  e.label = in.str();
+  e.reason = in.str();
+  e.metric = in.f64();
+  for (double& x : e.residual_integral) x = in.f64();
+  e.nuKnu_integral = in.f64();
+  const auto residual = [](std::int64_t r) { return r < 0 ? std::optional<Residual>() : static_cast<Residual>(r); };
+  e.dominant = residual(in.i64());
+  e.growing = residual(in.i64());
+  e.growth = in.f64();
+  e.steps = static_cast<long>(in.i64());
+  e.t_final = in.f64();
+  e.scanned = in.i64() != 0;
+  return e;
+}
+
+/// eval(i, thread) for i in [0, n) on `threads` threads (thread ids 0 … threads − 1, so that
+/// each thread can own a workspace) and, under MPI, on every rank's threads
+/// (roa/cluster.hpp): every rank gets every evaluation, in order, through the same codec.
+std::vector<Evaluation> evaluate_all(int n, int threads, const std::string& identity,
+                                     const std::function<Evaluation(int, int)>& eval) {
+  const std::vector<std::string> bytes = cluster::map(n, threads, identity, [&](std::int64_t i, int tid) {
+    return encode(eval(static_cast<int>(i), tid));
+  });
+  std::vector<Evaluation> out;
+  for (const std::string& b : bytes) out.push_back(decode(b));
+  return out;
 }
 
 /// ∫|r| dt and ∫νᵀKν dt over consecutive evaluated rows (trapezoid), and the dominant residual.
@@ -186,7 +227,8 @@ Evaluation evaluate(const Study& st, const MarginOptions& opt, double tol, Integ
   return ev;
 }
 
-void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& opt, int threads, const Evaluator& eval) {
+void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& opt, int threads, const Evaluator& eval,
+                    const std::string& identity) {
   const auto eval_at = [&](const ParameterMargin& pm, double s, int tid) {
     const double v = pm.range.at(s);
     Evaluation ev = eval(pm.range, v, tid);
@@ -197,12 +239,12 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
   // 1. The scans, every parameter's values in one pool.
   const int np = static_cast<int>(params.size()), ns = opt.scan;
   std::vector<std::vector<Evaluation>> scans(static_cast<size_t>(np), std::vector<Evaluation>(static_cast<size_t>(ns)));
-  parallel_for(np * ns, threads, [&](int i, int tid) {
-    const int p = i / ns, j = i % ns;
-    Evaluation ev = eval_at(params[static_cast<size_t>(p)], static_cast<double>(j) / (ns - 1), tid);
+  const std::vector<Evaluation> scanned = evaluate_all(np * ns, threads, identity, [&](int i, int tid) {
+    Evaluation ev = eval_at(params[static_cast<size_t>(i / ns)], static_cast<double>(i % ns) / (ns - 1), tid);
     ev.scanned = true;
-    scans[static_cast<size_t>(p)][static_cast<size_t>(j)] = std::move(ev);
+    return ev;
   });
+  for (int i = 0; i < np * ns; ++i) scans[static_cast<size_t>(i / ns)][static_cast<size_t>(i % ns)] = scanned[static_cast<size_t>(i)];
 
   // The residual each value excites: the largest growth of ∫|r| over the range's start.
   const auto growth = [&](int p, Evaluation& ev) {
@@ -220,8 +262,15 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
   for (int p = 0; p < np; ++p)
     for (int j = 1; j < ns; ++j) growth(p, scans[static_cast<size_t>(p)][static_cast<size_t>(j)]);
 
-  // 2. Bisection after the first failure, the parameters in parallel.
-  parallel_for(np, threads, [&](int p, int tid) {
+  // 2. Bisection after the first failure. A round evaluates the next midpoint of every
+  // parameter still bracketing, in parallel; each parameter's sequence depends on its own
+  // evaluations only, so the values are those of a bisection per parameter.
+  struct Bracket {
+    double lo = 0, hi = 0, v_lo = 0, v_hi = 0;
+    bool open = false;
+  };
+  std::vector<Bracket> br(static_cast<size_t>(np));
+  for (int p = 0; p < np; ++p) {
     ParameterMargin& pm = params[static_cast<size_t>(p)];
     const auto& sc = scans[static_cast<size_t>(p)];
     pm.evaluations = sc;
@@ -238,24 +287,46 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
       pm.status = MarginStatus::bracketed;
       for (int j = first_fail + 1; j < ns; ++j)
         if (sc[static_cast<size_t>(j)].pass) pm.passes_again_at.push_back(sc[static_cast<size_t>(j)].value);
-      double lo = static_cast<double>(first_fail - 1) / (ns - 1), hi = static_cast<double>(first_fail) / (ns - 1);
-      double v_lo = sc[static_cast<size_t>(first_fail - 1)].value, v_hi = sc[static_cast<size_t>(first_fail)].value;
-      for (int b = 0; b < opt.bisections; ++b) {
-        const double mid = 0.5 * (lo + hi);
-        Evaluation ev = eval_at(pm, mid, tid);
-        growth(p, ev);
-        if (ev.value == v_lo || ev.value == v_hi) break;  // the bracket is one rounding step wide
-        (ev.pass ? lo : hi) = mid;
-        (ev.pass ? v_lo : v_hi) = ev.value;
-        pm.evaluations.push_back(std::move(ev));
+      br[static_cast<size_t>(p)] = {static_cast<double>(first_fail - 1) / (ns - 1), static_cast<double>(first_fail) / (ns - 1),
+                                    sc[static_cast<size_t>(first_fail - 1)].value, sc[static_cast<size_t>(first_fail)].value,
+                                    true};
+    }
+  }
+  for (int b = 0; b < opt.bisections; ++b) {
+    std::vector<int> active;
+    for (int p = 0; p < np; ++p)
+      if (br[static_cast<size_t>(p)].open) active.push_back(p);
+    if (active.empty()) break;
+    std::vector<Evaluation> evs = evaluate_all(static_cast<int>(active.size()), threads, identity, [&](int i, int tid) {
+      const int p = active[static_cast<size_t>(i)];
+      const Bracket& B = br[static_cast<size_t>(p)];
+      return eval_at(params[static_cast<size_t>(p)], 0.5 * (B.lo + B.hi), tid);
+    });
+    for (size_t i = 0; i < active.size(); ++i) {
+      const int p = active[i];
+      Bracket& B = br[static_cast<size_t>(p)];
+      Evaluation& ev = evs[i];
+      growth(p, ev);
+      if (ev.value == B.v_lo || ev.value == B.v_hi) {  // the bracket is one rounding step wide
+        B.open = false;
+        continue;
       }
-      pm.margin = v_lo;
-      pm.first_failing = v_hi;
+      const double mid = 0.5 * (B.lo + B.hi);
+      (ev.pass ? B.lo : B.hi) = mid;
+      (ev.pass ? B.v_lo : B.v_hi) = ev.value;
+      params[static_cast<size_t>(p)].evaluations.push_back(std::move(ev));
+    }
+  }
+  for (int p = 0; p < np; ++p) {
+    ParameterMargin& pm = params[static_cast<size_t>(p)];
+    if (pm.status == MarginStatus::bracketed) {
+      pm.margin = br[static_cast<size_t>(p)].v_lo;
+      pm.first_failing = br[static_cast<size_t>(p)].v_hi;
     }
     const bool up = pm.range.to > pm.range.from;
     std::stable_sort(pm.evaluations.begin(), pm.evaluations.end(),
                      [up](const Evaluation& a, const Evaluation& b) { return up ? a.value < b.value : a.value > b.value; });
-  });
+  }
 }
 
 MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& ranges, const MarginOptions& opt) {
@@ -279,6 +350,7 @@ MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& r
   }
   const int threads = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   res.threads = threads;
+  res.ranks = cluster::size();
   std::vector<Integrator> integ(static_cast<size_t>(threads));
   const Evaluator eval = [&](const ParameterRange& r, double v, int tid) {
     Evaluation ev;
@@ -290,7 +362,14 @@ MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& r
     }
     return ev;
   };
-  search_margins(res.parameters, opt, threads, eval);
+  // What every rank must agree on under MPI: the scenario, the ranges and the options.
+  nlohmann::json what = {{"scenario", st.model.echo}, {"criterion", name(opt.criterion)}, {"tol", res.tol},
+                         {"scan", opt.scan}, {"bisections", opt.bisections}, {"output_dt", opt.output_dt}};
+  for (const ParameterRange& r : ranges) what["ranges"].push_back({r.name, r.from, r.to, static_cast<int>(r.spacing)});
+  for (CheckId c : opt.checks) what["checks"].push_back(static_cast<int>(c));
+  char id[40];
+  std::snprintf(id, sizeof id, "margins:%016llx", static_cast<unsigned long long>(roa::fnv1a64(what.dump())));
+  search_margins(res.parameters, opt, threads, eval, id);
 
   for (const ParameterMargin& pm : res.parameters) {
     res.evaluations += static_cast<int>(pm.evaluations.size());

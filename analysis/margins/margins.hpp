@@ -104,7 +104,8 @@ struct MarginsResult {
   bool all_start_pass = true;  ///< every parameter passes at its `from`
   int evaluations = 0;
   double wall_time_s = 0;
-  int threads = 1;  ///< the threads used
+  int threads = 1;  ///< the threads used (of each MPI rank)
+  int ranks = 1;    ///< MPI ranks (roa/cluster.hpp; 1 without MPI)
 };
 
 /// The margins of the scenario `st` for each range (ranges validated with parameter_info;
@@ -117,9 +118,11 @@ MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& r
 using Evaluator = std::function<Evaluation(const ParameterRange& r, double v, int tid)>;
 
 /// The search alone (the scan, then bisection) over `params` (info and range filled), with
-/// `eval` for each value on `threads` threads; fills status, margin, first_failing,
-/// passes_again_at, evaluations (and each evaluation's growing residual).
-void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& opt, int threads, const Evaluator& eval);
+/// `eval` for each value on `threads` threads (and, under MPI, on every rank's: every rank
+/// then holds the same result; `identity` names the search, roa/cluster.hpp); fills status,
+/// margin, first_failing, passes_again_at, evaluations (and each evaluation's growing residual).
+void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& opt, int threads, const Evaluator& eval,
+                    const std::string& identity = "");
 
 /// Evaluates one scenario against the criterion (what find_margins does for each value).
 Evaluation evaluate(const Study& st, const MarginOptions& opt, double tol, Integrator& integ);

@@ -40,7 +40,40 @@ int rank() { return g_rank; }
 int size() { return g_size; }
 int next_sweep() { return g_sweeps++; }
 
+namespace {
+
+/// The local part of map: `threads` threads take indices from `next` until n; `serve_others`
+/// runs on this thread meanwhile (it may take indices too) and returns once they are done.
+void map_here(std::int64_t n, int threads, const std::function<std::string(std::int64_t, int)>& job,
+                                  std::atomic<std::int64_t>& next, std::vector<std::string>& out, std::mutex& m,
+                                  const std::function<void(const std::atomic<int>&)>& serve_others) {
+  std::atomic<int> running{threads};
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (std::int64_t i = next++; i < n; i = next++) {
+        std::string r = job(i, t);
+        std::lock_guard<std::mutex> lock(m);
+        out[static_cast<size_t>(i)] = std::move(r);
+      }
+      --running;
+    });
+  serve_others(running);
+  for (auto& th : pool) th.join();
+}
+
+}  // namespace
+
 #ifndef VFF_HAVE_MPI
+
+std::vector<std::string> map(std::int64_t n, int threads, const std::string&,
+                             const std::function<std::string(std::int64_t, int)>& job) {
+  std::atomic<std::int64_t> next{0};
+  std::vector<std::string> out(static_cast<size_t>(n));
+  std::mutex m;
+  map_here(n, std::max(1, threads), job, next, out, m, [](const std::atomic<int>&) {});
+  return out;
+}
 
 Session::Session(int&, char**&) {}
 Session::~Session() = default;
@@ -58,7 +91,7 @@ std::int64_t work(int, const std::string&, int, const std::function<RemoteRow(st
 
 namespace {
 
-constexpr int kTagFinish = 1, kTagAssign = 2, kTagLeave = 3, kTagRequestBase = 100;
+constexpr int kTagFinish = 1, kTagAssign = 2, kTagLeave = 3, kTagResults = 4, kTagRequestBase = 100;
 bool g_mpi = false;
 bool g_finish_sent = false;
 bool g_finish_received = false;
@@ -107,17 +140,6 @@ class Backoff {
   int us_ = 50;
 };
 
-void put(std::string& b, std::int64_t v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
-void put(std::string& b, double v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
-template <class T>
-T take(const std::string& b, size_t& at) {
-  if (at + sizeof(T) > b.size()) throw std::runtime_error("cluster: truncated message");
-  T v;
-  std::memcpy(&v, b.data() + at, sizeof v);
-  at += sizeof v;
-  return v;
-}
-
 /// A worker's message: its sweep's identity, want, final, the rows.
 struct Request {
   std::string identity;
@@ -127,42 +149,33 @@ struct Request {
 };
 
 std::string encode(const Request& r) {
-  std::string b;
-  put(b, static_cast<std::int64_t>(r.identity.size()));
-  b += r.identity;
-  put(b, r.want);
-  put(b, std::int64_t{r.final ? 1 : 0});
-  put(b, static_cast<std::int64_t>(r.rows.size()));
+  ByteWriter w;
+  w.str(r.identity);
+  w.i64(r.want);
+  w.i64(r.final ? 1 : 0);
+  w.i64(static_cast<std::int64_t>(r.rows.size()));
   for (const RemoteRow& x : r.rows) {
-    put(b, x.k);
-    put(b, x.wall_time_s);
-    put(b, static_cast<std::int64_t>(x.row.size()));
-    put(b, static_cast<std::int64_t>(x.timing_row.size()));
-    b += x.row;
-    b += x.timing_row;
+    w.i64(x.k);
+    w.f64(x.wall_time_s);
+    w.str(x.row);
+    w.str(x.timing_row);
   }
-  return b;
+  return std::move(w.bytes);
 }
 
 Request decode(const std::string& b) {
+  ByteReader in(b);
   Request r;
-  size_t at = 0;
-  const auto n_id = static_cast<size_t>(take<std::int64_t>(b, at));
-  if (at + n_id > b.size()) throw std::runtime_error("cluster: truncated message");
-  r.identity = b.substr(at, n_id);
-  at += n_id;
-  r.want = take<std::int64_t>(b, at);
-  r.final = take<std::int64_t>(b, at) != 0;
-  const auto n = take<std::int64_t>(b, at);
+  r.identity = in.str();
+  r.want = in.i64();
+  r.final = in.i64() != 0;
+  const std::int64_t n = in.i64();
   for (std::int64_t i = 0; i < n; ++i) {
     RemoteRow x;
-    x.k = take<std::int64_t>(b, at);
-    x.wall_time_s = take<double>(b, at);
-    const auto a = static_cast<size_t>(take<std::int64_t>(b, at)), c = static_cast<size_t>(take<std::int64_t>(b, at));
-    if (at + a + c > b.size()) throw std::runtime_error("cluster: truncated message");
-    x.row = b.substr(at, a);
-    x.timing_row = b.substr(at + a, c);
-    at += a + c;
+    x.k = in.i64();
+    x.wall_time_s = in.f64();
+    x.row = in.str();
+    x.timing_row = in.str();
     r.rows.push_back(std::move(x));
   }
   return r;
@@ -418,6 +431,67 @@ std::int64_t work(int sweep, const std::string& identity, int threads, const std
   }
   join();
   return computed;
+}
+
+std::vector<std::string> map(std::int64_t n, int threads, const std::string& identity,
+                             const std::function<std::string(std::int64_t, int)>& job) {
+  std::atomic<std::int64_t> next{0};
+  std::vector<std::string> out(static_cast<size_t>(n));
+  std::mutex m;
+  threads = std::max(1, threads);
+  if (g_size <= 1) {
+    map_here(n, threads, job, next, out, m, [](const std::atomic<int>&) {});
+    return out;
+  }
+  const int seq = next_sweep();
+  if (g_rank != 0) {
+    work(seq, identity, threads, [&](std::int64_t i, int t) {
+      RemoteRow r;
+      r.row = job(i, t);
+      return r;
+    }, nullptr);
+    // Every result, from rank 0: [count, then each length and bytes].
+    Backoff wait;
+    for (;;) {
+      if (finish_arrived()) throw FinishedByMaster{g_finish_code};
+      int flag = 0;
+      MPI_Message msg;
+      MPI_Status st;
+      MPI_Improbe(0, kTagResults, MPI_COMM_WORLD, &flag, &msg, &st);
+      if (flag) {
+        const std::string b = receive_bytes(msg, st);
+        ByteReader in(b);
+        const std::int64_t count = in.i64();
+        for (std::int64_t i = 0; i < count && i < n; ++i) out[static_cast<size_t>(i)] = in.str();
+        return out;
+      }
+      wait.wait();
+    }
+  }
+  map_here(n, threads, job, next, out, m, [&](const std::atomic<int>& running) {
+    serve(
+        seq, identity,
+        [&](int want) {
+          std::vector<std::pair<std::int64_t, std::int64_t>> given;
+          const std::int64_t left = std::max<std::int64_t>(0, n - next.load());
+          const std::int64_t grant = std::min<std::int64_t>(want, std::max<std::int64_t>(1, left / (2 * g_size)));
+          const std::int64_t k0 = next.fetch_add(grant);
+          for (std::int64_t k = k0; k < std::min(n, k0 + grant); ++k) given.emplace_back(k, k);
+          return given;
+        },
+        [&](std::vector<RemoteRow>&& rows) {
+          std::lock_guard<std::mutex> lock(m);
+          for (RemoteRow& r : rows)
+            if (r.k >= 0 && r.k < n) out[static_cast<size_t>(r.k)] = std::move(r.row);
+        },
+        [&] { return running.load() == 0; });
+  });
+  ByteWriter all;
+  all.i64(n);
+  for (const std::string& r : out) all.str(r);
+  for (int r = 1; r < g_size; ++r)
+    if (!g_departed.count(r)) send_bytes(all.bytes, r, kTagResults);
+  return out;
 }
 
 #endif

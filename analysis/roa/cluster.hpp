@@ -18,7 +18,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <cstring>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -84,6 +86,57 @@ ServeStats serve(int sweep, const std::string& identity, const std::function<std
 /// in flight. \throws FinishedByMaster when rank 0 finished the command meanwhile
 std::int64_t work(int sweep, const std::string& identity, int threads, const std::function<RemoteRow(std::int64_t, int)>& compute,
                   const std::atomic<bool>* stop);
+
+/// A parallel map for a command whose ranks all follow the same control flow (vff margins):
+/// job(i, thread) for i in [0, n) on every rank's `threads` threads, handed out as a sweep's
+/// samples are (rank 0 computing too); every rank gets every result, in the order of i (rank 0
+/// sends them to the others), so that all ranks take the same next step. Without MPI, or on
+/// one rank, a pool of `threads` threads. `identity` as for serve.
+/// \throws FinishedByMaster on a worker when rank 0 finished the command meanwhile
+std::vector<std::string> map(std::int64_t n, int threads, const std::string& identity,
+                             const std::function<std::string(std::int64_t, int)>& job);
+
+/// The bytes of a message or of a map result: numbers bit for bit, strings with their length.
+class ByteWriter {
+ public:
+  void i64(std::int64_t v) { raw(&v, sizeof v); }
+  void f64(double v) { raw(&v, sizeof v); }
+  void str(const std::string& s) {
+    i64(static_cast<std::int64_t>(s.size()));
+    bytes += s;
+  }
+  std::string bytes;
+
+ private:
+  void raw(const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); }
+};
+class ByteReader {
+ public:
+  explicit ByteReader(const std::string& b) : b_(b) {}
+  std::int64_t i64() { return get<std::int64_t>(); }
+  double f64() { return get<double>(); }
+  std::string str() {
+    const auto n = static_cast<size_t>(i64());
+    need(n);
+    std::string s = b_.substr(at_, n);
+    at_ += n;
+    return s;
+  }
+
+ private:
+  template <class T> T get() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, b_.data() + at_, sizeof v);
+    at_ += sizeof v;
+    return v;
+  }
+  void need(size_t n) const {
+    if (at_ + n > b_.size()) throw std::runtime_error("cluster: truncated message");
+  }
+  const std::string& b_;
+  size_t at_ = 0;
+};
 
 /// The number of the next sweep of this command (0, 1, …): every rank runs the same sweeps in
 /// the same order, so the numbers match across ranks.

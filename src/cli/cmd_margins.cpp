@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "margins/margins.hpp"
 #include "margins_json.hpp"
+#include "roa/cluster.hpp"
 #include "scenario/format.hpp"
 #include "scenario/scenario.hpp"
 
@@ -98,8 +99,10 @@ int run_margins(MarginsArgs& a) {
     ranges.push_back(r);
   }
   if (const std::string e = a.o.validate(); !e.empty()) throw ScenarioError("vff margins: " + e);
-  prepare_out(a.out);
+  if (roa::cluster::is_master()) prepare_out(a.out);
   const margins::MarginsResult res = margins::find_margins(st, ranges, a.o);
+  // Under MPI every rank holds the same result (roa/cluster.hpp); rank 0 alone writes it.
+  if (!roa::cluster::is_master()) return res.all_start_pass ? kExitOk : kExitCheckFailed;
   reports::write_margins(a.out, res);
 
   std::printf("margins of %s, criterion %s", res.scenario.c_str(), margins::name(res.options.criterion));
@@ -113,8 +116,9 @@ int run_margins(MarginsArgs& a) {
     if (!p.passes_again_at.empty()) std::printf(" (non-monotone: passes again beyond)");
     std::printf("\n");
   }
-  std::printf("wrote %s/margins.json, %s/margins.html (%d runs, %.2f s, %d threads)\n", a.out.c_str(), a.out.c_str(),
-              res.evaluations, res.wall_time_s, res.threads);
+  std::printf("wrote %s/margins.json, %s/margins.html (%d runs, %.2f s, %s%d threads)\n", a.out.c_str(), a.out.c_str(),
+              res.evaluations, res.wall_time_s,
+              res.ranks > 1 ? (std::to_string(res.ranks) + " MPI ranks x ").c_str() : "", res.threads);
   return res.all_start_pass ? kExitOk : kExitCheckFailed;
 }
 }  // namespace
@@ -158,7 +162,7 @@ void register_margins(CLI::App& app, Registry& r) {
   add_number(*sub, "--threads", a->o.threads, "threads (0: all cores; the result does not depend on it)", 0, 1024);
   add_number(*sub, "--output-dt", a->o.output_dt, "[s] output grid of each run (default 0.01)", 0, 1e6, true);
   sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
-  r.push_back({sub, [a] { return run_margins(*a); }});
+  r.push_back({sub, [a] { return run_margins(*a); }, true});
 }
 
 }  // namespace vff::cli

@@ -55,8 +55,8 @@ int run(int argc, char** argv) {
       if (!*c.app) continue;
       if (cluster::distributed() && !c.mpi)
         return fail(kExitBadInput, "vff " + command_name(*c.app) +
-                                       ": runs on one process; of vff's commands only `vff roa sweep` runs across MPI "
-                                       "ranks (run this one without mpirun)");
+                                       ": runs on one process; of vff's commands only `vff roa sweep` and `vff margins` "
+                                       "run across MPI ranks (run this one without mpirun)");
       return c.run();
     }
   } catch (const cluster::FinishedByMaster& f) {

@@ -145,11 +145,33 @@ TEST_CASE("mpirun: the other commands refuse more than one rank, once, with exit
   const CliRun r = mpirun(2, "simulate " + kPaper + " --out " + (d / "sim").string(), d);
   CHECK(r.status == 2);
   CHECK(vff::test::count(r.err, "vff simulate: runs on one process") == 1);
+  CHECK(r.err.find("only `vff roa sweep` and `vff margins` run across MPI ranks") != std::string::npos);
   CHECK_FALSE(fs::exists(d / "sim" / "run.json"));
   // Bad input under mpirun: one line from rank 0, exit 2, no hang.
   const CliRun bad = mpirun(2, "roa sweep " + kPaper + " --axis theta_xx:0:1:3 --axis p_ee_norm:0:1:2 --out " + (d / "b").string(), d, "b");
   CHECK(bad.status == 2);
   CHECK(vff::test::count(bad.err, "--axis") == 1);
+}
+
+TEST_CASE("mpirun -n 2 vff margins: the same margins as the threaded run, written once", "[cluster][mpi][margins]") {
+  const fs::path d = fresh("margins");
+  const std::string args = "margins " + kPaper + " --param contact.restitution --param simulation.t_end --range 3:0.1 "
+                           "--criterion contact --scan 4 --bisections 3 --out ";
+  const CliRun thr = vff::test::run_cli(args + (d / "thr").string() + " --threads 2", d, "_thr");
+  REQUIRE(thr.status == 0);
+  const CliRun mpi = mpirun(2, args + (d / "mpi").string() + " --threads 1", d, "_mpi");
+  INFO(mpi.err);
+  REQUIRE(mpi.status == 0);
+  CHECK(vff::test::count(mpi.out, "wrote ") == 1);
+  // Byte for byte but the timing record (wall time, threads).
+  const auto untimed = [](std::string j) {
+    const auto at = j.find("\"timing\"");
+    return at == std::string::npos ? j : j.substr(0, at);
+  };
+  const std::string a = read_file(d / "thr" / "margins.json"), b = read_file(d / "mpi" / "margins.json");
+  REQUIRE(a.find("\"timing\"") != std::string::npos);
+  CHECK(untimed(a) == untimed(b));
+  CHECK(a.find("bracketed") != std::string::npos);
 }
 
 #else

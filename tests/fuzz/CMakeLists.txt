@@ -56,7 +56,8 @@ add_library(vff_fuzz_samples_lib STATIC
   ${VFF_ROOT}/analysis/roa/samples.cpp
   ${VFF_ROOT}/analysis/roa/samples_io.cpp
   ${VFF_ROOT}/analysis/roa/progress.cpp
-  ${VFF_ROOT}/analysis/roa/sweep.cpp)
+  ${VFF_ROOT}/analysis/roa/sweep.cpp
+  ${VFF_ROOT}/analysis/roa/cluster.cpp)  # without VFF_HAVE_MPI: one process
 foreach(lib vff_fuzz_scenario_lib vff_fuzz_samples_lib)
   target_include_directories(${lib} PUBLIC ${VFF_ROOT}/src ${VFF_ROOT}/analysis)
   target_compile_options(${lib} PUBLIC ${VFF_FUZZ_FLAGS} PRIVATE -fsanitize=fuzzer-no-link)
