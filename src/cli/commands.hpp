@@ -79,6 +79,10 @@ void register_simulate(CLI::App& app, Registry& r);
 void register_certify(CLI::App& app, Registry& r);
 void register_roa(CLI::App& app, Registry& r);
 void register_tune(CLI::App& app, Registry& r);
+/// `vff help COMMAND…` and `vff completion bash` (cmd_help.cpp).
+void register_help(CLI::App& app, Registry& r);
+/// What `vff --version` prints: the version, the git revision, what it was built with.
+std::string version_text();
 void register_margins(CLI::App& app, Registry& r);
 
 }  // namespace vff::cli

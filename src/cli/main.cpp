@@ -32,13 +32,14 @@ std::string command_name(const CLI::App& sub) {
 int run(int argc, char** argv) {
   CLI::App app{"vff: verify the passivity-based dynamic visual force feedback controller"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", VFF_VERSION);
+  app.set_version_flag("--version", version_text());
   Registry commands;
   register_simulate(app, commands);
   register_certify(app, commands);
   register_roa(app, commands);
   register_tune(app, commands);
   register_margins(app, commands);
+  register_help(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
