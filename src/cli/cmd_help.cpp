@@ -88,7 +88,7 @@ void register_help(CLI::App& app, Registry& r) {
   auto words = std::make_shared<std::vector<std::string>>();
   CLI::App* help = app.add_subcommand("help", "the help of a command: vff help roa sweep");
   help->add_option("command", *words, "the command, e.g. roa sweep");
-  r.push_back({help, [&app, words] {
+  r.push_back({help, [&app, words] {  // holds `words`, which the parser writes into
                  const CLI::App* c = find_command(app, *words);
                  if (!c) {
                    std::string name;
@@ -110,7 +110,7 @@ void register_help(CLI::App& app, Registry& r) {
   auto shell = std::make_shared<std::string>();
   CLI::App* comp = app.add_subcommand("completion", "print a shell completion script: source <(vff completion bash)");
   comp->add_option("shell", *shell, "the shell")->required()->check(CLI::IsMember({"bash"}));
-  r.push_back({comp, [&app] {
+  r.push_back({comp, [&app, shell] {  // holds `shell`, which the parser writes into
                  std::fputs(bash_completion(app).c_str(), stdout);
                  return kExitOk;
                }});
