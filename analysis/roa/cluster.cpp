@@ -474,9 +474,9 @@ std::vector<std::string> map(std::int64_t n, int threads, const std::string& ide
         [&](int want) {
           std::vector<std::pair<std::int64_t, std::int64_t>> given;
           const std::int64_t left = std::max<std::int64_t>(0, n - next.load());
-          const std::int64_t grant = std::min<std::int64_t>(want, std::max<std::int64_t>(1, left / (2 * g_size)));
-          const std::int64_t k0 = next.fetch_add(grant);
-          for (std::int64_t k = k0; k < std::min(n, k0 + grant); ++k) given.emplace_back(k, k);
+          const std::int64_t g = grant(want, left);
+          const std::int64_t k0 = next.fetch_add(g);
+          for (std::int64_t k = k0; k < std::min(n, k0 + g); ++k) given.emplace_back(k, k);
           return given;
         },
         [&](std::vector<RemoteRow>&& rows) {

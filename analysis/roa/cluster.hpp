@@ -16,6 +16,7 @@
 // from 50 µs to 2 ms while nothing arrives.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <cstring>
@@ -137,6 +138,16 @@ class ByteReader {
   const std::string& b_;
   size_t at_ = 0;
 };
+
+/// How many of `want` samples rank 0 grants a rank when `left` are not yet handed out: near
+/// the end no more than a rank's share (left / 2·ranks, at least one), so that no rank holds a
+/// queue while the others have finished.
+inline std::int64_t grant(std::int64_t want, std::int64_t left) {
+  return std::min<std::int64_t>(want, std::max<std::int64_t>(1, left / (2 * static_cast<std::int64_t>(size()))));
+}
+
+/// The `thread` column of samples_timing.csv for thread `tid` of this rank: rank × 1000 + tid.
+inline int timing_thread(int tid) { return rank() * 1000 + tid; }
 
 /// The number of the next sweep of this command (0, 1, …): every rank runs the same sweeps in
 /// the same order, so the numbers match across ranks.

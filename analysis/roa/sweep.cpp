@@ -266,7 +266,7 @@ class Workers {
       s.x = grid_values(opt_.axes, s.index);
       s.result = run_one(runner_, s.x, tid);
       const std::string row = sample_row(s.index, s.x, s.result, opt_.extra_columns);
-      const std::string trow = timing_row(s.index, s.result.wall_time_s, cluster::rank() * 1000 + tid);
+      const std::string trow = timing_row(s.index, s.result.wall_time_s, cluster::timing_thread(tid));
       std::lock_guard<std::mutex> lock(write_mutex_);
       if (!append({{k, s.index, s.result.wall_time_s}}, row, trow)) return;
     }
@@ -303,8 +303,7 @@ class Workers {
     std::vector<std::pair<std::int64_t, std::int64_t>> out;
     if (stopping() || n <= 0) return out;
     const size_t taken = std::min(next_.load(), todo_.size());
-    n = static_cast<int>(std::min<size_t>(static_cast<size_t>(n),
-                                          std::max<size_t>(1, (todo_.size() - taken) / (2 * static_cast<size_t>(cluster::size())))));
+    n = static_cast<int>(cluster::grant(n, static_cast<std::int64_t>(todo_.size() - taken)));
     const size_t k0 = next_.fetch_add(static_cast<size_t>(n));
     for (size_t k = k0; k < std::min(todo_.size(), k0 + static_cast<size_t>(n)); ++k)
       out.emplace_back(static_cast<std::int64_t>(k), todo_[k]);
@@ -389,7 +388,7 @@ SweepResult work_for_rank0(int sweep, const SweepOptions& opt, const SampleRunne
         const SampleResult s = run_one(runner, x, tid);
         r.wall_time_s = s.wall_time_s;
         r.row = sample_row(index, x, s, opt.extra_columns);
-        r.timing_row = timing_row(index, s.wall_time_s, cluster::rank() * 1000 + tid);
+        r.timing_row = timing_row(index, s.wall_time_s, cluster::timing_thread(tid));
         return r;
       },
       opt.stop);
