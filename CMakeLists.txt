@@ -26,6 +26,10 @@ find_package(urdfdom REQUIRED)  # robot.kind urdf (targets urdfdom::urdfdom_mode
 # MPFI (rigorous interval arithmetic on MPFR, the proven estimator level): Debian ships no
 # CMake or pkg-config file for it, so its header and library are found directly.
 pkg_check_modules(MPFR REQUIRED IMPORTED_TARGET mpfr)
+# --format mat|h5 (reports/table_*.cpp): matio and the serial HDF5 it is built on. Not the
+# pkg-config name hdf5, which is Debian's OpenMPI build: two HDF5s in one process would clash.
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 find_path(MPFI_INCLUDE_DIR mpfi.h REQUIRED)
 find_library(MPFI_LIBRARY mpfi REQUIRED)
 add_library(MPFI::MPFI INTERFACE IMPORTED)

@@ -12,7 +12,12 @@ add_library(vff_reports STATIC
   tune_json.cpp
   tune_report.cpp
   margins_json.cpp
-  margins_report.cpp)
+  margins_report.cpp
+  samples_file.cpp
+  table.cpp
+  table_h5.cpp
+  table_mat.cpp
+  trajectory_file.cpp)
 add_library(vff::reports ALIAS vff_reports)
 target_include_directories(vff_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vff_reports PUBLIC vff::core vff::analysis PRIVATE vff_warnings)
+target_link_libraries(vff_reports PUBLIC vff::core vff::analysis PRIVATE vff_warnings PkgConfig::MATIO PkgConfig::HDF5)

@@ -1,4 +1,5 @@
 #include "certificate_json.hpp"
+#include "trajectory_file.hpp"
 
 #include <cmath>
 #include <vector>
@@ -263,12 +264,15 @@ json certificate_series_json(const CertificateResult& r) {
   return S;
 }
 
-void write_certificate(const std::string& out_dir, const Model& m, const CertificateResult& c) {
+std::vector<std::string> write_certificate(const std::string& out_dir, const Model& m, const CertificateResult& c,
+                                           const TrajectoryOutput& how) {
   ensure_directory(out_dir);
-  write_trajectory_csv(out_dir + "/trajectory.csv", m, c.run);
+  std::vector<std::string> wrote{out_dir + "/report.html", out_dir + "/certificate.json"};
+  for (std::string& f : write_trajectory(out_dir, m, c.run, how)) wrote.push_back(std::move(f));
   const json doc = certificate_json(c);
   write_json(out_dir + "/certificate.json", doc);
   write_certificate_report(out_dir, doc, certificate_series_json(c, m.plant.robot));
+  return wrote;
 }
 
 }  // namespace vff::reports

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "certificate/certificate.hpp"
+#include "trajectory_file.hpp"
 
 namespace vff::reports {
 
@@ -25,12 +26,15 @@ nlohmann::json certificate_series_json(const CertificateResult& c);
 ///        joint figures draw.
 nlohmann::json certificate_series_json(const CertificateResult& c, const Chain& arm);
 
-/// @brief Everything `vff certify` writes to `out_dir` (created if missing): trajectory.csv
-///        of the certified run, certificate.json and report.html.
+/// @brief Everything `vff certify` writes to `out_dir` (created if missing): the certified
+///        run's trajectory files (write_trajectory: trajectory.csv, .mat, .h5 as `how` asks),
+///        certificate.json and report.html.
 /// @param out_dir output directory.
-/// @param m       the model that was certified (trajectory.csv's columns).
+/// @param m       the model that was certified (the trajectory's columns).
 /// @param c       its certificate.
+/// @return the files written.
 /// Throws std::runtime_error (one line, naming the file) if a file cannot be written.
-void write_certificate(const std::string& out_dir, const Model& m, const CertificateResult& c);
+std::vector<std::string> write_certificate(const std::string& out_dir, const Model& m, const CertificateResult& c,
+                                           const TrajectoryOutput& how = {});
 
 }  // namespace vff::reports

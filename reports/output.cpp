@@ -15,43 +15,12 @@
 #include <stdexcept>
 
 #include "run_json.hpp"
+#include "table.hpp"
+#include "trajectory_file.hpp"
 
 namespace vff::reports {
 
 namespace {
-const char* kAxes[6] = {"px", "py", "pz", "wx", "wy", "wz"};
-
-/// One CSV row built in memory and written with one fwrite: a number as printf's `%.17g`
-/// writes it (std::to_chars with a precision is specified to give the same characters, and
-/// is several times faster), an integer, or an empty field.
-class CsvRow {
- public:
-  void number(double v) {
-    separate();
-    end_ = std::to_chars(end_, buf_ + sizeof buf_, v, std::chars_format::general, 17).ptr;
-  }
-  void integer(int v) {
-    separate();
-    end_ = std::to_chars(end_, buf_ + sizeof buf_, v).ptr;
-  }
-  void empty() { separate(); }
-  void write(std::FILE* f) {
-    *end_++ = '\n';
-    std::fwrite(buf_, 1, static_cast<std::size_t>(end_ - buf_), f);
-    end_ = buf_;
-    fields_ = 0;
-  }
-
- private:
-  void separate() {
-    if (fields_++ > 0) *end_++ = ',';
-  }
-  // 25 bytes bound a %.17g double and its comma; a row has at most ~100 fields (n ≤ 7).
-  char buf_[8192];
-  char* end_ = buf_;
-  int fields_ = 0;
-};
-
 std::vector<double> vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
 
 nlohmann::json errors_json(const Diagnostics& d) {
@@ -76,69 +45,13 @@ nlohmann::json errors_json(const Diagnostics& d) {
 }  // namespace
 
 std::vector<std::string> trajectory_columns(const Model& m) {
-  const int n = m.plant.robot.dof();
-  std::vector<std::string> c{"t [s]"};
-  for (int i = 1; i <= n; ++i) c.push_back(std::string("q").append(std::to_string(i)).append(" [rad]"));
-  for (int i = 1; i <= n; ++i) c.push_back("qd" + std::to_string(i) + " [rad/s]");
-  c.push_back("mode [0 free; 1 contact; 2 free after contact]");
-  c.push_back("phi [m]");
-  c.push_back("lambda [generalised]");
-  c.push_back("f_n [N]");
-  c.push_back("F_e [generalised s]");
-  for (int i = 1; i <= n; ++i) c.push_back(std::string("s").append(std::to_string(i)).append(" [rad/s]"));
-  for (const char* name : {"e_c", "e_e", "ehat_c", "ehat_e"})
-    for (int k = 0; k < 6; ++k) c.push_back(std::string(name) + "_" + kAxes[k] + (k < 3 ? " [m]" : " [1]"));
-  for (const char* name : {"V [1]", "nuKnu [1/s]", "r_est [1/s]", "r_feas [1/s]", "r_free [1/s]", "r_w [1/s]",
-                           "r_model [1/s]", "r_sat [1/s]", "r_meas [1/s]", "Vdot [1/s]"})
-    c.push_back(name);
-  for (int i = 1; i <= n; ++i) c.push_back("tau" + std::to_string(i) + " [N m]");
-  if (m.plant.robot.saturate_torque)  // what the saturating drives apply
-    for (int i = 1; i <= n; ++i) c.push_back("tau_applied" + std::to_string(i) + " [N m]");
-  c.push_back("eR_norm [1]");
-  c.push_back("drift [m/s]");
-  for (int k = 0; k < 6; ++k) c.push_back(std::string("e_kin_") + kAxes[k] + (k < 3 ? " [m]" : " [1]"));
+  std::vector<std::string> c;
+  for (const ColumnGroup& g : trajectory_table(m, SimulationResult{}).groups) c.insert(c.end(), g.headers.begin(), g.headers.end());
   return c;
 }
 
 void write_trajectory_csv(const std::string& path, const Model& m, const SimulationResult& r) {
-  write_file(path, [&](std::FILE* f) {
-    const auto cols = trajectory_columns(m);
-    for (size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
-    std::fputc('\n', f);
-    // A row where the loop cannot be evaluated (the state of a failed run) holds only what
-    // the integrator computed: t, q, q̇ (where the state has it) and the mode; every other
-    // field is empty (absent), so the row has the header's fields and no invented number.
-    CsvRow row;
-    auto put = [&](double v) { row.number(v); };
-    auto put_state = [&](double v) { std::isnan(v) ? row.empty() : put(v); };
-    const size_t derived = cols.size() - 2 - 2 * static_cast<size_t>(m.plant.robot.dof());
-    for (const Diagnostics& d : r.diag) {
-      put(d.t);
-      if (!d.evaluated) {
-        for (int i = 0; i < d.q.size(); ++i) put_state(d.q(i));
-        for (int i = 0; i < d.qd.size(); ++i) put_state(d.qd(i));
-        row.integer(d.mode);
-        for (size_t k = 0; k < derived; ++k) row.empty();
-        row.write(f);
-        continue;
-      }
-      for (int i = 0; i < d.q.size(); ++i) put(d.q(i));
-      for (int i = 0; i < d.qd.size(); ++i) put(d.qd(i));
-      row.integer(d.mode);
-      for (double v : {d.phi, d.lambda, d.f_n, d.F_e}) put(v);
-      for (int i = 0; i < d.s.size(); ++i) put(d.s(i));
-      for (const Vec6d* e : {&d.e_c, &d.e_e, &d.e_hat_c, &d.e_hat_e})
-        for (int k = 0; k < 6; ++k) put((*e)(k));
-      for (double v : {d.V, d.nuKnu, d.r_est, d.r_feas, d.r_free, d.r_w, d.r_model, d.r_sat, d.r_meas, d.Vdot}) put(v);
-      for (int i = 0; i < d.tau.size(); ++i) put(d.tau(i));
-      if (m.plant.robot.saturate_torque)
-        for (int i = 0; i < d.tau_applied.size(); ++i) put(d.tau_applied(i));
-      put(d.eR_norm);
-      put(d.drift);
-      for (int k = 0; k < 6; ++k) put(d.e_kin(k));
-      row.write(f);
-    }
-  });
+  write_table_csv(path, trajectory_table(m, r));
 }
 
 nlohmann::json metrics_json(const RunMetrics& mt) {
@@ -247,10 +160,10 @@ void fill_and_close(std::FILE* f, const std::function<void(std::FILE*)>& fill, c
 }
 }  // namespace detail
 
-void write_file(const std::string& path, const std::function<void(std::FILE*)>& fill) {
-  const std::filesystem::path p(path);
-  // A name of this process that no other writer uses; created with the mode a plain fopen
-  // gives (0666 less the umask), unlike mkstemp's 0600.
+namespace {
+/// A temporary file beside `path` with a name of this process that no other writer uses;
+/// created with the mode a plain fopen gives (0666 less the umask), unlike mkstemp's 0600.
+std::pair<std::string, int> create_temporary(const std::filesystem::path& p, const std::string& path) {
   static std::atomic<unsigned> counter{0};
   std::string tmp;
   int fd = -1;
@@ -267,6 +180,23 @@ void write_file(const std::string& path, const std::function<void(std::FILE*)>& 
     if (fd < 0 && errno != EEXIST) break;
   }
   if (fd < 0) throw OutputError(path + ": cannot write file: " + std::strerror(errno));
+  return {tmp, fd};
+}
+
+/// Renames the finished temporary file to `path` (removing it on failure).
+void commit_temporary(const std::string& tmp, const std::filesystem::path& p, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, p, ec);
+  if (ec) {
+    ::unlink(tmp.c_str());
+    throw OutputError(path + ": cannot write file: " + ec.message());
+  }
+}
+}  // namespace
+
+void write_file(const std::string& path, const std::function<void(std::FILE*)>& fill) {
+  const std::filesystem::path p(path);
+  const auto [tmp, fd] = create_temporary(p, path);
   std::FILE* f = ::fdopen(fd, "w");
   if (!f) {
     ::close(fd);
@@ -280,12 +210,27 @@ void write_file(const std::string& path, const std::function<void(std::FILE*)>& 
     ::unlink(tmp.c_str());
     throw;
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, p, ec);
-  if (ec) {
+  commit_temporary(tmp, p, path);
+}
+
+void write_file_by_name(const std::string& path, const std::function<void(const std::string&)>& fill) {
+  const std::filesystem::path p(path);
+  const auto [tmp, fd] = create_temporary(p, path);
+  ::close(fd);
+  try {
+    fill(tmp);
+    const int again = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+    if (again < 0 || ::fsync(again) != 0) {
+      const int err = errno;
+      if (again >= 0) ::close(again);
+      throw OutputError(path + ": write failed: " + std::strerror(err));
+    }
+    ::close(again);
+  } catch (...) {
     ::unlink(tmp.c_str());
-    throw OutputError(path + ": cannot write file: " + ec.message());
+    throw;
   }
+  commit_temporary(tmp, p, path);
 }
 
 void write_file(const std::string& path, const std::string& text) {

@@ -26,6 +26,10 @@ struct OutputError : std::runtime_error {
 /// thrown naming `path` and the cause.
 void write_file(const std::string& path, const std::function<void(std::FILE*)>& fill);
 void write_file(const std::string& path, const std::string& text);
+/// write_file for a library that writes a file by its name (matio): `fill` gets the name of
+/// an empty temporary file beside `path` to overwrite; it is synced and renamed to `path` only
+/// if `fill` returns; if it throws (OutputError naming `path`) the temporary file is removed.
+void write_file_by_name(const std::string& path, const std::function<void(const std::string&)>& fill);
 
 namespace detail {
 /// The checked write of write_file: runs `fill` on the open `f`, flushes, syncs and closes it
@@ -41,7 +45,8 @@ void prepare_output_directory(const std::string& dir);
 /// Column names (with units) of trajectory.csv for a model with n joints and m features.
 std::vector<std::string> trajectory_columns(const Model& m);
 
-/// One row per output time (event times appear twice: before and after the jump).
+/// trajectory.csv: trajectory_table(m, r) with every row (event times appear twice: before and
+/// after the jump, told apart by event_side).
 void write_trajectory_csv(const std::string& path, const Model& m, const SimulationResult& r);
 
 /// summary.json's "metrics" object: every field of `metrics` under its own name; an

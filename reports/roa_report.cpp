@@ -1,4 +1,5 @@
 #include "roa_report.hpp"
+#include "samples_file.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -396,11 +397,15 @@ std::string write_estimator_outputs(const std::string& out_dir, const roa::Estim
          out_dir + "/estimator.json\n";
 }
 
-std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r) {
+std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r, const Formats& formats) {
   const json doc = roa_json(r.main, r.variants, r.comparison);
   write_json(out_dir + "/roa.json", doc);
   write_roa_report(out_dir, doc);
-  return roa_brief(doc) + "wrote " + out_dir + "/roa.html, " + out_dir + "/roa.json, " + out_dir + "/samples.csv\n";
+  std::string wrote = roa_brief(doc) + "wrote " + out_dir + "/roa.html, " + out_dir + "/roa.json, " + out_dir + "/samples.csv";
+  Formats data = formats;
+  data.csv = false;  // samples.csv is the sweep's own journal, always there
+  for (const std::string& f : write_data_files(out_dir + "/samples", samples_data(r.main, doc), data)) wrote += ", " + f;
+  return wrote + "\n";
 }
 
 }  // namespace vff::reports

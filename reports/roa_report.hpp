@@ -13,6 +13,7 @@
 #include "proof/estimator_proof.hpp"
 #include "roa/estimator.hpp"
 #include "roa/region_sweep.hpp"
+#include "table.hpp"
 
 namespace vff::reports {
 
@@ -28,9 +29,11 @@ std::string roa_brief(const nlohmann::json& doc);
 std::string write_estimator_outputs(const std::string& out_dir, const roa::EstimatorRoa& r,
                                     const proof::ProofResult* proven = nullptr);
 
-/// Writes out_dir/roa.json and out_dir/roa.html of a summarised region sweep.
+/// Writes out_dir/roa.json and out_dir/roa.html of a summarised region sweep, and
+/// samples.mat / samples.h5 (samples_file.hpp) if `formats` asks for them.
 /// \pre r.summarised()
 /// \return the text for the terminal (roa_brief and what was written)
-std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r);
+std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r,
+                                 const Formats& formats = {});
 
 }  // namespace vff::reports

@@ -1,5 +1,7 @@
 #include "tune_json.hpp"
 
+#include <limits>
+
 #include "roa_json.hpp"
 
 #include <cmath>
@@ -115,6 +117,35 @@ nlohmann::json certificate_comparison_json(const CertificateComparison& c) {
 
 nlohmann::json tune_series_json(const TuneSeries& s) {
   return {{"t", s.t}, {"e_c", s.e_c}, {"e_e", s.e_e}, {"f_n", s.f_n}, {"tau", s.tau}};
+}
+
+DataFile tune_history_data(const TuneResult& r, const nlohmann::json& scenario) {
+  DataFile f;
+  Table& t = f.data;
+  auto& iter = t.add_scalar("iter", "1", "Ipopt iteration", "iter");
+  auto& rest = t.add_scalar("restoration", "1", "1 in Ipopt's restoration phase (objective and inf_pr are its problem's)",
+                            "restoration");
+  auto& obj = t.add_scalar("objective", "1", "tuning objective (MODEL.md section 10)", "objective");
+  auto& inf = t.add_scalar("inf_pr", "1", "primal infeasibility", "inf_pr");
+  iter.integer = rest.integer = true;
+  ColumnGroup* gains = nullptr;
+  if (!r.free_names.empty()) {
+    std::vector<std::string> headers;
+    for (const std::string& n : r.free_names) headers.push_back("gain_" + n);
+    gains = &t.add("gains", "scenario units", "the free gains at the iterate", r.free_names, headers);
+  }
+  for (const TuneIteration& it : r.history) {
+    iter.values.push_back(it.iter);
+    rest.values.push_back(it.restoration ? 1 : 0);
+    obj.values.push_back(it.objective);
+    inf.values.push_back(it.inf_pr);
+    if (gains)
+      for (std::size_t k = 0; k < gains->width(); ++k)
+        gains->values.push_back(k < it.gains.size() ? it.gains[k] : std::numeric_limits<double>::quiet_NaN());
+  }
+  t.rows = r.history.size();
+  f.attributes = {{"scenario", scenario.dump(-1, ' ', true)}, {"status", r.status_name}, {"vff_version", VFF_VERSION}};
+  return f;
 }
 
 }  // namespace vff::reports

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "table.hpp"
 #include "tune/tune.hpp"
 
 namespace vff::reports {
@@ -13,6 +14,10 @@ namespace vff::reports {
 nlohmann::json tune_json(const TuneResult& r);
 /// {before_pass, after_pass, passes_what_the_original_passes, checks: [{id, title, before, after}]}.
 nlohmann::json certificate_comparison_json(const CertificateComparison& c);
+/// Ipopt's iterations as a table (tune_history.csv / .mat / .h5): iter, restoration (1 in
+/// the restoration phase), objective, inf_pr, and the free gains (components: their names),
+/// with the attributes scenario (the original, JSON), status and vff_version.
+DataFile tune_history_data(const TuneResult& r, const nlohmann::json& scenario);
 /// {t, e_c, e_e, f_n, tau}: the series of the tune report's overlays.
 nlohmann::json tune_series_json(const TuneSeries& s);
 

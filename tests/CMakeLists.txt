@@ -51,6 +51,11 @@ if(TARGET test_robot)
   target_link_libraries(test_robot PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
 endif()
 
+# tests/reports: trajectory.mat read back with matio.
+if(TARGET test_reports)
+  target_link_libraries(test_reports PRIVATE PkgConfig::MATIO)
+endif()
+
 # tests/cluster: mpirun itself runs the MPI cases (skipped in a build without MPI).
 if(TARGET test_cluster AND VFF_HAVE_MPI)
   target_compile_definitions(test_cluster PRIVATE VFF_MPIEXEC="${MPIEXEC_EXECUTABLE}")

@@ -14,6 +14,7 @@ struct CertifyArgs {
   ScenarioArgs sc;
   std::string out = "vff-out";
   std::string excite;  ///< excitation spec key=value,...
+  OutputArgs output;
 };
 
 int run_certify(const CertifyArgs& a) {
@@ -29,10 +30,9 @@ int run_certify(const CertifyArgs& a) {
   prepare_out(a.out);
   Integrator integ;
   const CertificateResult c = certify(m, st.cert, integ);
-  reports::write_certificate(a.out, m, c);
+  const std::vector<std::string> wrote = reports::write_certificate(a.out, m, c, a.output.trajectory());
   std::fputs(c.brief().c_str(), stdout);
-  std::printf("\nwrote %s/report.html, %s/certificate.json, %s/trajectory.csv (%.2f s)\n", a.out.c_str(), a.out.c_str(),
-              a.out.c_str(), c.wall_time_s);
+  std::printf("\nwrote %s (%.2f s)\n", list_files(wrote).c_str(), c.wall_time_s);
   if (c.failed_run) return kExitFailureEvent;
   return c.pass ? kExitOk : kExitCheckFailed;
 }
@@ -47,6 +47,7 @@ void register_certify(CLI::App& app, Registry& r) {
   sub->add_option("--excite", a->excite,
                   "excitation of the passivity check, key=value,... (seed, sines, f_min, f_max, amplitude_s, "
                   "amplitude_F, amplitude_c, amplitude_e)");
+  add_output_options(*sub, a->output, "the trajectory", true);
   r.push_back({sub, [a] { return run_certify(*a); }});
 }
 

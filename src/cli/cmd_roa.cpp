@@ -47,6 +47,7 @@ struct RoaArgs {
   std::string shard = "0/1";  ///< roa::Shard{}
   bool no_resume = false;
   std::string progress = "auto";
+  OutputArgs output;  ///< sweep, merge: samples.mat / samples.h5 besides samples.csv
   std::vector<std::string> shards;  ///< merge
   proof::ProofOptions proof;        ///< estimator: --prove-depth, --prove-boxes, --threads
   bool no_prove = false;
@@ -175,10 +176,10 @@ int run_estimator(const RoaArgs& a) {
 }
 
 /// Prints what the outcome of a region sweep asks for and writes its report.
-int report(const roa::RegionSweepResult& r, const std::string& out) {
+int report(const roa::RegionSweepResult& r, const std::string& out, const reports::Formats& formats) {
   if (r.outcome == roa::RegionSweepOutcome::interrupted) std::printf("interrupted: %s\n", r.message.c_str());
   if (r.outcome == roa::RegionSweepOutcome::incomplete) std::fprintf(stderr, "vff: merge: %s\n", r.message.c_str());
-  if (r.summarised()) std::fputs(reports::write_region_outputs(out, r).c_str(), stdout);
+  if (r.summarised()) std::fputs(reports::write_region_outputs(out, r, formats).c_str(), stdout);
   return exit_status(r);
 }
 
@@ -191,7 +192,7 @@ int run_sweep_cmd(const RoaArgs& a) {
   std::signal(SIGTERM, on_sigint);
   const roa::RegionSweepResult r = roa::run_region_sweep(base, o);
   if (!roa::cluster::is_master()) return exit_status(r);
-  return report(r, a.o.out_dir);
+  return report(r, a.o.out_dir, a.output.parsed());
 }
 
 int run_merge(const RoaArgs& a) {
@@ -199,7 +200,7 @@ int run_merge(const RoaArgs& a) {
   const Model& m = st.model;
   const roa::RegionSweepOptions o = sweep_options(a, st);
   prepare_out(a.o.out_dir);
-  return report(roa::merge_region_sweep(m, o, a.shards), a.o.out_dir);
+  return report(roa::merge_region_sweep(m, o, a.shards), a.o.out_dir, a.output.parsed());
 }
 
 void add_estimator_options(CLI::App& sub, RoaArgs& a) {
@@ -260,6 +261,7 @@ void register_roa(CLI::App& app, Registry& r) {
                  "KEY=VALUE: sweep the scenario with this change too and compare, e.g. "
                  "controller.project_in_free_flight=false");
   sw->add_flag("--no-resume", a->no_resume, "start a new samples.csv instead of resuming");
+  add_output_options(*sw, a->output, "the samples (samples.csv, the sweep's journal, is always written)", false);
   sw->add_option("--progress", a->progress, "progress bar on stderr")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
@@ -271,6 +273,7 @@ void register_roa(CLI::App& app, Registry& r) {
   add_sweep_options(*mg, *a);
   add_estimator_options(*mg, *a);
   mg->add_option("shards", a->shards, "samples.csv of each shard")->required()->check(CLI::ExistingFile);
+  add_output_options(*mg, a->output, "the samples (samples.csv is always written)", false);
   r.push_back({mg, [a] { return run_merge(*a); }});
 }
 

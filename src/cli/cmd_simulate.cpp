@@ -14,6 +14,7 @@ namespace {
 struct SimulateArgs {
   ScenarioArgs sc;
   std::string out = "vff-out";
+  OutputArgs output;
 };
 
 int run_simulate(const SimulateArgs& a) {
@@ -22,9 +23,10 @@ int run_simulate(const SimulateArgs& a) {
   prepare_out(a.out);
   Integrator integ;
   const SimulationResult r = simulate(m, integ);
-  reports::write_trajectory_csv(a.out + "/trajectory.csv", m, r);
+  std::vector<std::string> wrote = reports::write_trajectory(a.out, m, r, a.output.trajectory());
   const RunMetrics mt = run_metrics(m, r, st.cert.floor);
   reports::write_json(a.out + "/summary.json", reports::summary_json(m, r, mt));
+  wrote.push_back(a.out + "/summary.json");
   std::printf("%s: loop %s, %s at t = %.6g s\n", m.name.c_str(), m.sim.loop == LoopKind::A ? "A" : "B",
               r.outcome().c_str(), r.run.t_final);
   for (const auto& e : r.run.events) std::printf("  event %-30s t = %.9g s\n", e.name(), e.t);
@@ -42,19 +44,20 @@ int run_simulate(const SimulateArgs& a) {
   if (r.run.stats.clock_ticks > 0)
     std::printf("  camera: %ld frames delivered, %ld of them changed the measurement (a restart each)\n",
                 r.run.stats.clock_ticks, r.run.stats.clock_restarts);
-  std::printf("  wrote %s/trajectory.csv, %s/summary.json\n", a.out.c_str(), a.out.c_str());
+  std::printf("  wrote %s\n", list_files(wrote).c_str());
   return r.failed() ? kExitFailureEvent : kExitOk;
 }
 }  // namespace
 
 void register_simulate(CLI::App& app, Registry& r) {
   auto a = std::make_shared<SimulateArgs>();
-  CLI::App* sub = app.add_subcommand("simulate", "integrate the closed loop and write trajectory.csv, summary.json");
+  CLI::App* sub = app.add_subcommand("simulate", "integrate the closed loop and write trajectory.csv (or .mat, .h5), summary.json");
   add_scenario_options(*sub, a->sc);
   // The grid of trajectory.csv: each row costs a §8 evaluation (about two right-hand sides),
   // so a coarser grid is the cheap run when the diagnostics are not wanted at every ms.
   sub->add_option("--output-dt", a->sc.output_dt, "output grid of trajectory.csv [s], > 0 (events are always written)");
   sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
+  add_output_options(*sub, a->output, "trajectory", true);
   r.push_back({sub, [a] { return run_simulate(*a); }});
 }
 

@@ -25,6 +25,7 @@ struct TuneArgs {
   bool no_check = false;
   bool no_certify = false;
   int print_level = 0;
+  OutputArgs output;
 };
 
 int run_tune(const TuneArgs& a) {
@@ -55,6 +56,10 @@ int run_tune(const TuneArgs& a) {
   doc["certificates"] = v.certificates ? reports::certificate_comparison_json(*v.certificates) : nlohmann::json::object();
   reports::write_json(a.out + "/tune.json", doc);
   reports::write_tune_report(a.out, doc, reports::tune_series_json(v.before), reports::tune_series_json(v.after));
+  std::vector<std::string> wrote{a.out + "/tuned.yaml", a.out + "/tune.json", a.out + "/tune.html"};
+  for (std::string& f : reports::write_data_files(a.out + "/tune_history", reports::tune_history_data(r, m.echo),
+                                                  a.output.parsed()))
+    wrote.push_back(std::move(f));
   std::fputs(r.brief().c_str(), stdout);
   if (!a.no_certify) {
     std::string lost;  // the checks the original passes and the tuned gains do not
@@ -64,7 +69,7 @@ int run_tune(const TuneArgs& a) {
                 v.certificates->after_pass ? "pass" : "fail", lost.empty() ? "" : "; the tuned gains fail what the original passes: ",
                 lost.c_str());
   }
-  std::printf("\nwrote %s/tuned.yaml, %s/tune.json, %s/tune.html\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
+  std::printf("\nwrote %s\n", list_files(wrote).c_str());
   // tuning.c_req_proven asks for a proven level: not proving it fails the run.
   return r.success() && r.proven_met ? kExitOk : kExitCheckFailed;
 }
@@ -80,6 +85,7 @@ void register_tune(CLI::App& app, Registry& r) {
   add_number(*sub, "--max-iter", a->max_iter, "Ipopt iterations (default: tuning.max_iterations)", 0, 2147483647);
   sub->add_flag("--no-gradient-check", a->no_check, "skip the central-difference check of the gradient at the start");
   sub->add_flag("--no-certify", a->no_certify, "skip certifying the original and the tuned scenario");
+  add_output_options(*sub, a->output, "Ipopt's iterations (tune_history)", false);
   add_number(*sub, "--print-level", a->print_level, "Ipopt's print_level (0: silent)", 0, 12)->default_str("0");
   r.push_back({sub, [a] { return run_tune(*a); }});
 }

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "common/study.hpp"
+#include "table.hpp"
+#include "trajectory_file.hpp"
 
 namespace vff::cli {
 
@@ -71,6 +73,18 @@ CLI::Option* add_number(CLI::App& sub, const std::string& name, T& target, const
                                                desc)
       ->check(number_in(lo, hi, lo_open, integer));
 }
+
+/// `--format csv,mat,h5` (several allowed) and, for a trajectory, `--csv-events inline|separate`.
+struct OutputArgs {
+  std::vector<std::string> formats{"csv"};
+  std::string csv_events = "inline";
+  reports::Formats parsed() const { return reports::parse_formats(formats); }
+  reports::TrajectoryOutput trajectory() const { return {parsed(), csv_events == "separate"}; }
+};
+/// Adds --format (what `files` names: "trajectory", "samples", …) and, if `trajectory`, --csv-events.
+void add_output_options(CLI::App& sub, OutputArgs& a, const std::string& files, bool trajectory);
+/// "a, b and c" of the files written, for the closing "wrote …" line.
+std::string list_files(const std::vector<std::string>& files);
 
 /// `--out DIR`: created and checked writable before any work (reports::prepare_output_directory).
 void prepare_out(const std::string& dir);

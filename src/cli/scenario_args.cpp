@@ -37,6 +37,32 @@ double flag_number(const std::string& s) { return parse_number(s).value(); }
 
 void prepare_out(const std::string& dir) { reports::prepare_output_directory(dir); }
 
+void add_output_options(CLI::App& sub, OutputArgs& a, const std::string& files, bool trajectory) {
+  std::string help = "formats of ";
+  help += files;
+  help += ": ";
+  help += reports::kFormatHelp;
+  sub.add_option("--format", a.formats, help)
+      ->delimiter(',')
+      ->check(CLI::IsMember({"csv", "mat", "h5"}))
+      ->capture_default_str();
+  if (trajectory)
+    sub.add_option("--csv-events", a.csv_events,
+                   "inline: trajectory.csv holds both rows at an event time (told apart by event_side); separate: "
+                   "only rows with event_side >= 0 (t strictly increasing), both rows in events.csv")
+        ->check(CLI::IsMember({"inline", "separate"}))
+        ->capture_default_str();
+}
+
+std::string list_files(const std::vector<std::string>& files) {
+  std::string s;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (i) s += i + 1 == files.size() ? " and " : ", ";
+    s += files[i];
+  }
+  return s;
+}
+
 void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
   sub.add_option("scenario", a.scenario, "scenario YAML file")->required()->check(CLI::ExistingFile);
   sub.add_option("--model", a.model, "closed loop: A (the paper's (27)+(33)) or B (physical)");

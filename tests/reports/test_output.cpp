@@ -64,11 +64,13 @@ TEST_CASE("output: trajectory.csv has the named columns and one row per output r
   CHECK(split(header) == cols);
   const int n = run.m.plant.robot.dof();
   // t, q, qd, mode, phi, lambda, f_n, F_e, s, 4 × 6 errors, 10 budget terms (V, νᵀKν, the
-  // seven r, V̇), tau, eR, drift, e_kin (no tau_applied: the paper's arm has no effort limits)
-  CHECK(cols.size() == static_cast<std::size_t>(1 + 3 * n + 5 + n + 24 + 10 + 2 + 6));
+  // seven r, V̇), tau, eR, drift, e_kin, event_side (no tau_applied: the paper's arm has no
+  // effort limits)
+  CHECK(cols.size() == static_cast<std::size_t>(1 + 3 * n + 5 + n + 24 + 10 + 2 + 6 + 1));
   CHECK(cols.front() == "t [s]");
   CHECK(cols[1] == "q1 [rad]");
-  CHECK(cols.back() == "e_kin_wz [1]");
+  CHECK(cols[cols.size() - 2] == "e_kin_wz [1]");
+  CHECK(cols.back().rfind("event_side [", 0) == 0);
 
   std::vector<std::vector<std::string>> rows;
   for (std::string line; std::getline(csv, line);) rows.push_back(split(line));
@@ -177,8 +179,11 @@ TEST_CASE("output: a run that fails at t = 0 writes only what it computed and re
       }
     }
     cells.push_back(cell);
-    // t, q, q̇ and the mode come from the integrator; nothing else was computed
-    for (std::size_t k = 0; k < cells.size(); ++k) CHECK(cells[k].empty() == (k > static_cast<std::size_t>(1 + 2 * n)));
+    // t, q, q̇ and the mode come from the integrator, event_side from the row times; nothing
+    // else was computed
+    for (std::size_t k = 0; k + 1 < cells.size(); ++k)
+      CHECK(cells[k].empty() == (k > static_cast<std::size_t>(1 + 2 * n)));
+    CHECK(cells.back() == "0");
     CHECK(std::stod(cells[1]) == Approx(M_PI / 2));
   }
   CHECK(rows == r.diag.size());
