@@ -164,6 +164,7 @@ std::string with_clause(const Series& s, const std::string& color) {
     case Style::line_points:
       w << "with linespoints lw " << num(s.width) << " pt 7 ps " << num(kPointScale * s.width) << lc;
       break;
+    case Style::cells: w << "with boxxyerror fs solid 1.0 noborder fc rgb " << quote(color); break;
   }
   return w.str();
 }
@@ -345,7 +346,8 @@ void put_plot(std::ostringstream& gp, const Figure& fig, const DataFiles& d, con
     bool first = true;
     for (const Drawn& d : drawn) {
       const Series& s = fig.series[d.index];
-      gp << (first ? "" : ", \\\n     ") << quote(d.file.string()) << " using 1:2 axes x1y" << (s.second_axis ? 2 : 1)
+      const std::string cols = s.style == Style::cells ? "1:2:(" + num(s.cell_w / 2) + "):(" + num(s.cell_h / 2) + ")" : "1:2";
+      gp << (first ? "" : ", \\\n     ") << quote(d.file.string()) << " using " << cols << " axes x1y" << (s.second_axis ? 2 : 1)
          << " " << with_clause(s, d.color) << " " << (s.name.empty() ? "notitle" : "title " + quote(s.name));
       first = false;
     }

@@ -25,6 +25,7 @@ enum class Style {
   points,       ///< filled circles
   open_points,  ///< open circles
   line_points,  ///< solid line with filled circles
+  cells,        ///< filled rectangles cell_w × cell_h centred on each point (a map of grid cells)
 };
 
 /// One curve: point i is (x[i], y[i]); the shorter column decides the length.
@@ -37,6 +38,7 @@ struct Series {
   bool second_axis = false;  ///< draw against the right-hand axis Figure::y2
   std::string color;         ///< "#rrggbb"; empty: the next colour of a colour-blind-safe palette
   double width = 1.5;        ///< line width (points: point size)
+  double cell_w = 0, cell_h = 0;  ///< Style::cells: a cell's width and height in axis units
 };
 
 /// The common case in one call (aggregate initialisation with omitted members trips

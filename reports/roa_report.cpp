@@ -90,9 +90,32 @@ std::string variant_name(const json& doc) {
   return v == "—" || v.empty() ? "as given" : v;
 }
 
-/// The slice map of one sweep: its samples by label, its converged boundary, the certified
-/// curve, and (for the main sweep) the converged boundaries of the variants.
-Figure slice_map(const json& doc, const std::vector<json>& others) {
+/// What the caption adds when the proven set is too small to show on the map.
+std::string proven_note(const json& doc) {
+  const json& proven = at(at(doc, "regions"), "proven");
+  if (!proven.is_object() || number(at(proven, "inside")) > 0) return "";
+  return " (here c_lo = " + fmt(number(at(at(at(doc, "estimator"), "proven"), "c_lo"))) + " and the proven set covers none of the " +
+         text(at(proven, "total")) + " points of that grid: too small to draw)";
+}
+
+/// `hex` ("#rrggbb") mixed with white: a cell's fill, light enough for the outlines on it.
+std::string tint(const std::string& hex, double white) {
+  if (hex.size() != 7 || hex[0] != '#') return hex;
+  char out[8];
+  unsigned rgb[3];
+  for (int k = 0; k < 3; ++k) {
+    const unsigned v = static_cast<unsigned>(std::stoul(hex.substr(1 + 2 * k, 2), nullptr, 16));
+    rgb[k] = static_cast<unsigned>(std::lround(v + (255 - v) * white));
+  }
+  std::snprintf(out, sizeof out, "#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
+  return out;
+}
+
+/// The slice map of one sweep: its samples by label — filled grid cells (a sample's cell
+/// is the grid spacing around it), or dots — with the count of each label in the legend,
+/// the converged region's boundary, the sampled level set E = c*, the proven set E < c_lo
+/// (when the sweep proved one) and (for the main sweep) the converged boundaries of the variants.
+Figure slice_map(const json& doc, const std::vector<json>& others, bool dots) {
   Figure f;
   const json& axes = at(doc, "axes");
   const json& map = at(doc, "map");
@@ -100,10 +123,16 @@ Figure slice_map(const json& doc, const std::vector<json>& others) {
   f.title = gnuplot_literal("loop (B), " + variant_name(doc));
   f.x.label = axis_label(xa);
   f.y.label = axis_label(ya);
-  f.x.min = number(at(axes[0], "min"));
-  f.x.max = number(at(axes[0], "max"));
-  f.y.min = number(at(axes[1], "min"));
-  f.y.max = number(at(axes[1], "max"));
+  const auto spacing = [&](const json& a) {
+    const int n = at(a, "count").is_number() ? at(a, "count").get<int>() : 2;
+    return (number(at(a, "max")) - number(at(a, "min"))) / std::max(n - 1, 1);
+  };
+  const double dx = spacing(axes[0]), dy = spacing(axes[1]);
+  const double mx = dots ? 0 : dx / 2, my = dots ? 0 : dy / 2;  // cells reach half a cell past the axis ends
+  f.x.min = number(at(axes[0], "min")) - mx;
+  f.x.max = number(at(axes[0], "max")) + mx;
+  f.y.min = number(at(axes[1], "min")) - my;
+  f.y.max = number(at(axes[1], "max")) + my;
   f.legend = Legend::outside_right;
   f.width = 1000;
   f.height = 600;
@@ -124,21 +153,34 @@ Figure slice_map(const json& doc, const std::vector<json>& others) {
     const std::string l = labels[i].get<std::string>();
     auto it = by_label.find(l);
     if (it == by_label.end()) {
-      Series s = make_series(gnuplot_literal(l), {}, {}, Style::points);
-      s.color = label_color(l);
+      Series s = make_series("", {}, {}, dots ? Style::points : Style::cells);
+      s.color = dots ? label_color(l) : tint(label_color(l), 0.45);
       s.width = at(axes[0], "count").get<int>() > 20 ? 0.9 : 1.5;
+      s.cell_w = dx;
+      s.cell_h = dy;
       it = by_label.emplace(l, s).first;
     }
     it->second.x.push_back(number(map[xa][i]));
     it->second.y.push_back(number(map[ya][i]));
   }
-  for (auto& [l, s] : by_label) f.series.push_back(s);
+  for (auto& [l, s] : by_label) {
+    s.name = gnuplot_literal(l + " (" + std::to_string(s.x.size()) + ")");
+    f.series.push_back(s);
+  }
   if (axes.size() == 2) {
     f.series.push_back(rings_series(cell_rings(doc, "converged"), gnuplot_literal("converged region (cells)"),
                                     Style::line, "#000000"));
     const std::string c = fmt(number(at(doc, "c_star")));
     f.series.push_back(rings_series(cell_rings(doc, "certified"), gnuplot_literal("sampled level: E(g_ee(0)) = c* = " + c),
                                     Style::dashed, "#1f78b4"));
+    const json& proven = at(at(doc, "regions"), "proven");
+    if (proven.is_object() && number(at(proven, "inside")) > 0) {
+      const std::string lo = fmt(number(at(at(at(doc, "estimator"), "proven"), "c_lo")));
+      Series p = rings_series(at(at(proven, "cells"), "rings"),
+                              gnuplot_literal("proven: E(g_ee(0)) < c_lo = " + lo), Style::line, "#6a3d9a");
+      p.width = 3.0;
+      f.series.push_back(p);
+    }
     for (const json& o : others)
       f.series.push_back(rings_series(cell_rings(o, "converged"),
                                       gnuplot_literal("converged, " + variant_name(o)), Style::dashed, "#b15928"));
@@ -336,7 +378,7 @@ std::string roa_brief(const json& doc) {
   return s;
 }
 
-void write_roa_report(const std::string& out_dir, const json& doc) {
+void write_roa_report(const std::string& out_dir, const json& doc, bool dots) {
   ensure_directory(out_dir);
   std::vector<json> variants;
   if (at(doc, "variants").is_array())
@@ -361,13 +403,16 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
           "</header>\n";
 
   body += "<section id=\"map\">\n<h2>1. Slice map</h2>\n";
-  body += html::figure("map-main", render_svg(slice_map(doc, variants), out_dir),
-                       "Samples coloured by label; solid: boundary of the converged region (cells); dashed blue: the "
-                       "sampled estimator level set E(g_ee(0)) = c*" +
+  body += html::figure("map-main", render_svg(slice_map(doc, variants, dots), out_dir),
+                       std::string(dots ? "Samples" : "Grid cells (one per sample)") +
+                           " coloured by label, with the count of each; solid: boundary of the converged region (cells); dashed blue: the "
+                       "sampled estimator level set E(g_ee(0)) = c* (an upper estimate of the level); thick purple: "
+                       "the proven set E(g_ee(0)) < c_lo, where the sweep proved one (drawn on a 4x finer grid)" +
+                           proven_note(doc) +
                            std::string(variants.empty() ? "" : "; dashed brown: the converged region of the variant") +
                            ".");
   for (size_t i = 0; i < variants.size(); ++i)
-    body += html::figure("map-variant-" + std::to_string(i), render_svg(slice_map(variants[i], {doc}), out_dir),
+    body += html::figure("map-variant-" + std::to_string(i), render_svg(slice_map(variants[i], {doc}, dots), out_dir),
                          html::escape("The same sweep with " + variant_name(variants[i]) +
                                       "; dashed brown: the converged region as given."));
   body += comparison_section(doc);
@@ -397,10 +442,11 @@ std::string write_estimator_outputs(const std::string& out_dir, const roa::Estim
          out_dir + "/estimator.json\n";
 }
 
-std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r, const Formats& formats) {
+std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r, const Formats& formats,
+                                 bool dots) {
   const json doc = roa_json(r.main, r.variants, r.comparison);
   write_json(out_dir + "/roa.json", doc);
-  write_roa_report(out_dir, doc);
+  write_roa_report(out_dir, doc, dots);
   std::string wrote = roa_brief(doc) + "wrote " + out_dir + "/roa.html, " + out_dir + "/roa.json, " + out_dir + "/samples.csv";
   Formats data = formats;
   data.csv = false;  // samples.csv is the sweep's own journal, always there

@@ -18,8 +18,9 @@
 namespace vff::reports {
 
 /// Writes out_dir/roa.html. Missing keys show as "—"; throws std::runtime_error (one line)
-/// if the page cannot be written or gnuplot fails.
-void write_roa_report(const std::string& out_dir, const nlohmann::json& doc);
+/// if the page cannot be written or gnuplot fails. The slice map draws each sample as a
+/// filled grid cell coloured by its label, or (`dots`) as a dot.
+void write_roa_report(const std::string& out_dir, const nlohmann::json& doc, bool dots = false);
 
 /// A few lines for the terminal: labels, c*, areas, ratio, soundness, throughput.
 std::string roa_brief(const nlohmann::json& doc);
@@ -34,6 +35,6 @@ std::string write_estimator_outputs(const std::string& out_dir, const roa::Estim
 /// \pre r.summarised()
 /// \return the text for the terminal (roa_brief and what was written)
 std::string write_region_outputs(const std::string& out_dir, const roa::RegionSweepResult& r,
-                                 const Formats& formats = {});
+                                 const Formats& formats = {}, bool dots = false);
 
 }  // namespace vff::reports

@@ -128,6 +128,7 @@ SweepSummary summarise_sweep(const SweepSummaryInputs& in) {
   for (size_t i = 0; i < S.size(); ++i) cert_inside[i] = S[i].result.E_ee0 < c;
   R.certified_samples = summarise_region(in.axes, cert_inside);
   R.certified = certified_region(m, in.axes, c);
+  if (in.level.proven && in.level.proven->c_lo > 0) R.proven = certified_region(m, in.axes, in.level.proven->c_lo);
 
   // The certified set against the arm's outcome: where the estimator is certified, what did the arm do?
   Conservativeness& K = out.conservativeness;

@@ -75,6 +75,9 @@ struct SweepRegions {
   RegionSummary estimator_converged;  ///< the estimator alone converges (est_converged)
   RegionSummary certified_samples;    ///< E(g_ee(0)) < c* on the sweep's samples
   RegionSummary certified;            ///< E(g_ee(0)) < c* on a 4× finer grid
+  /// E(g_ee(0)) < c_lo, the proven level (when the sweep proved one, c_lo > 0), on the same
+  /// finer grid: where on the slice the proof's claim holds, drawn by the report.
+  std::optional<RegionSummary> proven;
 };
 
 /// Certified measure / measure of the starts from which the estimator alone converges.

@@ -48,6 +48,7 @@ struct RoaArgs {
   bool no_resume = false;
   std::string progress = "auto";
   OutputArgs output;  ///< sweep, merge: samples.mat / samples.h5 besides samples.csv
+  std::string map = "cells";  ///< sweep, merge: the slice map's samples as cells or dots
   std::vector<std::string> shards;  ///< merge
   proof::ProofOptions proof;        ///< estimator: --prove-depth, --prove-boxes, --threads
   bool no_prove = false;
@@ -176,10 +177,10 @@ int run_estimator(const RoaArgs& a) {
 }
 
 /// Prints what the outcome of a region sweep asks for and writes its report.
-int report(const roa::RegionSweepResult& r, const std::string& out, const reports::Formats& formats) {
+int report(const roa::RegionSweepResult& r, const std::string& out, const reports::Formats& formats, bool dots) {
   if (r.outcome == roa::RegionSweepOutcome::interrupted) std::printf("interrupted: %s\n", r.message.c_str());
   if (r.outcome == roa::RegionSweepOutcome::incomplete) std::fprintf(stderr, "vff: merge: %s\n", r.message.c_str());
-  if (r.summarised()) std::fputs(reports::write_region_outputs(out, r, formats).c_str(), stdout);
+  if (r.summarised()) std::fputs(reports::write_region_outputs(out, r, formats, dots).c_str(), stdout);
   return exit_status(r);
 }
 
@@ -192,7 +193,7 @@ int run_sweep_cmd(const RoaArgs& a) {
   std::signal(SIGTERM, on_sigint);
   const roa::RegionSweepResult r = roa::run_region_sweep(base, o);
   if (!roa::cluster::is_master()) return exit_status(r);
-  return report(r, a.o.out_dir, a.output.parsed());
+  return report(r, a.o.out_dir, a.output.parsed(), a.map == "dots");
 }
 
 int run_merge(const RoaArgs& a) {
@@ -200,7 +201,7 @@ int run_merge(const RoaArgs& a) {
   const Model& m = st.model;
   const roa::RegionSweepOptions o = sweep_options(a, st);
   prepare_out(a.o.out_dir);
-  return report(roa::merge_region_sweep(m, o, a.shards), a.o.out_dir, a.output.parsed());
+  return report(roa::merge_region_sweep(m, o, a.shards), a.o.out_dir, a.output.parsed(), a.map == "dots");
 }
 
 void add_estimator_options(CLI::App& sub, RoaArgs& a) {
@@ -261,6 +262,9 @@ void register_roa(CLI::App& app, Registry& r) {
                  "KEY=VALUE: sweep the scenario with this change too and compare, e.g. "
                  "controller.project_in_free_flight=false");
   sw->add_flag("--no-resume", a->no_resume, "start a new samples.csv instead of resuming");
+  sw->add_option("--map", a->map, "the slice map in roa.html: cells (each sample's grid cell filled with its label's colour) or dots")
+      ->check(CLI::IsMember({"cells", "dots"}))
+      ->capture_default_str();
   add_output_options(*sw, a->output, "the samples (samples.csv, the sweep's journal, is always written)", false);
   sw->add_option("--progress", a->progress, "progress bar on stderr")
       ->check(CLI::IsMember({"auto", "on", "off"}))
@@ -273,6 +277,9 @@ void register_roa(CLI::App& app, Registry& r) {
   add_sweep_options(*mg, *a);
   add_estimator_options(*mg, *a);
   mg->add_option("shards", a->shards, "samples.csv of each shard")->required()->check(CLI::ExistingFile);
+  mg->add_option("--map", a->map, "the slice map in roa.html: cells (each sample's grid cell filled with its label's colour) or dots")
+      ->check(CLI::IsMember({"cells", "dots"}))
+      ->capture_default_str();
   add_output_options(*mg, a->output, "the samples (samples.csv is always written)", false);
   r.push_back({mg, [a] { return run_merge(*a); }});
 }

@@ -94,3 +94,47 @@ TEST_CASE("roa report: a document without a member renders it as a dash, and the
   CHECK(page.find("c* = " + six(r.main.level.c) + " &nbsp;") == std::string::npos);
   CHECK(reports::roa_brief(doc).find("(c* = —, ") != std::string::npos);
 }
+
+TEST_CASE("roa report: the slice map fills each sample's cell with its label's colour, counts in the legend", "[reports][roa]") {
+  const roa::RegionSweepResult& r = small_sweep("roa_report_sweep_cells");
+  REQUIRE(r.summarised());
+  json doc = reports::roa_json(r.main, r.variants, r.comparison);
+  const fs::path cells = fresh_dir("roa_report_cells"), dots = fresh_dir("roa_report_dots");
+  reports::write_roa_report(cells.string(), doc);
+  reports::write_roa_report(dots.string(), doc, true);
+  const std::string pc = read_file(cells / "roa.html"), pd = read_file(dots / "roa.html");
+  std::int64_t drawn = 0;
+  for (const auto& [label, count] : r.main.labels) {
+    INFO(label);
+    // the legend entry (gnuplot's SVG text) names the label and its count, in both styles
+    const std::string entry = label + " (" + std::to_string(count) + ")";
+    CHECK(pc.find(">" + entry + "<") != std::string::npos);
+    CHECK(pd.find(">" + entry + "<") != std::string::npos);
+    drawn += count;
+  }
+  CHECK(drawn == 9);
+  // A converged sample's cell is a filled polygon in the label's colour mixed with white
+  // (#1b9e77 → rgb(130, 202, 180)), one per sample and the legend's swatch; dots have no such fill.
+  if (r.main.labels.count("converged")) {
+    const std::int64_t n = r.main.labels.at("converged");
+    CHECK(vff::test::count(pc, "fill = 'rgb(130, 202, 180)' points") == static_cast<std::size_t>(n) + 1);
+    CHECK(vff::test::count(pd, "rgb(130, 202, 180)") == 0);
+  }
+  CHECK(pc.find("Grid cells (one per sample) coloured by label") != std::string::npos);
+  CHECK(pd.find("Samples coloured by label") != std::string::npos);
+
+  // The proven set: outlined when it covers cells, else the caption says it is too small.
+  const bool has_proven = doc["regions"]["proven"].is_object();
+  if (has_proven && doc["regions"]["proven"]["inside"] == 0)
+    CHECK(pc.find("too small to draw") != std::string::npos);
+  doc["regions"]["proven"] = doc["regions"]["converged"];  // a proven set with cells to draw
+  if (!doc["estimator"].is_object()) doc["estimator"] = json::object();
+  doc["estimator"]["proven"] = {{"c_lo", 0.25}};
+  const fs::path withp = fresh_dir("roa_report_proven");
+  reports::write_roa_report(withp.string(), doc);
+  const std::string pp = read_file(withp / "roa.html");
+  if (doc["regions"]["converged"]["inside"].get<std::int64_t>() > 0) {
+    CHECK(pp.find("proven: E(g_ee(0)) &lt; c_lo = 0.25") != std::string::npos);
+    CHECK(pp.find("too small to draw") == std::string::npos);
+  }
+}
