@@ -61,6 +61,15 @@ std::string num(double v) {
   return buf;
 }
 
+/// `v` in at most 15 significant digits: plenty for a pixel position or an axis end in
+/// the SVG's attributes, without %.17g's round-off tails (34.6, not 34.600000000000001).
+std::string short_num(double v) {
+  if (v == 0.0) v = 0.0;  // -0 prints as 0
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  return buf;
+}
+
 /// A value is drawable if finite, and positive on a log axis.
 bool drawable(double v, bool log) { return std::isfinite(v) && (!log || v > 0.0); }
 
@@ -354,6 +363,75 @@ void put_plot(std::ostringstream& gp, const Figure& fig, const DataFiles& d, con
   }
 }
 
+/// Asks gnuplot, after the plot, where the plot area is [px of the terminal, y up] and what
+/// each axis spans there (the value at the left/bottom edge, then at the right/top edge: a
+/// reversed axis has them the other way round), one line per item, into `path`.
+void put_axes_query(std::ostringstream& gp, const fs::path& path, bool any_y2) {
+  gp << "set print " << quote(path.string()) << "\n";
+  gp << "print sprintf('%.10g %.10g %.10g %.10g', GPVAL_TERM_XMIN, GPVAL_TERM_XMAX, GPVAL_TERM_YMIN, "
+        "GPVAL_TERM_YMAX)\n";
+  for (const char* a : {"X", "Y", "Y2"}) {
+    if (std::string(a) == "Y2" && !any_y2) break;
+    gp << "print sprintf('%.15g %.15g', GPVAL_" << a << "_MIN, GPVAL_" << a << "_MAX)\n";
+  }
+  gp << "unset print\n";
+}
+
+/// `text` as XML element content or attribute value (between double quotes).
+std::string xml_attribute(std::string_view text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+/// gnuplot enhanced text as plain text for the read-out: groups lose their braces, an
+/// escaped character stands for itself, `_` and `^` stay (`p_{ec,x}` → `p_ec,x`).
+std::string plain_text(std::string_view enhanced) {
+  std::string out;
+  for (std::size_t i = 0; i < enhanced.size(); ++i) {
+    const char c = enhanced[i];
+    if (c == '\\' && i + 1 < enhanced.size())
+      out += enhanced[++i];
+    else if (c != '{' && c != '}')
+      out += c;
+  }
+  return out;
+}
+
+/// The attributes the page's figure script reads (html::figure_script): the plot area in
+/// the SVG's user units (`data-vff-plot="left top right bottom"`) and per axis the values
+/// at its two edges, its scale and its label (`data-vff-y="1e-06 10 log"`,
+/// `data-vff-ylabel`). Empty if gnuplot's answer in `axes_text` is not complete.
+std::string axes_attributes(const Figure& fig, const std::string& axes_text, bool any_y2) {
+  std::istringstream in(axes_text);
+  double left = 0, right = 0, bottom = 0, top = 0;
+  if (!(in >> left >> right >> bottom >> top)) return {};
+  const double height = fig.height;  // the viewBox height; gnuplot's y runs up, SVG's down
+  // (built with += throughout: GCC 12's -Wrestrict false positive on "literal" + std::string)
+  std::string out = " data-vff-plot=\"";
+  out += short_num(left) + " " + short_num(height - top) + " " + short_num(right) + " " + short_num(height - bottom);
+  out += '"';
+  const std::pair<std::string, const Axis*> axes[] = {{"x", &fig.x}, {"y", &fig.y}, {"y2", &fig.y2}};
+  for (const auto& [name, axis] : axes) {
+    if (name == "y2" && !any_y2) break;
+    double lo = 0, hi = 0;
+    if (!(in >> lo >> hi) || !std::isfinite(lo) || !std::isfinite(hi)) return {};
+    out += " data-vff-";
+    out += name + "=\"" + short_num(lo) + " " + short_num(hi) + (axis->log ? " log\"" : " lin\"");
+    out += " data-vff-";
+    out += name + "label=\"" + xml_attribute(plain_text(axis->label)) + '"';
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string render_svg(const Figure& fig, const std::string& work_dir, const std::string& gnuplot) {
@@ -365,6 +443,8 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
   const std::vector<std::string> legend_entries = put_bands_and_markers(gp, fig, data);
   put_plot(gp, fig, data, legend_entries);
   gp << "unset output\n";
+  const fs::path axes_path = tmp.path() / "axes.txt";
+  put_axes_query(gp, axes_path, data.any_y2);
 
   const fs::path script = tmp.path() / "figure.gp";
   const fs::path log = tmp.path() / "gnuplot.log";
@@ -381,15 +461,11 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
   // gnuplot titles every SVG "Gnuplot" (a browser shows it as the tooltip): use ours.
   const std::string generic = "<title>Gnuplot</title>";
   if (const auto at = svg.find(generic); at != std::string::npos) {
-    std::string t;
-    for (char c : fig.title.empty() ? std::string("figure") : fig.title) {
-      if (c == '<') t += "&lt;";
-      else if (c == '>') t += "&gt;";
-      else if (c == '&') t += "&amp;";
-      else t += c;
-    }
-    svg.replace(at, generic.size(), "<title>" + t + "</title>");
+    std::string title = "<title>";
+    title += xml_attribute(fig.title.empty() ? "figure" : fig.title) + "</title>";
+    svg.replace(at, generic.size(), title);
   }
+  svg.insert(svg.find("<svg") + 4, axes_attributes(fig, read_text(axes_path), data.any_y2));
   return svg;
 }
 

@@ -92,6 +92,13 @@ struct Figure {
 
 /// Draw `fig` with gnuplot's SVG terminal and return the SVG document (with its XML prolog).
 ///
+/// The root <svg> also carries where the plot area is and what each axis spans there, as
+/// gnuplot reports it after drawing (GPVAL_TERM_*, GPVAL_X_MIN, …): `data-vff-plot="left top
+/// right bottom"` in the viewBox's units, and per axis `data-vff-x`, `data-vff-y`,
+/// `data-vff-y2` = "value-at-left/bottom value-at-right/top lin|log" with `data-vff-xlabel`…
+/// (the label as plain text). html::figure_script() reads them for the read-out and zoom;
+/// without a script they change nothing.
+///
 /// Data files and the script go to a fresh directory under `work_dir` (created if missing),
 /// removed before returning. Series with no drawable point are left out and named in a note
 /// on the plot; a figure with nothing drawable still renders, saying so.

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -112,4 +113,49 @@ TEST_CASE("figure: a missing or failing gnuplot is one clear runtime_error", "[f
   }
   CHECK(fs::is_empty(dir));  // removed on error too
   CHECK(gnuplot_literal("r_feas^2 {x}") == "r\\_feas\\^2 \\{x\\}");
+}
+
+constexpr double kAxisEndTolerance = 1e-12;  ///< relative: gnuplot's round-off through log10 and back
+
+TEST_CASE("figure: the svg carries its plot area and axis ends for the read-out", "[figure]") {
+  const fs::path dir = fresh_dir("report_figure_axes");
+  Figure f;
+  f.title = "axes";
+  f.x = {"t [s]", false, 0.0, 10.0, false};
+  f.y = {"r_{feas} " + gnuplot_literal("\"a\" & <b>") + " [1/s]", true, 1e-3, 1e2, false};
+  f.y2 = {gnuplot_literal("f_n") + " [N]", false, std::nullopt, std::nullopt, true};  // autoscaled to [-1, 1]
+  Series s = make_series("", {1.0, 2.0}, {1.0, -1.0});
+  s.second_axis = true;
+  f.series = {make_series("", {1.0, 2.0}, {0.1, 1.0}), s};
+  const std::string svg = render_svg(f, dir.string());
+  const auto root = svg.substr(svg.find("<svg"), svg.find('>', svg.find("<svg")) - svg.find("<svg"));
+  INFO(root);
+  CHECK(root.find(" data-vff-x=\"0 10 lin\" data-vff-xlabel=\"t [s]\"") != std::string::npos);
+  const auto y_at = root.find(" data-vff-y=\"");
+  REQUIRE(y_at != std::string::npos);
+  std::istringstream y(root.substr(y_at + 13));
+  double y_lo = 0, y_hi = 0;
+  std::string y_scale;
+  REQUIRE(y >> y_lo >> y_hi >> y_scale);
+  CHECK(y_lo == Approx(1e-3).epsilon(kAxisEndTolerance));  // gnuplot's 10^-3 is 0.000999999999999999
+  CHECK(y_hi == Approx(1e2).epsilon(kAxisEndTolerance));
+  CHECK(y_scale == "log\"");
+  CHECK(root.find(" data-vff-ylabel=\"r_feas &quot;a&quot; &amp; &lt;b&gt; [1/s]\"") != std::string::npos);
+  CHECK(root.find(" data-vff-y2=\"1 -1 lin\" data-vff-y2label=\"f_n [N]\"") != std::string::npos);  // reversed: 1 at the bottom
+  // The plot area lies inside the viewBox, left of the right margin gnuplot keeps for y2 tics.
+  const auto at = root.find(" data-vff-plot=\"");
+  REQUIRE(at != std::string::npos);
+  std::istringstream box(root.substr(at + 16));
+  double left = 0, top = 0, right = 0, bottom = 0;
+  REQUIRE(box >> left >> top >> right >> bottom);
+  CHECK(0 < left);
+  CHECK(left < right);
+  CHECK(right < f.width);
+  CHECK(0 < top);
+  CHECK(top < bottom);
+  CHECK(bottom < f.height);
+
+  Figure one_axis = f;
+  one_axis.series.pop_back();  // no series on y2: no y2 read-out
+  CHECK(render_svg(one_axis, dir.string()).find("data-vff-y2") == std::string::npos);
 }
