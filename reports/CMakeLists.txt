@@ -4,6 +4,7 @@ add_library(vff_reports STATIC
   certificate_json.cpp
   certificate_report.cpp
   figure.cpp
+  figure_script.cpp
   html.cpp
   output.cpp
   roa_json.cpp

@@ -250,7 +250,7 @@ void write_certificate_report(const std::string& out_dir, const json& certificat
   body += "</section>\n";
   body += "<footer>Written by vff " + html::escape(str(certificate, "vff_version")) +
           " from a " + html::escape(str(certificate, "schema")) +
-          " document; figures drawn by gnuplot. Self-contained: no scripts, no external resources.</footer>\n";
+          " document; figures drawn by gnuplot. " + html::kSelfContainedNote + "</footer>\n";
 
   const std::string page = html::page("vff certificate: " + str(certificate, "name"), body);
   write_text((fs::path(out_dir) / "report.html").string(), page);

@@ -16,7 +16,8 @@ inline constexpr int kCertificateFigureCount = 8;
 inline constexpr int kJointFigureCount = 3;
 
 /// Write `out_dir`/report.html (directory created if missing): one self-contained page,
-/// readable offline, no scripts, every figure an inline SVG drawn by gnuplot.
+/// readable offline, every figure an inline SVG drawn by gnuplot with a read-out of the data
+/// coordinates under the pointer and zoom (one inline script; nothing fetched).
 ///
 /// `certificate`: the "vff.certificate/1" document (reports/schema/certificate.schema.json,
 /// reports/README.md); `series`: the time series of the run (t, mode, e_c, e_e, lambda, f_n,

@@ -45,13 +45,21 @@ figure { margin: 1.4em 0 2em; break-inside: avoid; }
 figure svg { display: block; width: 100%; max-width: 900px; height: auto; }
 figcaption { font-size: .88em; color: #3c3c44; max-width: 900px; margin-top: .2em; }
 figcaption b { color: var(--fg); }
+svg[data-vff-plot] { cursor: crosshair; user-select: none; }
+svg.vff-zoomed path { vector-effect: non-scaling-stroke; }  /* zoom magnifies, lines stay thin */
+svg.vff-zoomed defs path { vector-effect: none; }           /* point symbols keep their outline */
+.vff-readout { display: flex; align-items: baseline; gap: 1em; max-width: 900px; min-height: 1.7em;
+               font-size: .85em; color: var(--muted); font-variant-numeric: tabular-nums; }
+.vff-readout span[data-axis] { color: var(--fg); font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; }
+.vff-readout span[data-axis] + span { margin-left: 1.6em; }
+.vff-readout button { margin-left: auto; font-size: .95em; }
 details { margin: .4em 0; }
 summary { cursor: pointer; color: #0b57a4; }
 pre { background: #f6f6f8; border: 1px solid var(--rule); padding: .8em 1em; overflow: auto; max-height: 40em;
       font-size: .82em; line-height: 1.35; }
 td pre { max-height: 20em; margin: .3em 0; }
 footer { margin-top: 3em; color: var(--muted); font-size: .85em; border-top: 1px solid var(--rule); padding-top: .6em; }
-@media print { body { max-width: none; font-size: 11pt; } nav { display: none; } }
+@media print { body { max-width: none; font-size: 11pt; } nav, .vff-readout { display: none; } }
 )css";
 
 std::string prefixed(std::string_view prefix, std::string_view name) {
@@ -193,6 +201,11 @@ std::string page(std::string_view title, std::string_view body_html) {
   out += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
   out += "<title>" + escape(title) + "</title>\n<style>" + std::string(kStyle) + "</style>\n</head>\n<body>\n";
   out += body_html;
+  if (body_html.find(" data-vff-plot=") != std::string_view::npos) {
+    out += "\n<script>";
+    out += figure_script();
+    out += "</script>";
+  }
   out += "\n</body>\n</html>\n";
   return out;
 }

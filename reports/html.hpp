@@ -1,6 +1,7 @@
 // Building blocks of vff's self-contained HTML reports: escaping, a page skeleton with
-// inline CSS (no scripts, fonts, images or style sheets fetched from anywhere), tables,
-// inline SVG figures and collapsible sections. Strings in, strings out.
+// inline CSS and, on a page with figures, one inline script for their read-out and zoom
+// (no script, font, image or style sheet fetched from anywhere), tables, inline SVG figures
+// and collapsible sections. Strings in, strings out.
 #pragma once
 
 #include <string>
@@ -8,6 +9,10 @@
 #include <vector>
 
 namespace vff::reports::html {
+
+/// The footer sentence of every report page: what the page loads (nothing) and runs.
+inline constexpr const char* kSelfContainedNote =
+    "Self-contained: nothing is fetched; one inline script gives the figures a read-out and zoom.";
 
 /// `text` with & < > " ' replaced by entities: safe as element content and attribute value.
 std::string escape(std::string_view text);
@@ -55,7 +60,16 @@ std::string details(std::string_view summary_text, std::string_view inner_html, 
 /// <pre> with escaped `text`.
 std::string pre(std::string_view text);
 
-/// A complete HTML5 document: UTF-8, the report style sheet inline, title, body as is.
+/// A complete HTML5 document: UTF-8, the report style sheet inline, title, body as is, and,
+/// if the body holds a figure from render_svg (an svg with data-vff-plot), figure_script()
+/// inline at the end of the body: one <script> per page, no src, nothing fetched. A page
+/// without such a figure has no script at all.
 std::string page(std::string_view title, std::string_view body_html);
+
+/// The JavaScript of the figures' read-out and zoom (figure_script.cpp): for every
+/// svg[data-vff-plot] of the page, a line under it with the data coordinates under the
+/// pointer (x, y and y2, as the axes are labelled), a crosshair, drag-box and Shift+wheel
+/// zoom, double-click or a button to reset. Without JavaScript the figures stay static.
+std::string_view figure_script();
 
 }  // namespace vff::reports::html

@@ -113,8 +113,9 @@ void write_margins_report(const std::string& out_dir, const json& d) {
                          html::escape(text(at(p, "description")) + ". Filled: passes; open: fails; grey lines: runs that "
                                       "ended in a failure event (their quantity is the last state's); coloured lines: the margin and the first failing value."));
   body += "</section>\n";
-  body += "<footer>Written by vff from a vff.margins/1 document (margins.json); figures drawn by gnuplot. Self-contained: "
-          "no scripts, no external resources.</footer>\n";
+  body += "<footer>Written by vff from a vff.margins/1 document (margins.json); figures drawn by gnuplot. ";
+  body += html::kSelfContainedNote;
+  body += "</footer>\n";
   write_text((fs::path(out_dir) / "margins.html").string(), html::page("vff margins: " + scenario, body));
 }
 

@@ -382,8 +382,9 @@ void write_roa_report(const std::string& out_dir, const json& doc) {
   for (const json& v : variants) body += "<h3>" + html::escape(variant_name(v)) + "</h3>\n" + soundness_section(v);
   body += "</section>\n";
   body += "<section id=\"throughput\">\n<h2>6. Throughput</h2>\n" + throughput_section(doc, variants) + "</section>\n";
-  body += "<footer>Written by vff from a vff.roa/1 document (roa.json); figures drawn by gnuplot. Self-contained: no "
-          "scripts, no external resources.</footer>\n";
+  body += "<footer>Written by vff from a vff.roa/1 document (roa.json); figures drawn by gnuplot. ";
+  body += html::kSelfContainedNote;
+  body += "</footer>\n";
   const std::string page = html::page("vff ROA: " + text(at(doc, "scenario")), body);
   write_text((fs::path(out_dir) / "roa.html").string(), page);
 }

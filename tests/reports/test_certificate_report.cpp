@@ -64,8 +64,12 @@ TEST_CASE("certificate report: every figure inline, every claim listed, nothing 
   CHECK(page.find("root-function evaluations") != std::string::npos);
   CHECK(page.find("impulse_Ns") != std::string::npos);         // the event's data
 
-  // Self-contained: no scripts, no src=, no links out of the page, no URL but namespaces.
-  CHECK(page.find("<script") == std::string::npos);
+  // Self-contained: one inline script (the figures' read-out and zoom), no src=, no links out
+  // of the page, no URL but namespaces.
+  CHECK(count(page, "<script") == 1);
+  INFO("not self-contained: " << not_self_contained(page));
+  CHECK(not_self_contained(page).empty());
+  CHECK(count(page, " data-vff-plot=") == static_cast<std::size_t>(kCertificateFigureCount));
   CHECK(attribute_values(page, "src").empty());
   for (const std::string& href : attribute_values(page, "href")) {
     INFO("href=" << href);

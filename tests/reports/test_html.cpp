@@ -54,8 +54,23 @@ TEST_CASE("html: escaping, anchors, tables, inline SVG with private ids, page sk
   CHECK(p.find("<meta charset=\"utf-8\">") != std::string::npos);
   CHECK(p.find("<title>T &amp; &lt;x&gt;</title>") != std::string::npos);
   CHECK(p.find("<style>") != std::string::npos);
-  CHECK(p.find("<script") == std::string::npos);
+  CHECK(p.find("<script") == std::string::npos);  // no figure: no script
   CHECK(p.find("<link") == std::string::npos);
   CHECK(p.find("@import") == std::string::npos);
   CHECK(p.find("url(") == std::string::npos);
+}
+
+TEST_CASE("html: a page with a figure carries the figure script once, inline, fetching nothing", "[html]") {
+  const std::string fig = html::figure("f", "<svg data-vff-plot=\"1 2 3 4\" viewBox=\"0 0 5 5\"></svg>", "c");
+  const std::string p = html::page("T", fig + fig);
+  const std::string script = "<script>" + std::string(html::figure_script()) + "</script>";
+  CHECK(p.find(script) != std::string::npos);
+  CHECK(p.find("<script") == p.rfind("<script"));  // one script for all figures
+  CHECK(p.find(script) > p.rfind("</figure>"));    // after the figures it reads
+  // The script names no URL and none of the ways a script loads or sends anything.
+  const std::string_view js = html::figure_script();
+  for (const char* api : {"http", "//www", "fetch", "XMLHttpRequest", "WebSocket", "EventSource", "sendBeacon",
+                          "import", "src", "href", "url(", "location", "open(", "Worker", "</script"})
+    CHECK(js.find(api) == std::string_view::npos);
+  CHECK(js.find("data-vff-plot") != std::string_view::npos);
 }

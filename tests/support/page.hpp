@@ -7,6 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "html.hpp"
+#include "support/process.hpp"
+
 namespace vff::test {
 
 /// Length of the longest <path d="…"> after gnuplot's first plot group: the data curves.
@@ -70,10 +73,15 @@ inline std::vector<std::string> network_references(const std::string& page) {
   return out;
 }
 
-/// A page is self-contained: no script, no src=, every href and xlink:href a fragment, no
-/// URL but the SVG namespaces. Returns what breaks that ("" if nothing).
+/// A page is self-contained: no script but html::figure_script() inline (once, on a page
+/// with figures), no src=, every href and xlink:href a fragment, no URL but the SVG
+/// namespaces. Returns what breaks that ("" if nothing).
 inline std::string not_self_contained(const std::string& page) {
-  if (page.find("<script") != std::string::npos) return "a <script>";
+  const std::string figure_script = "<script>" + std::string(vff::reports::html::figure_script()) + "</script>";
+  const std::size_t scripts = count(page, "<script");
+  if (scripts > 1) return std::to_string(scripts) + " scripts";
+  if (scripts == 1 && page.find(figure_script) == std::string::npos) return "a <script> that is not the figure script";
+  if (scripts == 1 && page.find(" data-vff-plot=") == std::string::npos) return "the figure script without figures";
   if (!attribute_values(page, "src").empty()) return "src=" + attribute_values(page, "src").front();
   for (const char* attr : {"href", "xlink:href"})
     for (const std::string& h : attribute_values(page, attr))
