@@ -1,4 +1,5 @@
-// The certificate report as headless Chromium loads it: every figure shown, no network request.
+// The certificate report as headless Chromium loads it: every figure shown (with the read-out
+// line its script adds), no network request.
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -54,6 +55,8 @@ TEST_CASE("browser: headless chromium shows every figure and the report requests
   INFO("chromium: " << not_started(b));
   REQUIRE(not_started(b).empty());
   CHECK(count(b.dom, "<svg") == static_cast<std::size_t>(kCertificateFigureCount));
+  // the figure script ran on every figure: it adds each one's read-out line
+  CHECK(count(b.dom, "<div class=\"vff-readout\">") == static_cast<std::size_t>(kCertificateFigureCount));
   CHECK(b.dom.find("Passivity certificate: paper_fig4") != std::string::npos);
   INFO("net log: " << b.net.error);
   REQUIRE(b.net.parsed);

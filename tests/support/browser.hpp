@@ -77,17 +77,23 @@ inline std::string chromium() {
 }
 
 /// Load `page` (absolute path) in headless Chromium with a fresh profile under `dir`;
-/// `tag` names its files there (TAG.dom, TAG.stderr, netlog-TAG.json).
-inline BrowserRun chromium_dump_dom(const fs::path& dir, const std::string& tag, const fs::path& page) {
+/// `tag` names its files there (TAG.dom, TAG.stderr, netlog-TAG.json). `flags` go to
+/// Chromium as well (e.g. --allow-file-access-from-files for a page that scripts a file://
+/// page in an iframe).
+inline BrowserRun chromium_dump_dom(const fs::path& dir, const std::string& tag, const fs::path& page,
+                                    const std::vector<std::string>& flags = {}) {
   const fs::path profile = dir / ("profile-" + tag), net = dir / ("netlog-" + tag + ".json");
   fs::remove_all(profile);
   fs::create_directories(profile);
   BrowserRun b;
-  b.proc = run({chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--user-data-dir=" + profile.string(), "--log-net-log=" + net.string(),
-                "--net-log-capture-mode=Default", "--dump-dom", "file://" + page.string()},
-               dir / (tag + ".dom"), dir / (tag + ".stderr"), kBrowserTimeout);
+  std::vector<std::string> argv = {chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                                   "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                                   "--disable-sync", "--user-data-dir=" + profile.string(),
+                                   "--log-net-log=" + net.string(), "--net-log-capture-mode=Default"};
+  argv.insert(argv.end(), flags.begin(), flags.end());
+  argv.push_back("--dump-dom");
+  argv.push_back("file://" + page.string());
+  b.proc = run(argv, dir / (tag + ".dom"), dir / (tag + ".stderr"), kBrowserTimeout);
   b.dom = read_file(dir / (tag + ".dom"));
   const std::string err = read_file(dir / (tag + ".stderr"));
   b.stderr_tail = err.substr(err.size() > 300 ? err.size() - 300 : 0);
