@@ -29,7 +29,8 @@ namespace {
 constexpr const char* kScript = R"js(
 (function () {
 'use strict';
-var HINT = 'drag a box to zoom \u00b7 Shift+wheel: zoom at the pointer \u00b7 double-click: reset';
+var HINT = 'point into the plot to read values \u00b7 drag a box to zoom \u00b7 Shift+wheel: zoom at the ' +
+    'pointer \u00b7 double-click: reset';
 function numbers(s) { return s.split(' ').map(Number); }
 function axis(svg, name, p0, p1) {
   var a = svg.getAttribute('data-vff-' + name);
