@@ -7,7 +7,8 @@ add_executable(vff
   cmd_roa.cpp
   cmd_tune.cpp
   cmd_margins.cpp
-  cmd_help.cpp)
+  cmd_help.cpp
+  cmd_findings.cpp)
 target_link_libraries(vff PRIVATE vff::core vff::analysis vff::reports CLI11::CLI11 vff_warnings)
 
 # `vff --version` names the git revision of the checkout it was built from (revision.cmake,

@@ -98,5 +98,7 @@ void register_help(CLI::App& app, Registry& r);
 /// What `vff --version` prints: the version, the git revision, what it was built with.
 std::string version_text();
 void register_margins(CLI::App& app, Registry& r);
+/// `vff findings`: the documentation's tagged numbers written again from vff's outputs.
+void register_findings(CLI::App& app, Registry& r);
 
 }  // namespace vff::cli

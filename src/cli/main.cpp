@@ -39,6 +39,7 @@ int run(int argc, char** argv) {
   register_roa(app, commands);
   register_tune(app, commands);
   register_margins(app, commands);
+  register_findings(app, commands);
   register_help(app, commands);
   try {
     app.parse(argc, argv);

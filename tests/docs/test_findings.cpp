@@ -16,9 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "common/study.hpp"
-#include "docs/doc_tags.hpp"
-#include "scenario/scenario.hpp"
+#include "doc_tags.hpp"
 
 namespace fs = std::filesystem;
 using namespace vff::doctags;
@@ -57,137 +55,100 @@ Page read_all() {
   return all;
 }
 
-bool is_override(const std::string& tok) {
-  static const std::regex key(R"(^[A-Za-z_]+(\.[A-Za-z_]+)+=.+$)");
-  return std::regex_match(tok, key);
-}
-
-/// A copy of `scenario` with the overrides a.b.c=value applied, written to `out`.
-void write_variant(const fs::path& scenario, const std::vector<std::string>& overrides, const fs::path& out) {
-  nlohmann::json echo = vff::load_study(scenario.string()).model.echo;
-  for (const std::string& o : overrides) {
-    const size_t eq = o.find('=');
-    std::string ptr(1, '/');
-    for (size_t i = 0; i < eq; ++i) ptr.push_back(o[i] == '.' ? '/' : o[i]);
-    const std::string val = o.substr(eq + 1);
-    const nlohmann::json::json_pointer jp(ptr);
-    INFO("override " << o);
-    REQUIRE(echo.contains(jp));  // only existing keys: a typo must not pass as a new key
-    nlohmann::json v = nlohmann::json::parse(val, nullptr, false);
-    echo[jp] = v.is_discarded() ? nlohmann::json(val) : v;
-  }
-  std::ofstream(out) << vff::scenario_yaml(echo);
-}
-
-struct Outcome {
+/// `vff ARGS` run in `dir` (the command's working directory); its status and output.
+struct Ran {
   int status = -1;
-  fs::path dir;
+  std::string out;
 };
-
-/// The command of `vff ARGS --out DIR` from the repository root (a variant scenario, written
-/// now, if ARGS has overrides), and the directory it writes.
-std::pair<std::string, fs::path> command(const Run& r, const fs::path& work) {
-  const fs::path dir = work / r.name;
-  std::vector<std::string> overrides, tokens;
-  size_t at = std::string::npos;  // the scenario: the first *.yaml token
-  for (const std::string& t : split_ws(r.args)) {
-    if (is_override(t)) {
-      overrides.push_back(t);
-      continue;
-    }
-    if (at == std::string::npos && t.size() > 5 && t.substr(t.size() - 5) == ".yaml") at = tokens.size();
-    tokens.push_back(t);
-  }
-  INFO(r.where << ": vff:run " << r.name << ":" << r.args);
-  REQUIRE(at != std::string::npos);
-  fs::path path = fs::path(VFF_SOURCE_DIR) / tokens[at];
-  if (!overrides.empty()) {
-    const fs::path variant = work / (r.name + ".yaml");
-    write_variant(path, overrides, variant);
-    path = variant;
-  }
-  auto quoted = [](const std::string& a) { return "'" + a + "'"; };  // paths may hold spaces
-  tokens[at] = quoted(path.string());
-  std::string cmd = "cd " + quoted(VFF_SOURCE_DIR) + " && " + quoted(VFF_CLI);
-  for (const std::string& t : tokens) cmd += " " + t;
-  cmd += " --out " + quoted(dir.string()) + " > " + quoted((work / (r.name + ".log")).string()) + " 2>&1";
-  return {cmd, dir};
-}
-
-/// Each run's command, two at a time (the runs are independent; no test macro in the threads).
-std::map<std::string, Outcome> execute_all(const std::map<std::string, Run>& runs, const std::set<std::string>& used,
-                                           const fs::path& work) {
-  std::vector<std::string> names;
-  std::vector<std::string> cmds;
-  std::map<std::string, Outcome> done;
-  for (const std::string& name : used)
-    if (runs.count(name)) {
-      auto [cmd, dir] = command(runs.at(name), work);
-      names.push_back(name);
-      cmds.push_back(cmd);
-      done[name].dir = dir;
-    }
-  std::vector<int> status(cmds.size(), -1);
-  std::atomic<size_t> next{0};
-  auto worker = [&] {
-    for (size_t i; (i = next++) < cmds.size();) {
-      const int rc = std::system(cmds[i].c_str());
-      status[i] = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-    }
-  };
-  std::thread a(worker), b(worker);
-  a.join();
-  b.join();
-  for (size_t i = 0; i < names.size(); ++i) done[names[i]].status = status[i];
-  return done;
+Ran vff_in(const fs::path& dir, const std::string& args, const fs::path& log) {
+  const std::string cmd = "cd '" + dir.string() + "' && '" + std::string(VFF_CLI) + "' " + args + " > '" + log.string() + "' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_text(log)};
 }
 
 }  // namespace
 
-TEST_CASE("every number tagged in README.md and docs/*.md is what vff computes now", "[docs]") {
+TEST_CASE("every number tagged in README.md and docs/*.md is what vff computes now (vff findings --check)", "[docs]") {
   const Page all = read_all();
   for (const std::string& e : all.errors) FAIL_CHECK(e);
   REQUIRE(all.checks.size() >= 20);  // the findings page carries most of them
-
   std::set<std::string> used;
-  for (const Check& c : all.checks) {
-    INFO(c.where << ": " << c.tag);
-    CHECK(all.runs.count(c.run) == 1);
-    used.insert(c.run);
-  }
+  for (const Check& c : all.checks) used.insert(c.run);
   for (const auto& [name, r] : all.runs) {
     INFO(r.where);
     CHECK(used.count(name) == 1);  // a run nobody checks only costs time
   }
+  // The regenerating command itself, in check mode, from the root of the tree: it reruns every
+  // run and compares every tagged number (the page is not touched).
+  const fs::path log = fs::temp_directory_path() / ("vff_test_docs_" + std::to_string(::getpid()) + ".log");
+  const Ran r = vff_in(VFF_SOURCE_DIR, "findings --check --jobs 2", log);
+  INFO(r.out);
+  CHECK(r.status == 0);
+  CHECK(r.out.find("\n0 numbers out of date (") != std::string::npos);
+  fs::remove(log);
+}
 
-  const fs::path work = fs::temp_directory_path() / ("vff_test_docs_" + std::to_string(::getpid()));
-  fs::remove_all(work);
-  fs::create_directories(work);
-  const std::map<std::string, Outcome> done = execute_all(all.runs, used, work);
+TEST_CASE("vff findings writes a drifted number again in the page's own format, and a second run changes nothing",
+          "[docs]") {
+  const fs::path d = fs::temp_directory_path() / ("vff_test_findings_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  fs::create_directory_symlink(fs::path(VFF_SOURCE_DIR) / "models", d / "models");
+  const std::string page =
+      "# A page\n"
+      "One impact at t = 0.3000 s<!-- vff:check r summary.json /events/0/t --> with `f_n = −1.00 N`"
+      "<!-- vff:check r summary.json /final/f_n_N -->, impacts = 7<!-- vff:check r summary.json /metrics/impacts -->,\n"
+      "closure 1.0e-3<!-- vff:check r summary.json /metrics/budget_closure_max_rel -->, and right: "
+      "1 separation<!-- vff:check r summary.json /metrics/impacts --> status 0<!-- vff:check r status -->.\n"
+      "```\nnot a tag: 5<!-- vff:check r summary.json /nope -->\n```\n"
+      "<!-- vff:run r: simulate models/paper_fig4.yaml --output-dt 0.01 -->\n";
+  std::ofstream(d / "page.md") << page;
+  // --check: out of date, exit 1, the page untouched
+  const Ran c = vff_in(d, "findings --check page.md", d / "check.log");
+  INFO(c.out);
+  CHECK(c.status == 1);
+  CHECK(c.out.find("page.md:2: 0.3000 -> 0.2893") != std::string::npos);
+  CHECK(read_text(d / "page.md") == page);
 
-  for (const Check& c : all.checks) {
-    INFO(c.where << ": " << c.tag);
-    if (!done.count(c.run)) continue;
-    const Outcome& o = done.at(c.run);
-    nlohmann::json value;
-    if (c.file == "status") {
-      value = o.status;
-    } else {
-      std::ifstream f(o.dir / c.file);
-      INFO("run " << c.run << " exited " << o.status << "; its output: " << (work / (c.run + ".log")).string());
-      CHECK(f.good());
-      if (!f.good()) continue;
-      const nlohmann::json doc = nlohmann::json::parse(f);
-      const nlohmann::json::json_pointer ptr(c.pointer);
-      CHECK(doc.contains(ptr));
-      if (!doc.contains(ptr)) continue;
-      value = doc.at(ptr);
-    }
-    const std::string why = compare(c, value);
-    INFO(why);
-    CHECK(why.empty());
-  }
-  fs::remove_all(work);  // (to look at a failing run's outputs, comment this line out)
+  const Ran w = vff_in(d, "findings page.md", d / "write.log");
+  INFO(w.out);
+  REQUIRE(w.status == 0);
+  const std::string now = read_text(d / "page.md");
+  CHECK(now.find("t = 0.2893 s<!--") != std::string::npos);   // 4 decimals, as written
+  CHECK(now.find("`f_n = 36.82 N`<!--") != std::string::npos);  // 2 decimals; positive: no minus
+  CHECK(now.find("impacts = 1<!--") != std::string::npos);
+  CHECK(now.find("closure 6.4e-11<!--") != std::string::npos);  // e-notation, one decimal, no "e-011"
+  CHECK(now.find("right: 1 separation") != std::string::npos);  // agreed: kept as written
+  CHECK(now.find("not a tag: 5<!--") != std::string::npos);
+  CHECK(w.out.find("4 numbers rewritten") != std::string::npos);
+  // a second run: nothing to do, the same bytes
+  const Ran again = vff_in(d, "findings page.md", d / "again.log");
+  INFO(again.out);
+  CHECK(again.status == 0);
+  CHECK(again.out.find("0 numbers rewritten") != std::string::npos);
+  CHECK(read_text(d / "page.md") == now);
+
+  // a word that differs cannot be rewritten: exit 2, one line naming the place, page untouched
+  std::ofstream(d / "word.md") << "ends `crashed`<!-- vff:check r summary.json /outcome -->\n"
+                                  "<!-- vff:run r: simulate models/paper_fig4.yaml --output-dt 0.01 -->\n";
+  const Ran bad = vff_in(d, "findings word.md", d / "word.log");
+  CHECK(bad.status == 2);
+  CHECK(bad.out.find("word.md:1: the output is \"finished\" but the page says") != std::string::npos);
+  CHECK(read_text(d / "word.md").find("`crashed`") != std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST_CASE("format_like writes a value with the written number's decimals, notation and minus sign", "[docs]") {
+  CHECK(format_like("0.2893", 0.28926344) == "0.2893");
+  CHECK(format_like("36.82", 36.8193) == "36.82");
+  CHECK(format_like("123", 122.6) == "123");
+  CHECK(format_like("6.4e-11", 5.17e-11) == "5.2e-11");
+  CHECK(format_like("5e-13", -4.97e-13) == "-5e-13");
+  CHECK(format_like("1e-3", 2.4e-3) == "2e-3");
+  CHECK(format_like("2.5E+03", 1234.0) == "1.2E3");
+  CHECK(format_like("\xE2\x88\x92" "31", -31.144) == "\xE2\x88\x92" "31");
+  CHECK(format_like("\xE2\x88\x92" "31", 2.0) == "2");
+  CHECK(format_like("0.00", -0.001) == "0.00");  // a rounded zero has no sign
 }
 
 TEST_CASE("the tag reader takes the number written before the tag and fails when it drifts", "[docs]") {

@@ -1,6 +1,7 @@
-// Reader of the machine-readable tags in README.md and docs/*.md (docs/contributing.md,
-// "Numbers that cannot drift"). Two kinds of HTML comment, each on one line and outside
-// fenced code blocks:
+// The machine-readable tags of README.md and docs/*.md (docs/contributing.md, "Numbers
+// that cannot drift"), read by `vff findings`, which runs the commands they name and writes
+// each tagged number again from what vff computes. Two kinds of HTML comment, each on one
+// line and outside fenced code blocks:
 //
 //   <!-- vff:run NAME: ARGS -->
 //       defines run NAME as `vff ARGS --out DIR`, run from the repository root. A token
@@ -19,7 +20,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <utility>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -35,6 +39,7 @@ struct Run {
 struct Check {
   std::string run, file, pointer, where, tag;
   std::string written;  ///< the text before the tag (its last number, or the word to match)
+  std::size_t written_at = 0;  ///< offset of `written` in the page text
   bool magnitude = false;
   double scale = 1.0, rel = -1.0, tol = -1.0;
 };
@@ -125,7 +130,10 @@ inline Page read_page(const std::string& text, const std::string& name) {
   std::istringstream in(text);
   int lineno = 0;
   bool fenced = false;  // inside a ``` block: examples, not tags
+  std::size_t line_at = 0, next_line_at = 0;  // offsets of this line and the next in `text`
   for (std::string line; std::getline(in, line);) {
+    line_at = next_line_at;
+    next_line_at += line.size() + 1;
     ++lineno;
     const size_t first = line.find_first_not_of(' ');
     if (first != std::string::npos && line.compare(first, 3, "```") == 0) {
@@ -158,6 +166,7 @@ inline Page read_page(const std::string& text, const std::string& name) {
         c.where = where;
         c.tag = tag;
         c.written = line.substr(from, open - from);
+        c.written_at = line_at + from;
         std::string err;
         if (parse_check(inner.substr(6), c, err))
           p.checks.push_back(c);
@@ -193,6 +202,88 @@ inline std::string compare(const Check& c, const nlohmann::json& out) {
   m.precision(10);
   m << "the page says " << num << " but the output gives " << v << " (allowed difference " << bound << ")";
   return m.str();
+}
+
+/// `v` written the way `num` is written: the same decimals in fixed notation ("0.2893"), the
+/// same mantissa decimals in e-notation ("6.4e-11", the exponent without '+' or leading
+/// zeros), and the page's minus sign (U+2212 if `num` uses it).
+inline std::string format_like(const std::string& num, double v) {
+  const std::string minus = "\xE2\x88\x92";
+  const bool unicode = num.rfind(minus, 0) == 0;
+  const std::string plain = ascii_minus(num);
+  const size_t e = plain.find_first_of("eE");
+  const std::string mant = plain.substr(0, e);
+  const size_t dot = mant.find('.');
+  const int decimals = dot == std::string::npos ? 0 : static_cast<int>(mant.size() - dot - 1);
+  char buf[64];
+  std::string out;
+  if (e == std::string::npos) {
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    out = buf;
+  } else {
+    std::snprintf(buf, sizeof buf, "%.*e", decimals, v);
+    out = buf;
+    const size_t x = out.find('e');
+    std::string exp = out.substr(x + 1);
+    const bool neg = exp[0] == '-';
+    exp = exp.substr(exp[0] == '-' || exp[0] == '+' ? 1 : 0);
+    exp.erase(0, std::min(exp.find_first_not_of('0'), exp.size() - 1));
+    out = out.substr(0, x) + plain[e] + (neg ? "-" : "") + exp;
+  }
+  if (out == "-0" || out.rfind("-0.", 0) == 0) {  // a rounded zero has no sign
+    if (out.find_first_not_of("-0.") == std::string::npos) out.erase(0, 1);
+  }
+  if (unicode && !out.empty() && out[0] == '-') out = minus + out.substr(1);
+  return out;
+}
+
+/// Where the number `compare` reads lies in the page: [begin, end) offsets in its text.
+inline std::pair<std::size_t, std::size_t> number_span(const Check& c) {
+  static const std::regex num("((?:-|\xE2\x88\x92)?[0-9]+(?:\\.[0-9]+)?(?:[eE][-+]?[0-9]+)?)");
+  std::pair<std::size_t, std::size_t> span{std::string::npos, std::string::npos};
+  for (std::sregex_iterator it(c.written.begin(), c.written.end(), num), end; it != end; ++it)
+    span = {c.written_at + static_cast<std::size_t>(it->position(1)),
+            c.written_at + static_cast<std::size_t>(it->position(1) + it->length(1))};
+  return span;
+}
+
+/// A page written again from the outputs: every number whose check fails replaced by the
+/// output's value (scaled, as magnitude, as the tag says) in the written format; a word or a
+/// non-number that differs cannot be rewritten and is an error (the prose around it may say
+/// something else).
+struct Regenerated {
+  std::string text;
+  std::vector<std::string> changes;  ///< "page:line: old → new (tag)"
+  std::vector<std::string> errors;
+};
+
+/// `values[i]` is the output of `checks[i]` (checks of `text`, in page order).
+inline Regenerated regenerate(const std::string& text, const std::vector<Check>& checks,
+                              const std::vector<nlohmann::json>& values) {
+  Regenerated r;
+  r.text = text;
+  std::ptrdiff_t shift = 0;  // replacements so far change later offsets by this
+  for (std::size_t i = 0; i < checks.size() && i < values.size(); ++i) {
+    const Check& c = checks[i];
+    const std::string why = compare(c, values[i]);
+    if (why.empty()) continue;
+    if (!values[i].is_number()) {
+      r.errors.push_back(c.where + ": " + why + " (" + c.tag + ")");
+      continue;
+    }
+    const auto [b, e] = number_span(c);
+    if (b == std::string::npos) {
+      r.errors.push_back(c.where + ": no number written before " + c.tag);
+      continue;
+    }
+    double v = values[i].get<double>() * c.scale;
+    if (c.magnitude) v = std::abs(v);
+    const std::string old = text.substr(b, e - b), now = format_like(old, v);
+    r.text.replace(static_cast<std::size_t>(static_cast<std::ptrdiff_t>(b) + shift), e - b, now);
+    shift += static_cast<std::ptrdiff_t>(now.size()) - static_cast<std::ptrdiff_t>(old.size());
+    r.changes.push_back(c.where + ": " + old + " -> " + now + " (" + c.run + " " + c.file + " " + c.pointer + ")");
+  }
+  return r;
 }
 
 }  // namespace vff::doctags
