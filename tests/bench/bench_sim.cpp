@@ -8,8 +8,10 @@
 // target's run with a continuous camera and with frames at 30 Hz and 1 kHz; one
 // tuning gradient both ways, and the c* constraint at a new K_e (scenarios with tuning:); the
 // proof of the estimator's lower level (analysis/proof) on 1 and 2 threads.
+// --only output: trajectory.csv / .mat / .h5 of the paper scenario, sizes and write times.
 // --only cluster (minutes, not in the default run): the 41×41 sweep on threads and MPI ranks.
 #include "bench_cluster.hpp"
+#include "bench_output.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -262,9 +264,10 @@ int main(int argc, char** argv) {
     else file = argv[i];
   }
   if (!only.empty() && only != "evaluations" && only != "methods" && only != "camera" && only != "roa" &&
-      only != "tuning" && only != "tune-run" && only != "proof" && only != "cluster") {
+      only != "tuning" && only != "tune-run" && only != "proof" && only != "cluster" && only != "output") {
     std::fprintf(stderr,
-                 "vff_bench: --only: expected evaluations, methods, camera, roa, tuning, proof, tune-run or cluster, got '%s'\n",
+                 "vff_bench: --only: expected evaluations, methods, camera, roa, tuning, proof, output, tune-run or cluster, "
+                 "got '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -291,6 +294,7 @@ int main(int argc, char** argv) {
   if (section("roa")) bench_roa_sample(m, runs);
   if (section("tuning")) bench_tuning(m, spec, runs);
   if (section("proof")) bench_proof(m, runs);
+  if (section("output")) vff::bench::bench_output(m, runs);
   if (only == "tune-run") bench_tune_run(m, spec);
   if (only == "cluster") vff::bench::bench_cluster(std::min(runs, 3));
   return 0;
