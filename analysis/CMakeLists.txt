@@ -14,6 +14,7 @@ target_link_libraries(vff_geometry PUBLIC vff::core PRIVATE vff_warnings CGAL::C
 add_library(vff_analysis STATIC
   common/ipopt_status.cpp
   common/study.cpp
+  common/progress.cpp
   certificate/options.cpp
   certificate/certificate.cpp
   certificate/checks.cpp

@@ -1,4 +1,4 @@
-// Internal to analysis/roa: the progress line of a running sweep on stderr.
+// Internal to analysis/roa: the progress of a running sweep on stderr (common/progress.hpp).
 #pragma once
 
 #include <atomic>
@@ -6,27 +6,33 @@
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
+#include <string>
 #include <thread>
+
+#include "common/progress.hpp"
 
 namespace vff::roa {
 
-/// Redraws the progress line (detail::progress_line) on stderr at most 10 times a second
-/// from its own thread, while the workers count `done` up; finish() draws the last line.
-/// Does nothing when not `enabled`.
+/// Shows a sweep's progress (done/total, samples/s, ETA) from its own thread, 10 times a
+/// second, while the workers count `done` up: redrawn on a terminal; as plain lines, one at
+/// most per second and per whole percent, elsewhere. finish() writes the last line.
+/// Does nothing in the style none.
 class ProgressDisplay {
  public:
   /// \param resumed rows already there, \param total samples of the shard, \param done
   /// samples finished by this run (outlives the display).
-  ProgressDisplay(bool enabled, std::int64_t resumed, std::int64_t total, const std::atomic<std::int64_t>& done);
+  ProgressDisplay(ProgressStyle style, std::int64_t resumed, std::int64_t total, const std::atomic<std::int64_t>& done);
   ~ProgressDisplay();
   void finish();
 
  private:
-  void draw() const;
-  bool enabled_;
+  std::string line(double& fraction) const;
+  void tick();
+  Progress progress_;
   std::int64_t resumed_, total_;
   const std::atomic<std::int64_t>& done_;
   std::chrono::steady_clock::time_point t0_;
+  std::int64_t last_percent_ = -1;  ///< of the last plain line
   std::mutex mutex_;
   std::condition_variable cv_;
   bool finished_ = false;

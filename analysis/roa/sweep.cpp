@@ -429,12 +429,11 @@ SweepResult run_sweep(const SweepOptions& opt, const SampleRunner& runner) {
   res.ranks = cluster::size();
 
   Workers workers(opt, runner, todo, kept.rows.empty() ? -1 : kept.rows.back().index, res.timing_csv_path);
-  // Progress on stderr, at most 10 times a second, only when asked or on a terminal.
-  const bool show_progress =
-      opt.progress == ProgressMode::on || (opt.progress == ProgressMode::automatic && ::isatty(STDERR_FILENO));
+  // Progress on stderr (common/progress.hpp): redrawn on a terminal, plain lines elsewhere.
+  const ProgressStyle style = progress_style(opt.progress);
   std::unique_ptr<ProgressDisplay> progress;
   workers.run(res.threads, [&] {
-    progress = std::make_unique<ProgressDisplay>(show_progress, res.resumed, res.shard_size, workers.done());
+    progress = std::make_unique<ProgressDisplay>(style, res.resumed, res.shard_size, workers.done());
   }, sweep, sweep_identity(opt));
   progress->finish();
   workers.close();

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "common/progress.hpp"
 #include "roa/grid.hpp"
 #include "roa/samples.hpp"
 
@@ -38,7 +39,7 @@ namespace vff::roa {
 /// what() as the reason; it does not stop the sweep.
 using SampleRunner = std::function<SampleResult(const std::vector<double>& axis_values, int thread_id)>;
 
-enum class ProgressMode { automatic, on, off };  ///< automatic: on iff stderr is a terminal
+using vff::ProgressMode;  ///< common/progress.hpp (a sweep's options name it roa::ProgressMode too)
 
 struct SweepOptions {
   std::vector<Axis> axes;
@@ -94,10 +95,5 @@ SweepResult run_sweep(const SweepOptions& opt, const SampleRunner& runner);
 /// Workers run_sweep would use for `requested` threads (0 → hardware threads, at least 1);
 /// size per-thread workspaces with it.
 int resolve_threads(int requested);
-
-namespace detail {
-/// The progress line: bar, done/total, percentage, samples/s, ETA (tested; not an API).
-std::string progress_line(std::int64_t done, std::int64_t total, double rate_per_s, int width = 28);
-}  // namespace detail
 
 }  // namespace vff::roa

@@ -130,18 +130,13 @@ roa::RegionSweepOptions sweep_options(const RoaArgs& a, const Study& st) {
   o.axes = parse_axes(a.axes, m);
   o.shard = shard_of(a.shard);
   o.resume = !a.no_resume;
-  o.progress = a.progress == "on"    ? roa::ProgressMode::on
-               : a.progress == "off" ? roa::ProgressMode::off
-                                     : roa::ProgressMode::automatic;
+  o.progress = progress_mode(a.progress);
   o.stop = &g_stop;
   o.log = [](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
   };
-  if (!roa::cluster::is_master()) {  // under MPI only rank 0 speaks
-    o.log = nullptr;
-    o.progress = roa::ProgressMode::off;
-  }
+  if (!roa::cluster::is_master()) o.log = nullptr;  // under MPI only rank 0 speaks (progress_mode: off)
   return o;
 }
 
@@ -260,9 +255,7 @@ void register_roa(CLI::App& app, Registry& r) {
                  "KEY=VALUE: sweep the scenario with this change too and compare, e.g. "
                  "controller.project_in_free_flight=false");
   sw->add_flag("--no-resume", a->no_resume, "start a new samples.csv instead of resuming");
-  sw->add_option("--progress", a->progress, "progress bar on stderr")
-      ->check(CLI::IsMember({"auto", "on", "off"}))
-      ->capture_default_str();
+  add_progress_option(*sw, a->progress, "samples done, samples/s, ETA");
   r.push_back({sw, [a] { return run_sweep_cmd(*a); }, true});
 
   CLI::App* mg = roa->add_subcommand("merge", "join the samples.csv of shards into one sweep; writes roa.json, roa.html");

@@ -7,6 +7,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/progress.hpp"
 #include "common/study.hpp"
 
 namespace vff::cli {
@@ -71,6 +72,12 @@ CLI::Option* add_number(CLI::App& sub, const std::string& name, T& target, const
                                                desc)
       ->check(number_in(lo, hi, lo_open, integer));
 }
+
+/// `--progress auto|on|off` into `target` ("auto" by default): progress on stderr
+/// (common/progress.hpp); `what` says what it shows.
+void add_progress_option(CLI::App& sub, std::string& target, const std::string& what);
+/// The mode of a --progress value; off on an MPI rank other than 0 (only rank 0 speaks).
+ProgressMode progress_mode(const std::string& flag);
 
 /// `--out DIR`: created and checked writable before any work (reports::prepare_output_directory).
 void prepare_out(const std::string& dir);

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "output.hpp"
+#include "roa/cluster.hpp"
 #include "scenario/format.hpp"
 #include "scenario/number.hpp"
 #include "common/study.hpp"
@@ -36,6 +37,21 @@ CLI::Validator number_in(double lo, double hi, bool lo_open, bool integer) {
 double flag_number(const std::string& s) { return parse_number(s).value(); }
 
 void prepare_out(const std::string& dir) { reports::prepare_output_directory(dir); }
+
+void add_progress_option(CLI::App& sub, std::string& target, const std::string& what) {
+  target = "auto";
+  std::string desc = "progress on stderr (";  // appended: GCC 12 warns (-Wrestrict) on "literal" + std::string
+  desc += what;
+  desc += "): auto and on, a line redrawn on a terminal, plain lines otherwise; off, nothing";
+  sub.add_option("--progress", target, desc)
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+}
+
+ProgressMode progress_mode(const std::string& flag) {
+  if (!roa::cluster::is_master()) return ProgressMode::off;
+  return parse_progress_mode(flag).value_or(ProgressMode::automatic);
+}
 
 void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
   sub.add_option("scenario", a.scenario, "scenario YAML file")->required()->check(CLI::ExistingFile);

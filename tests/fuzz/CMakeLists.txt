@@ -55,6 +55,7 @@ add_library(vff_fuzz_samples_lib STATIC
   ${VFF_ROOT}/analysis/roa/label.cpp
   ${VFF_ROOT}/analysis/roa/samples.cpp
   ${VFF_ROOT}/analysis/roa/samples_io.cpp
+  ${VFF_ROOT}/analysis/common/progress.cpp
   ${VFF_ROOT}/analysis/roa/progress.cpp
   ${VFF_ROOT}/analysis/roa/sweep.cpp
   ${VFF_ROOT}/analysis/roa/cluster.cpp)  # without VFF_HAVE_MPI: one process

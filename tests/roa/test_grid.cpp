@@ -1,6 +1,6 @@
 // The grid of a region sweep and the samples.csv codec (MODEL.md §9): axes and shards from
-// their specs with one-line messages, row-major indices, CSV fields and numbers, the
-// progress line.
+// their specs with one-line messages, row-major indices, CSV fields and numbers (the
+// progress line: tests/common/test_progress.cpp).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -119,13 +119,6 @@ TEST_CASE("roa: CSV fields and numbers", "[roa][csv]") {
   CHECK(detail::csv_field("plain text") == "plain text");
   CHECK(detail::csv_field("a, \"b\"") == "\"a, \"\"b\"\"\"");
   CHECK(detail::csv_field("two\nlines") == "two lines");
-}
-
-TEST_CASE("roa: progress line: done/total, rate, ETA", "[roa][progress]") {
-  CHECK(detail::progress_line(25, 100, 5.0, 8) == "[##......] 25/100  25.0%  5.0 samples/s  ETA 15 s");
-  CHECK(detail::progress_line(0, 100, 0.0, 4) == "[....] 0/100   0.0%  0.0 samples/s  ETA --");
-  CHECK(detail::progress_line(100, 7300, 1.0, 4) == "[....] 100/7300   1.4%  1.0 samples/s  ETA 2h00m");
-  CHECK(detail::progress_line(10, 100, 1.0, 4) == "[....] 10/100  10.0%  1.0 samples/s  ETA 1m30s");
 }
 
 TEST_CASE("roa: sample labels: one name table, failed:<reason> as samples.csv writes it", "[roa][label]") {
