@@ -7,6 +7,8 @@
 #include <queue>
 #include <thread>
 
+#include "common/progress.hpp"
+
 namespace vff::proof {
 namespace {
 
@@ -93,9 +95,28 @@ bool inner_level_holds(const EstimatorData& d, double c) {
   return eR2.upper() < 1.0 && en.min_depth.lower() > d.z_min;
 }
 
-ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o) {
+namespace {
+
+/// "proof: 1536/50000 boxes  3.1%  ...  level 0.53  (verified 700, split 800, discarded 36)".
+void show_boxes(Progress& progress, const ProofResult& r, const ProofOptions& o, double level, double elapsed_s) {
+  std::string t = "proof: ";  // appended: GCC 12 warns (-Wrestrict) on "literal" + std::string
+  t += progress_text::count(r.boxes, o.max_boxes, elapsed_s > 0 ? static_cast<double>(r.boxes) / elapsed_s : 0, "boxes");
+  t += "  level ";
+  t += progress_text::number(level);
+  t += "  (verified " + std::to_string(r.verified) + ", split " + std::to_string(r.split) + ", discarded " +
+       std::to_string(r.discarded) + ")";
+  progress.update(t, static_cast<double>(r.boxes) / static_cast<double>(std::max(1L, o.max_boxes)));
+}
+
+}  // namespace
+
+ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
   ProofResult r;
+  if (progress) progress->note("proof: the inner stage (the quadratic form near g_ee = I), up to c = " + progress_text::number(std::min(o.c_hi, 1.0)));
   // Inner stage: the largest level of a geometric bisection that the quadratic form proves.
   double lo = 0, hi = std::min(o.c_hi, 1.0);
   if (inner_level_holds(d, hi)) {
@@ -115,6 +136,10 @@ ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o)
   r.c_in = lo;
   const bool have_inner = lo > 0;
   const Box inner = level_box(lo);
+  if (progress)
+    progress->note("proof: inner level c_in = " + progress_text::number(r.c_in) + "; branch and bound up to c = " +
+                   progress_text::number(std::min(o.c_hi, 1.0)) + ", at most " + std::to_string(o.max_boxes) + " boxes");
+  const auto t_bb = std::chrono::steady_clock::now();  // the boxes' rate is that of this stage
 
   // Branch and bound on {E < level}, lowest E first: the level is the smallest E of a box that
   // did not verify, so the boxes that can lower it are judged first. A batch of the kBatch
@@ -177,11 +202,15 @@ ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o)
         }
       }
     }
+    if (progress && progress->due()) show_boxes(*progress, r, o, level, since(t_bb));
   }
   for (; !heap.empty(); heap.pop())
     if (heap.top().E_lo < level) ++r.pending;
   r.c_lo = level;
-  r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.wall_time_s = since(t0);
+  if (progress)
+    progress->note("proof done: c_lo = " + progress_text::number(r.c_lo) + " after " + std::to_string(r.boxes) + " boxes" +
+                   (r.resisting.empty() ? std::string() : " (stopped by " + r.resisting + ")"));
   return r;
 }
 

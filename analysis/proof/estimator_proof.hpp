@@ -18,6 +18,10 @@
 #include "closed_loop/model.hpp"
 #include "proof/estimator_box.hpp"
 
+namespace vff {
+class Progress;  // common/progress.hpp
+}
+
 namespace vff::proof {
 
 struct ProofOptions {
@@ -49,6 +53,8 @@ bool inner_level_holds(const EstimatorData& d, double c);
 /// The bounding box of {E < c}: |p_i| ≤ √(2c), |u_i| ≤ √(c/2).
 Box level_box(double c);
 
-ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o);
+/// `progress` (may be null; common/progress.hpp) shows the two stages and the boxes judged;
+/// it changes nothing computed.
+ProofResult prove_estimator_level(const EstimatorData& d, const ProofOptions& o, Progress* progress = nullptr);
 
 }  // namespace vff::proof

@@ -20,6 +20,10 @@
 
 #include "closed_loop/model.hpp"
 
+namespace vff {
+class Progress;  // common/progress.hpp
+}
+
 namespace vff::roa {
 
 /// The conditions of MODEL.md §9 whose violation bounds the level.
@@ -167,7 +171,9 @@ struct EstimatorRoa {
 /// below it no evaluated point violated a condition, which is evidence, not a proof
 /// \throws std::invalid_argument for unusable options (validate()) or a model
 /// estimator_point rejects
-EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt = {});
+/// `progress` (may be null; common/progress.hpp) shows the phases (sampling, refinement) and
+/// changes nothing computed.
+EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt = {}, Progress* progress = nullptr);
 
 /// ∂E*/∂K_e of a D<=0 minimum at g_min (a KKT point of step 3's solve) by the envelope
 /// theorem, see TrackedMinimum; kkt_residual says how well g_min satisfies ∇E + μ∇h = 0.

@@ -31,6 +31,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/progress.hpp"
 #include "roa/estimator.hpp"
 #include "roa/estimator_eval.hpp"
 #include "scenario/format.hpp"
@@ -120,13 +121,19 @@ std::vector<Candidate> distinct_lowest(std::vector<Candidate> v, int count, doub
 }
 
 /// Steps 1 and 2: every design point and its ray; \return the rays scanned.
-long sample_design(Search& S, const EstimatorRoaOptions& opt) {
+long sample_design(Search& S, const EstimatorRoaOptions& opt, Progress* progress) {
+  const auto t0 = std::chrono::steady_clock::now();
   std::mt19937_64 rng(opt.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::array<double, 6> shift;
   for (double& s : shift) s = unit(rng);
   long rays = 0;
   for (int k = 0; k < opt.samples; ++k) {
+    if (progress && k > 0 && progress->due()) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      progress->update("sampling " + progress_text::count(k, opt.samples, el > 0 ? k / el : 0, "points"),
+                       static_cast<double>(k) / opt.samples);
+    }
     const Pose<double> g = design_pose(static_cast<std::uint64_t>(k), shift, opt.p_box);
     const EstimatorPoint p = S.eval(g);
     for (int q = 0; q < kEstimatorConditions; ++q)
@@ -137,6 +144,18 @@ long sample_design(Search& S, const EstimatorRoaOptions& opt) {
     }
   }
   return rays;
+}
+
+/// The lowest violating E found so far and its condition, for a progress line.
+std::string lowest_violation(const EstimatorRoa& R) {
+  const ConditionMinimum* low = nullptr;
+  for (const ConditionMinimum& cm : R.per_condition)
+    if (cm.found && (!low || cm.E < low->E)) low = &cm;
+  if (!low) return "no violating point";
+  std::string t = "lowest violating E ";  // appended: GCC 12 warns (-Wrestrict) on "literal" + std::string
+  t += progress_text::number(low->E);
+  t += " (" + low->condition + ")";
+  return t;
 }
 
 }  // namespace
@@ -157,7 +176,7 @@ std::string EstimatorRoaOptions::validate() const {
   return "";
 }
 
-EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
+EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt, Progress* progress) {
   if (const std::string msg = opt.validate(); !msg.empty()) throw std::invalid_argument(msg);
   const auto t0 = std::chrono::steady_clock::now();
   const Context c = make_context(m);
@@ -181,18 +200,34 @@ EstimatorRoa estimate_c_star(const Model& m, const EstimatorRoaOptions& opt) {
     return finish();
   }
 
+  const auto phase = [progress](const std::string& text) {
+    if (progress) progress->note(text);
+  };
   Search S(c, opt.e_min);
-  R.rays = sample_design(S, opt);
+  phase("sampling: " + std::to_string(opt.samples) + " design points and their rays");
+  R.rays = sample_design(S, opt, progress);
   R.samples = opt.samples;
 
   for (int q = 0; q < kEstimatorConditions; ++q) {
     ConditionMinimum& cm = R.per_condition[q];
     for (const Candidate& cand : S.candidates[q]) lower_minimum(cm, cand.E, cand.g, cand.source);
   }
+  phase("sampling done: " + std::to_string(S.evaluations) + " evaluations, " + lowest_violation(R));
   // Refinement of the smooth conditions, from distinct low-E candidates of each.
+  std::vector<std::pair<int, Candidate>> starts;
   for (int q = 0; q < kSmoothConditions; ++q)
     for (const Candidate& start : distinct_lowest(S.candidates[q], opt.refine_per_condition, kDistinctMinima))
-      R.solves.push_back(refine(c, q, start, opt, S, R.per_condition[q]));
+      starts.emplace_back(q, start);
+  if (!starts.empty()) phase("refinement: " + std::to_string(starts.size()) + " Ipopt solves from the lowest candidates");
+  for (size_t i = 0; i < starts.size(); ++i) {
+    const int q = starts[i].first;
+    if (progress)
+      progress->update("refinement: solve " + std::to_string(i + 1) + "/" + std::to_string(starts.size()) + " (" +
+                           R.per_condition[q].condition + ")",
+                       static_cast<double>(i) / static_cast<double>(starts.size()));
+    R.solves.push_back(refine(c, q, starts[i].second, opt, S, R.per_condition[q]));
+  }
+  if (!starts.empty()) phase("refinement done: " + lowest_violation(R));
 
   int best = -1;
   for (int q = 0; q < kEstimatorConditions; ++q) {

@@ -1,4 +1,4 @@
-// vff roa estimator SCENARIO [--out DIR] [--seed S] [--samples N]
+// vff roa estimator SCENARIO [--out DIR] [--seed S] [--samples N] [--progress auto|on|off]
 // vff roa sweep SCENARIO --axis NAME:MIN:MAX:COUNT [--axis …] [--out DIR] [--threads N]
 //               [--shard I/N] [--compare KEY=VALUE …] [--c-star C] [--output-dt DT]
 //               [--no-resume] [--progress auto|on|off]
@@ -157,14 +157,16 @@ int run_estimator(const RoaArgs& a) {
   require_paper_world(m, "vff roa estimator");
   if (auto e = a.o.level.validate(); !e.empty()) throw ScenarioError(e);
   prepare_out(a.o.out_dir);
-  const roa::EstimatorRoa r = roa::estimate_c_star(m, a.o.level);
+  Progress progress(progress_mode(a.progress), "vff roa estimator: ");
+  const roa::EstimatorRoa r = roa::estimate_c_star(m, a.o.level, &progress);
   // The proven lower level below the sampled upper one (MODEL.md §9, "The proven level").
   std::optional<proof::ProofResult> proven;
   if (!a.no_prove && r.outcome != roa::EstimatorRoaOutcome::true_feature_behind_camera) {
     proof::ProofOptions po = a.proof;
     po.c_hi = std::min(r.c_star, r.c_analytic);
-    proven = proof::prove_estimator_level(proof::estimator_data(m), po);
+    proven = proof::prove_estimator_level(proof::estimator_data(m), po, &progress);
   }
+  progress.finish();
   std::fputs(reports::write_estimator_outputs(a.o.out_dir, r, proven ? &*proven : nullptr).c_str(), stdout);
   return kExitOk;
 }
@@ -238,6 +240,7 @@ void register_roa(CLI::App& app, Registry& r) {
   add_number(*est, "--threads", a->proof.threads, "threads of the proof (its result does not depend on them)", 1, kMaxThreads)
       ->default_str(std::to_string(a->proof.threads));
   est->add_flag("--no-prove", a->no_prove, "skip the proof of c_lo (the sampled c* only)");
+  add_progress_option(*est, a->progress, "the phases: sampling, refinement, the proof's stages and boxes");
   r.push_back({est, [a] { return run_estimator(*a); }});
 
   CLI::App* sw = roa->add_subcommand("sweep", "label loop-(B) runs over a grid of initial conditions; writes "
