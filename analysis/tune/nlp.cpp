@@ -8,6 +8,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "common/progress.hpp"
 #include "tune/tune.hpp"
 
 namespace vff {
@@ -24,7 +25,8 @@ constexpr Number kInf = 1e19;  ///< Ipopt's "no bound" (nlp_upper_bound_inf)
 /// gradient is then ∂f/∂y = k ∂f/∂k. Otherwise on k itself.
 class GainNlp : public Ipopt::TNLP {
  public:
-  GainNlp(const GainProblem& p, OptimiseResult& r) : p_(p), r_(r) {
+  GainNlp(const GainProblem& p, OptimiseResult& r, int max_iter, Progress* progress)
+      : p_(p), r_(r), max_iter_(max_iter), progress_(progress), t0_(std::chrono::steady_clock::now()) {
     std::vector<double> lo, hi;
     p_.bounds(lo, hi);
     log_ = std::all_of(lo.begin(), lo.end(), [](double l) { return l > 0; });
@@ -104,6 +106,7 @@ class GainNlp : public Ipopt::TNLP {
     it.inf_pr = inf_pr;
     it.gains = last_value_x_;  // the accepted trial point is the last one whose value was asked for
     r_.history.push_back(it);
+    if (progress_ && progress_->due()) show(it);
     return true;
   }
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L, const Number* z_U, Index m,
@@ -174,8 +177,30 @@ class GainNlp : public Ipopt::TNLP {
     return value_eval_.ok ? &value_eval_ : nullptr;
   }
 
+  /// "Ipopt iteration 3/30  objective 0.0123  best feasible 0.012  (7 evaluations, 4.1 s)":
+  /// the iterate's objective and the lowest of a feasible point evaluated so far.
+  void show(const TuneIteration& it) const {
+    std::string t = "Ipopt iteration ";  // appended: GCC 12 warns (-Wrestrict) on "literal" + std::string
+    t += std::to_string(it.iter);
+    t += '/';
+    t += std::to_string(max_iter_);
+    t += it.restoration ? " (restoration)  objective " : "  objective ";
+    t += progress_text::number(it.objective);
+    t += "  best feasible ";
+    t += std::isfinite(r_.best_objective) ? progress_text::number(r_.best_objective) : std::string("-");
+    t += "  (";
+    t += std::to_string(r_.evaluations);
+    t += " evaluations, ";
+    t += progress_text::duration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count());
+    t += ')';
+    progress_->update(t, max_iter_ > 0 ? static_cast<double>(it.iter) / max_iter_ : 1.0);
+  }
+
   const GainProblem& p_;
   OptimiseResult& r_;
+  int max_iter_;
+  Progress* progress_;
+  std::chrono::steady_clock::time_point t0_;
   TuneEval value_eval_, grad_eval_;
   std::vector<double> value_x_, grad_x_, last_value_x_;
   bool have_value_ = false, have_grad_ = false;
@@ -198,7 +223,7 @@ std::string TuneOptions::validate() const {
   return "";
 }
 
-OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt) {
+OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt, Progress* progress) {
   OptimiseResult r;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   // DEPENDENCIES.md pitfalls 2 and 3: no ipopt.opt from the working directory, and an
@@ -235,7 +260,7 @@ OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt) {
     r.message = "Ipopt failed to initialise";
     return r;
   }
-  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new GainNlp(p, r);
+  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new GainNlp(p, r, opt.max_iterations, progress);
   r.status = static_cast<int>(app->OptimizeTNLP(nlp));
   if (Ipopt::IsValid(app->Statistics())) r.iterations = app->Statistics()->IterationCount();
   if (r.k.empty()) r.k = p.initial_free();

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "closed_loop/simulate.hpp"
+#include "common/progress.hpp"
 #include "scenario/format.hpp"
 #include "certificate/certificate.hpp"
 #include "tune/tune.hpp"
@@ -39,6 +40,51 @@ double gradient_error(const TuneEval& a, const TuneEval& b, int nf, const std::v
     e = std::max(e, rel(a.jac.data() + i * nf, b.jac.data() + i * nf, nf, kGradientFloor * scale));
   }
   return e;
+}
+
+void note(Progress* progress, const std::string& text) {
+  if (progress) progress->note(text);
+}
+
+/// c_req set: c* at the start and at the tuned gains R.tuned (the global search there, and the
+/// followed branches), whether c_req is met, and with c_req_proven the proven levels.
+void tuned_level(const TuneProblem& P, const Model& m, const TuningSpec& spec, const TuneOptions& opt, Progress* progress,
+                 TuneResult& R) {
+  // g_c follows the branches of D <= 0 found at the start; the global search at the tuned
+  // gains says whether another one lies below c_req.
+  R.c_req = spec.c_req;
+  R.level_before = P.level_estimate();
+  note(progress, "c*: the global search at the tuned gains");
+  R.level_after = std::make_shared<const roa::EstimatorRoa>(roa::estimate_c_star(R.tuned, opt.level_options, progress));
+  // Both are verified violating points, so c* is at most the lower: the global search can
+  // miss a followed branch (it samples), and a branch can appear that was not followed.
+  R.c_star_before = std::min(R.level_before->c_effective, R.before.ok ? R.before.level : R.level_before->c_effective);
+  R.c_star_after = R.level_after->c_effective;
+  R.c_star_after_source = "global search";
+  if (R.after.ok && R.after.level < R.c_star_after) {
+    R.c_star_after = R.after.level;
+    R.c_star_after_source = "followed branch";
+  }
+  R.level_met = R.c_star_after >= R.c_req * (1 - kConstraintTol);
+  if (!R.level_met)
+    R.status_meaning += R.c_star_after_source == "followed branch"
+                            ? "; c* = " + sig(R.c_star_after, 10) + " at the returned gains is below c_req = " +
+                                  sig(R.c_req, 10) + ": the constraint is not met"
+                            : "; the global search at the returned gains finds c* = " + sig(R.c_star_after, 10) +
+                                  " below c_req = " + sig(R.c_req, 10) + ": a branch of D<=0 that was not followed";
+  if (spec.c_req_proven) {
+    proof::ProofOptions po = opt.proof;
+    po.c_hi = std::min(1.0, R.c_star_before);
+    note(progress, "the proven level at the starting gains");
+    R.proven_before = proof::prove_estimator_level(proof::estimator_data(m), po, progress);
+    po.c_hi = std::min(1.0, R.c_star_after);
+    note(progress, "the proven level at the tuned gains");
+    R.proven_after = proof::prove_estimator_level(proof::estimator_data(R.tuned), po, progress);
+    R.proven_met = R.proven_after->c_lo >= R.c_req;
+    if (!R.proven_met)
+      R.status_meaning += "; the proven level at the returned gains is c_lo = " + sig(R.proven_after->c_lo, 6) +
+                          " < c_req = " + sig(R.c_req, 10) + ": c_req is not proven";
+  }
 }
 
 }  // namespace
@@ -96,10 +142,11 @@ TunedVerification verify_tuned(const Study& original, const Study& tuned, bool c
   return v;
 }
 
-TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) {
+TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt, Progress* progress) {
   const auto wall0 = std::chrono::steady_clock::now();
   TuneResult R;
-  const TuneProblem P(m, spec, opt.level_options);
+  const TuneProblem P(m, spec, opt.level_options);  // throws for bad input: before any progress line
+  const auto phase = [progress](const std::string& text) { note(progress, text); };
   R.free_params = P.free_params();
   for (int j = 0; j < P.num_free(); ++j) R.free_names.push_back(P.name(j));
   R.k0 = P.initial_free();
@@ -108,11 +155,15 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
   // One gradient by sensitivities and one by central differences at the tuning tolerances,
   // timed in this process; the correctness check compares both at tight tolerances, where
   // the differences' own error (integration error / step) is below the bound.
+  const auto many = [](int n, const std::string& what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); };
+  phase("evaluating the starting gains (" + many(P.num_initial_conditions(), "initial condition") + ", " +
+        many(nf, "free gain") + ")");
   R.before = P.evaluate_ex(R.k0, true, true, true);
   R.sens_gradient_time = R.before.wall_time;
   if (!opt.gradient_check) R.grad_check_not_done = "not asked (--no-gradient-check)";
   if (!R.before.ok) R.grad_check_not_done = "the run at the starting gains failed: " + R.before.failure;
   if (opt.gradient_check && R.before.ok) {
+    phase("gradient check: sensitivities against central differences");
     const TuneEval fd = P.central_differences(R.k0, opt.fd_step);
     R.fd_gradient_time = fd.wall_time;
     const TuneProblem PT = P.with_tolerances(opt.check_rtol, opt.check_atol);
@@ -129,7 +180,9 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
     }
   }
 
-  const OptimiseResult o = optimise(P, opt);
+  phase("Ipopt: at most " + std::to_string(opt.max_iterations) + " iterations, objective at the start " +
+        (R.before.ok ? progress_text::number(R.before.objective) : std::string("-")));
+  const OptimiseResult o = optimise(P, opt, progress);
   R.status = o.status;
   R.status_name = ipopt_status_name(o.status);
   R.status_meaning = o.message.empty() ? ipopt_status_meaning(o.status) : o.message;
@@ -140,6 +193,10 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
   R.gradient_evaluations = o.gradient_evaluations;
   R.failed_evaluations = o.failed_evaluations;
   R.k = o.k;
+  phase("Ipopt: " + R.status_name + " after " + std::to_string(o.iterations) + " iterations, " +
+        std::to_string(o.evaluations) + " evaluations, best feasible objective " +
+        (o.best_evaluation > 0 ? progress_text::number(o.best_objective) : std::string("-")));
+  phase("evaluating the tuned gains");
   R.after = P.evaluate_ex(R.k, true, true, true);
   // Ipopt hands back its last iterate; when it stopped early (iteration limit, a stalled
   // line search, the restoration phase) that may be infeasible, or an earlier feasible point
@@ -175,40 +232,7 @@ TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt) 
   }
   R.tuned = P.with_gains(R.k);
   R.tuned.echo = tuned_echo(m, R.tuned);
-  if (P.level_constraint()) {
-    // g_c follows the branches of D <= 0 found at the start; the global search at the tuned
-    // gains says whether another one lies below c_req.
-    R.c_req = spec.c_req;
-    R.level_before = P.level_estimate();
-    R.level_after = std::make_shared<const roa::EstimatorRoa>(roa::estimate_c_star(R.tuned, opt.level_options));
-    // Both are verified violating points, so c* is at most the lower: the global search can
-    // miss a followed branch (it samples), and a branch can appear that was not followed.
-    R.c_star_before = std::min(R.level_before->c_effective, R.before.ok ? R.before.level : R.level_before->c_effective);
-    R.c_star_after = R.level_after->c_effective;
-    R.c_star_after_source = "global search";
-    if (R.after.ok && R.after.level < R.c_star_after) {
-      R.c_star_after = R.after.level;
-      R.c_star_after_source = "followed branch";
-    }
-    R.level_met = R.c_star_after >= R.c_req * (1 - kConstraintTol);
-    if (!R.level_met)
-      R.status_meaning += R.c_star_after_source == "followed branch"
-                              ? "; c* = " + sig(R.c_star_after, 10) + " at the returned gains is below c_req = " +
-                                    sig(R.c_req, 10) + ": the constraint is not met"
-                              : "; the global search at the returned gains finds c* = " + sig(R.c_star_after, 10) +
-                                    " below c_req = " + sig(R.c_req, 10) + ": a branch of D<=0 that was not followed";
-    if (spec.c_req_proven) {
-      proof::ProofOptions po = opt.proof;
-      po.c_hi = std::min(1.0, R.c_star_before);
-      R.proven_before = proof::prove_estimator_level(proof::estimator_data(m), po);
-      po.c_hi = std::min(1.0, R.c_star_after);
-      R.proven_after = proof::prove_estimator_level(proof::estimator_data(R.tuned), po);
-      R.proven_met = R.proven_after->c_lo >= R.c_req;
-      if (!R.proven_met)
-        R.status_meaning += "; the proven level at the returned gains is c_lo = " + sig(R.proven_after->c_lo, 6) +
-                            " < c_req = " + sig(R.c_req, 10) + ": c_req is not proven";
-    }
-  }
+  if (P.level_constraint()) tuned_level(P, m, spec, opt, progress, R);
   R.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return R;
 }

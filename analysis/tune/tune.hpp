@@ -23,6 +23,8 @@
 
 namespace vff {
 
+class Progress;  // common/progress.hpp
+
 /// Loop (B) with the three tuning integrals appended to its state: [x (nx); J; A_τ; A_f].
 /// Sensitivities with respect to the chosen gains (LoopB's layout) carry over.
 class TunedLoop final : public HybridSystem {
@@ -300,10 +302,12 @@ struct OptimiseResult {
 /// Minimise p's objective subject to its constraints with Ipopt 3.11's TNLP interface
 /// (exact gradients from p, limited-memory Hessian, no options file: pitfalls 2 and 3), in
 /// the variables ln k when every lower bound is positive.
-OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt);
+/// `progress` (may be null): each iteration, the objective and the best feasible one so far.
+OptimiseResult optimise(const GainProblem& p, const TuneOptions& opt, Progress* progress = nullptr);
 
-/// Tune the gains of m (its tuning section) with Ipopt (limited-memory Hessian).
-TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt);
+/// Tune the gains of m (its tuning section) with Ipopt (limited-memory Hessian); `progress`
+/// (may be null) shows its phases and Ipopt's iterations, and changes nothing computed.
+TuneResult tune(const Model& m, const TuningSpec& spec, const TuneOptions& opt, Progress* progress = nullptr);
 
 
 /// Norms per output row of a run with diagnostics, for the tune report's overlays:

@@ -1,4 +1,5 @@
-// vff tune SCENARIO [--out DIR] [--max-iter N] [--no-gradient-check] [simulation overrides]
+// vff tune SCENARIO [--out DIR] [--max-iter N] [--no-gradient-check] [--progress auto|on|off]
+//          [simulation overrides]
 //
 // Tunes the gains of the scenario's `tuning:` section (MODEL.md §10) with Ipopt and exact
 // sensitivity gradients; writes tuned.yaml (the scenario with the tuned gains, a valid input
@@ -9,6 +10,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "common/progress.hpp"
 #include "output.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
@@ -25,6 +27,7 @@ struct TuneArgs {
   bool no_check = false;
   bool no_certify = false;
   int print_level = 0;
+  std::string progress = "auto";
 };
 
 int run_tune(const TuneArgs& a) {
@@ -41,7 +44,8 @@ int run_tune(const TuneArgs& a) {
   opt.proof.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));  // the result is the same for any count
   if (const std::string msg = opt.validate(); !msg.empty()) throw ScenarioError("vff tune: " + msg);
   prepare_out(a.out);
-  const TuneResult r = tune(m, st.tuning, opt);
+  Progress progress(progress_mode(a.progress), "vff tune: ");
+  const TuneResult r = tune(m, st.tuning, opt, &progress);
 
   reports::ensure_directory(a.out);
   reports::write_file(a.out + "/tuned.yaml", "# " + m.name + " with the gains tuned by `vff tune` (MODEL.md §10); Ipopt: " +
@@ -49,7 +53,10 @@ int run_tune(const TuneArgs& a) {
   // The tuned file must load: check it now rather than hand the user a broken scenario.
   const Study reloaded = load_study(a.out + "/tuned.yaml");
 
+  progress.note(a.no_certify ? "the runs of both over the tuning horizon"
+                              : "certifying the original and the tuned scenario, and their runs over the tuning horizon");
   const TunedVerification v = verify_tuned(st, reloaded, !a.no_certify);
+  progress.finish();
   nlohmann::json doc = reports::tune_json(r);
   doc["scenario"] = m.echo;
   doc["certificates"] = v.certificates ? reports::certificate_comparison_json(*v.certificates) : nlohmann::json::object();
@@ -81,6 +88,7 @@ void register_tune(CLI::App& app, Registry& r) {
   sub->add_flag("--no-gradient-check", a->no_check, "skip the central-difference check of the gradient at the start");
   sub->add_flag("--no-certify", a->no_certify, "skip certifying the original and the tuned scenario");
   add_number(*sub, "--print-level", a->print_level, "Ipopt's print_level (0: silent)", 0, 12)->default_str("0");
+  add_progress_option(*sub, a->progress, "Ipopt's iterations and the best objective so far");
   r.push_back({sub, [a] { return run_tune(*a); }});
 }
 
