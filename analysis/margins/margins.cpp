@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "closed_loop/simulate.hpp"
+#include "common/progress.hpp"
 #include "roa/cluster.hpp"
 #include "roa/label.hpp"
 #include "roa/sweep_dir.hpp"
@@ -158,6 +159,48 @@ void judge_certificate(const CertificateResult& c, const MarginOptions& opt, Eva
     ev.label = ev.pass ? "certificate_passed" : "certificate_failed";
   }
 }
+/// A parameter's bracket during bisection: range positions lo (passes) and hi (fails), and
+/// their values.
+struct Bracket {
+  double lo = 0, hi = 0, v_lo = 0, v_hi = 0;
+  bool open = false;
+};
+
+/// A parameter's value on a progress line.
+std::string value_text(double v) { return sig(v, 6); }
+
+/// After the scan: each parameter's outcome, one line each.
+void show_scan(Progress& progress, const std::vector<ParameterMargin>& params, const std::vector<Bracket>& br) {
+  for (size_t p = 0; p < params.size(); ++p) {
+    const ParameterMargin& pm = params[p];
+    std::string t = "scan: ";  // appended: GCC 12 warns (-Wrestrict) on "literal" + std::string
+    t += pm.info.name;
+    if (pm.status == MarginStatus::fails_at_start) t += " fails at its start " + value_text(*pm.first_failing);
+    else if (pm.status == MarginStatus::passes_whole_range) t += " passes the whole range, to " + value_text(*pm.margin);
+    else t += " bracketed: passes at " + value_text(br[p].v_lo) + ", fails at " + value_text(br[p].v_hi);
+    progress.note(t);
+  }
+}
+
+/// After bisection round `round` (1-based) of `rounds`: the brackets of the parameters still open.
+void show_brackets(Progress& progress, const std::vector<ParameterMargin>& params, const std::vector<Bracket>& br,
+                   int round, int rounds) {
+  std::string t = "bisection ";
+  t += std::to_string(round);
+  t += '/';
+  t += std::to_string(rounds);
+  t += ':';
+  bool any = false;
+  for (size_t p = 0; p < params.size(); ++p) {
+    if (params[p].status != MarginStatus::bracketed) continue;
+    t += any ? "; " : " ";
+    t += params[p].info.name + " [" + value_text(br[p].v_lo) + ", " + value_text(br[p].v_hi) + "]";
+    if (!br[p].open) t += " (done)";
+    any = true;
+  }
+  progress.note(t);
+}
+
 }  // namespace
 
 const char* name(Criterion c) {
@@ -228,7 +271,7 @@ Evaluation evaluate(const Study& st, const MarginOptions& opt, double tol, Integ
 }
 
 void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& opt, int threads, const Evaluator& eval,
-                    const std::string& identity) {
+                    const std::string& identity, Progress* progress) {
   const auto eval_at = [&](const ParameterMargin& pm, double s, int tid) {
     const double v = pm.range.at(s);
     Evaluation ev = eval(pm.range, v, tid);
@@ -239,9 +282,20 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
   // 1. The scans, every parameter's values in one pool.
   const int np = static_cast<int>(params.size()), ns = opt.scan;
   std::vector<std::vector<Evaluation>> scans(static_cast<size_t>(np), std::vector<Evaluation>(static_cast<size_t>(ns)));
+  if (progress)
+    progress->note("scan: " + std::to_string(ns) + " values of each of " + std::to_string(np) + " parameters (" +
+                   std::to_string(np * ns) + " runs)");
+  std::atomic<int> done{0};  // the runs of this process (under MPI rank 0 counts its own only: not shown)
+  const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Evaluation> scanned = evaluate_all(np * ns, threads, identity, [&](int i, int tid) {
     Evaluation ev = eval_at(params[static_cast<size_t>(i / ns)], static_cast<double>(i % ns) / (ns - 1), tid);
     ev.scanned = true;
+    const int n = ++done;
+    if (progress && cluster::size() == 1 && progress->due()) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      progress->update("scan " + progress_text::count(n, np * ns, el > 0 ? n / el : 0, "runs"),
+                       static_cast<double>(n) / (np * ns));
+    }
     return ev;
   });
   for (int i = 0; i < np * ns; ++i) scans[static_cast<size_t>(i / ns)][static_cast<size_t>(i % ns)] = scanned[static_cast<size_t>(i)];
@@ -265,10 +319,6 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
   // 2. Bisection after the first failure. A round evaluates the next midpoint of every
   // parameter still bracketing, in parallel; each parameter's sequence depends on its own
   // evaluations only, so the values are those of a bisection per parameter.
-  struct Bracket {
-    double lo = 0, hi = 0, v_lo = 0, v_hi = 0;
-    bool open = false;
-  };
   std::vector<Bracket> br(static_cast<size_t>(np));
   for (int p = 0; p < np; ++p) {
     ParameterMargin& pm = params[static_cast<size_t>(p)];
@@ -292,6 +342,7 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
                                     true};
     }
   }
+  if (progress) show_scan(*progress, params, br);
   for (int b = 0; b < opt.bisections; ++b) {
     std::vector<int> active;
     for (int p = 0; p < np; ++p)
@@ -316,6 +367,7 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
       (ev.pass ? B.v_lo : B.v_hi) = ev.value;
       params[static_cast<size_t>(p)].evaluations.push_back(std::move(ev));
     }
+    if (progress) show_brackets(*progress, params, br, b + 1, opt.bisections);
   }
   for (int p = 0; p < np; ++p) {
     ParameterMargin& pm = params[static_cast<size_t>(p)];
@@ -329,7 +381,8 @@ void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& o
   }
 }
 
-MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& ranges, const MarginOptions& opt) {
+MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& ranges, const MarginOptions& opt,
+                           Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   if (const std::string e = opt.validate(); !e.empty()) throw std::invalid_argument("margins options: " + e);
   MarginsResult res;
@@ -369,7 +422,7 @@ MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& r
   for (CheckId c : opt.checks) what["checks"].push_back(static_cast<int>(c));
   char id[40];
   std::snprintf(id, sizeof id, "margins:%016llx", static_cast<unsigned long long>(roa::fnv1a64(what.dump())));
-  search_margins(res.parameters, opt, threads, eval, id);
+  search_margins(res.parameters, opt, threads, eval, id, progress);
 
   for (const ParameterMargin& pm : res.parameters) {
     res.evaluations += static_cast<int>(pm.evaluations.size());

@@ -29,6 +29,10 @@
 #include "certificate/certificate.hpp"
 #include "margins/parameter.hpp"
 
+namespace vff {
+class Progress;  // common/progress.hpp
+}
+
 namespace vff::margins {
 
 /// What a value must do to pass.
@@ -112,7 +116,10 @@ struct MarginsResult {
 /// each range's `from` and `to` are applied once before any run, so a value the loader
 /// refuses is a ScenarioError before any work). Evaluations never throw: a failed run is a
 /// failing evaluation with its label.
-MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& ranges, const MarginOptions& opt);
+/// `progress` (may be null; common/progress.hpp) shows the scan and each bracket as bisection
+/// narrows it; it changes nothing computed.
+MarginsResult find_margins(const Study& st, const std::vector<ParameterRange>& ranges, const MarginOptions& opt,
+                           Progress* progress = nullptr);
 
 /// Evaluates the value `v` of parameter range `r` on thread `tid` (the value is set by the search).
 using Evaluator = std::function<Evaluation(const ParameterRange& r, double v, int tid)>;
@@ -122,7 +129,7 @@ using Evaluator = std::function<Evaluation(const ParameterRange& r, double v, in
 /// then holds the same result; `identity` names the search, roa/cluster.hpp); fills status,
 /// margin, first_failing, passes_again_at, evaluations (and each evaluation's growing residual).
 void search_margins(std::vector<ParameterMargin>& params, const MarginOptions& opt, int threads, const Evaluator& eval,
-                    const std::string& identity = "");
+                    const std::string& identity = "", Progress* progress = nullptr);
 
 /// Evaluates one scenario against the criterion (what find_margins does for each value).
 Evaluation evaluate(const Study& st, const MarginOptions& opt, double tol, Integrator& integ);

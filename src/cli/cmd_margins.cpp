@@ -1,5 +1,6 @@
 // vff margins SCENARIO --param NAME [--range FROM:TO[:log]] [--param …] [--criterion C]
 //             [--checks ID,…] [--tol X] [--scan N] [--bisections B] [--threads N] [--out DIR]
+//             [--progress auto|on|off]
 // (docs/MODEL.md §12; analysis/margins; the page is reports/margins_report.)
 #include <cstdio>
 #include <memory>
@@ -26,6 +27,7 @@ struct MarginsArgs {
   std::vector<std::string> sets;  ///< --set KEY=VALUE: edits of the base scenario
   margins::MarginOptions o;
   std::string out = "vff-out";
+  std::string progress = "auto";
 };
 
 std::vector<CheckId> parse_checks(const std::string& list) {
@@ -100,7 +102,9 @@ int run_margins(MarginsArgs& a) {
   }
   if (const std::string e = a.o.validate(); !e.empty()) throw ScenarioError("vff margins: " + e);
   if (roa::cluster::is_master()) prepare_out(a.out);
-  const margins::MarginsResult res = margins::find_margins(st, ranges, a.o);
+  Progress progress(progress_mode(a.progress), "vff margins: ");  // rank 0 only
+  const margins::MarginsResult res = margins::find_margins(st, ranges, a.o, &progress);
+  progress.finish();
   // Under MPI every rank holds the same result (roa/cluster.hpp); rank 0 alone writes it.
   if (!roa::cluster::is_master()) return res.all_start_pass ? kExitOk : kExitCheckFailed;
   reports::write_margins(a.out, res);
@@ -162,6 +166,7 @@ void register_margins(CLI::App& app, Registry& r) {
   add_number(*sub, "--threads", a->o.threads, "threads (0: all cores; the result does not depend on it)", 0, 1024);
   add_number(*sub, "--output-dt", a->o.output_dt, "[s] output grid of each run (default 0.01)", 0, 1e6, true);
   sub->add_option("--out", a->out, "output directory (created)")->capture_default_str();
+  add_progress_option(*sub, a->progress, "the scan, then each bracket as bisection narrows it");
   r.push_back({sub, [a] { return run_margins(*a); }, true});
 }
 
