@@ -159,10 +159,13 @@ TEST_CASE("mpirun -n 2 vff margins: the same margins as the threaded run, writte
                            "--criterion contact --scan 4 --bisections 3 --out ";
   const CliRun thr = vff::test::run_cli(args + (d / "thr").string() + " --threads 2", d, "_thr");
   REQUIRE(thr.status == 0);
-  const CliRun mpi = mpirun(2, args + (d / "mpi").string() + " --threads 1", d, "_mpi");
+  const CliRun mpi = mpirun(2, args + (d / "mpi").string() + " --threads 1 --progress on", d, "_mpi");
   INFO(mpi.err);
   REQUIRE(mpi.status == 0);
   CHECK(vff::test::count(mpi.out, "wrote ") == 1);
+  // Progress from rank 0 only: each bracket line once.
+  CHECK(vff::test::count(mpi.err, "vff margins: scan: 4 values of each of 2 parameters") == 1);
+  CHECK(vff::test::count(mpi.err, "vff margins: bisection 3/3: ") == 1);
   // Byte for byte but the timing record (wall time, threads).
   const auto untimed = [](std::string j) {
     const auto at = j.find("\"timing\"");
