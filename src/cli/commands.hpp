@@ -7,6 +7,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/progress.hpp"
 #include "common/study.hpp"
 #include "table.hpp"
 #include "trajectory_file.hpp"
@@ -85,6 +86,11 @@ struct OutputArgs {
 void add_output_options(CLI::App& sub, OutputArgs& a, const std::string& files, bool trajectory);
 /// "a, b and c" of the files written, for the closing "wrote …" line.
 std::string list_files(const std::vector<std::string>& files);
+/// `--progress auto|on|off` into `target` ("auto" by default): progress on stderr
+/// (common/progress.hpp); `what` says what it shows.
+void add_progress_option(CLI::App& sub, std::string& target, const std::string& what);
+/// The mode of a --progress value; off on an MPI rank other than 0 (only rank 0 speaks).
+ProgressMode progress_mode(const std::string& flag);
 
 /// `--out DIR`: created and checked writable before any work (reports::prepare_output_directory).
 void prepare_out(const std::string& dir);

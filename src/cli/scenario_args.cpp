@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "output.hpp"
+#include "roa/cluster.hpp"
 #include "scenario/format.hpp"
 #include "scenario/number.hpp"
 #include "common/study.hpp"
@@ -61,6 +62,21 @@ std::string list_files(const std::vector<std::string>& files) {
     s += files[i];
   }
   return s;
+}
+
+void add_progress_option(CLI::App& sub, std::string& target, const std::string& what) {
+  target = "auto";
+  std::string desc = "progress on stderr (";  // appended: GCC 12 warns (-Wrestrict) on "literal" + std::string
+  desc += what;
+  desc += "): auto and on, a line redrawn on a terminal, plain lines otherwise; off, nothing";
+  sub.add_option("--progress", target, desc)
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+}
+
+ProgressMode progress_mode(const std::string& flag) {
+  if (!roa::cluster::is_master()) return ProgressMode::off;
+  return parse_progress_mode(flag).value_or(ProgressMode::automatic);
 }
 
 void add_scenario_options(CLI::App& sub, ScenarioArgs& a) {
