@@ -88,7 +88,7 @@ TEST_CASE("vff tune --format h5 writes Ipopt's iterations as tune_history.h5 and
   CHECK(status == 0);
 }
 
-TEST_CASE("vff certify --format mat writes trajectory.mat instead of trajectory.csv; a bad name exits 2", "[cli][formats]") {
+TEST_CASE("vff certify --format mat writes trajectory.mat instead of trajectory.csv, and a bad name exits 2", "[cli][formats]") {
   const fs::path d = fresh("certify");
   const CliRun r = vff::test::run_cli("certify " + kPaper + " --t-end 0.35 --format mat --out " + (d / "out").string(), d);
   INFO(r.err);

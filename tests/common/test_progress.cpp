@@ -41,7 +41,7 @@ TEST_CASE("progress text: bar, done/total, rate, ETA, numbers", "[progress]") {
   CHECK(progress_text::number(std::nan("")) == "-");
 }
 
-TEST_CASE("progress modes: auto, on, off; off shows nothing", "[progress]") {
+TEST_CASE("progress modes: auto, on, off, and off shows nothing", "[progress]") {
   CHECK(parse_progress_mode("auto") == ProgressMode::automatic);
   CHECK(parse_progress_mode("on") == ProgressMode::on);
   CHECK(parse_progress_mode("off") == ProgressMode::off);
