@@ -1,6 +1,7 @@
 // render_svg: Figure -> gnuplot script + data files -> SVG text. Only formatting here.
 #include "figure.hpp"
 
+#include "html.hpp"
 #include "output.hpp"
 
 #include <fcntl.h>
@@ -379,21 +380,6 @@ void put_axes_query(std::ostringstream& gp, const fs::path& path, bool any_y2) {
   gp << "unset print\n";
 }
 
-/// `text` as XML element content or attribute value (between double quotes).
-std::string xml_attribute(std::string_view text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 /// gnuplot enhanced text as plain text for the read-out: groups lose their braces, an
 /// escaped character stands for itself, `_` and `^` stay (`p_{ec,x}` → `p_ec,x`).
 std::string plain_text(std::string_view enhanced) {
@@ -429,7 +415,7 @@ std::string axes_attributes(const Figure& fig, const std::string& axes_text, boo
     out += " data-vff-";
     out += name + "=\"" + short_num(lo) + " " + short_num(hi) + (axis->log ? " log\"" : " lin\"");
     out += " data-vff-";
-    out += name + "label=\"" + xml_attribute(plain_text(axis->label)) + '"';
+    out += name + "label=\"" + html::escape(plain_text(axis->label)) + '"';
   }
   return out;
 }
@@ -464,7 +450,7 @@ std::string render_svg(const Figure& fig, const std::string& work_dir, const std
   const std::string generic = "<title>Gnuplot</title>";
   if (const auto at = svg.find(generic); at != std::string::npos) {
     std::string title = "<title>";
-    title += xml_attribute(fig.title.empty() ? "figure" : fig.title) + "</title>";
+    title += html::escape(fig.title.empty() ? "figure" : fig.title) + "</title>";
     svg.replace(at, generic.size(), title);
   }
   svg.insert(svg.find("<svg") + 4, axes_attributes(fig, read_text(axes_path), data.any_y2));
