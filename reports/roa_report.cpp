@@ -95,7 +95,7 @@ std::string proven_note(const json& doc) {
   const json& proven = at(at(doc, "regions"), "proven");
   if (!proven.is_object() || number(at(proven, "inside")) > 0) return "";
   return " (here c_lo = " + fmt(number(at(at(at(doc, "estimator"), "proven"), "c_lo"))) + " and the proven set covers none of the " +
-         text(at(proven, "total")) + " points of that grid: too small to draw)";
+         std::to_string(std::llround(number(at(proven, "total")))) + " points of that grid: too small to draw)";
 }
 
 /// `hex` ("#rrggbb") mixed with white: a cell's fill, light enough for the outlines on it.
