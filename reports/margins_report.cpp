@@ -58,6 +58,11 @@ Figure parameter_figure(const json& d, const json& p) {
     auto [lo, hi] = std::minmax_element(xs.begin(), xs.end());
     f.series.push_back(make_series("tolerance", {*lo, *hi}, {tol, tol}, Style::dashed));
   }
+  // The bracket [margin, first failing]: the boundary lies inside it (the bisection's last bracket).
+  if (at(p, "margin").is_number() && at(p, "first_failing").is_number()) {
+    const double a = number(at(p, "margin")), b = number(at(p, "first_failing"));
+    f.shaded.push_back({std::min(a, b), std::max(a, b), "bracket of the boundary", "#f4e3c1"});
+  }
   if (at(p, "margin").is_number()) f.markers.push_back({number(at(p, "margin")), "margin", "#1b7837"});
   if (at(p, "first_failing").is_number()) f.markers.push_back({number(at(p, "first_failing")), "first failing", "#c51b7d"});
   f.legend = Legend::outside_right;

@@ -40,6 +40,11 @@ TEST_CASE("cli margins: writes margins.json and margins.html, exit 1 when a star
   const std::string page = vff::test::read_file(d / "out" / "margins.html");
   CHECK(page.find("<svg") != std::string::npos);
   CHECK(page.find("id=\"margin-1\"") != std::string::npos);
+  // a bracketed parameter's figure shades its bracket [margin, first failing] (legend entry once per figure)
+  std::size_t bracketed = 0;
+  for (const json& p : j["parameters"]) bracketed += p["status"] == "bracketed" && p["margin"].is_number();
+  CHECK(bracketed >= 1);
+  CHECK(vff::test::count(page, "<tspan font-family=\"sans\" >bracket of the boundary</tspan>") == bracketed);
   CHECK_THAT(ok.out, Catch::Contains("simulation.t_end") && Catch::Contains("no_contact"));
 
   // --set edits the base: outliers need frames
