@@ -44,9 +44,21 @@ struct Check {
   double scale = 1.0, rel = -1.0, tol = -1.0;
 };
 
+/// `<!-- vff:output NAME LINES [width=W] -->` on the line before a fenced block: the block is
+/// the run's stdout, lines LINES ("1-12,23-26": ranges, "…" written between two that do not
+/// meet), each line longer than W characters (default 150) cut after its last "; " before W,
+/// with "; …".
+struct Output {
+  std::string run, where, tag;
+  std::vector<std::pair<int, int>> lines;  ///< 1-based inclusive ranges
+  int width = 150;
+  std::size_t begin = std::string::npos, end = std::string::npos;  ///< the block's content in the page text
+};
+
 struct Page {
   std::map<std::string, Run> runs;
   std::vector<Check> checks;
+  std::vector<Output> outputs;
   std::vector<std::string> errors;  ///< malformed tags, duplicate runs
 };
 
@@ -124,7 +136,65 @@ inline bool parse_check(const std::string& body, Check& c, std::string& error) {
   return true;
 }
 
-/// Every vff:run and vff:check tag of one page (`name` for messages).
+/// Parse a vff:output body (RUN LINES [width=W]) into o; false with a message if malformed.
+inline bool parse_output(const std::string& body, Output& o, std::string& error) {
+  const auto tok = split_ws(body);
+  if (tok.size() < 2 || tok.size() > 3) return error = "vff:output needs RUN LINES [width=W]", false;
+  o.run = tok[0];
+  std::stringstream ranges(tok[1]);
+  for (std::string r; std::getline(ranges, r, ',');) {
+    const size_t dash = r.find('-');
+    try {
+      const int a = std::stoi(r.substr(0, dash)), b = dash == std::string::npos ? a : std::stoi(r.substr(dash + 1));
+      if (a < 1 || b < a || (!o.lines.empty() && a <= o.lines.back().second)) return error = "bad line range '" + r + "'", false;
+      o.lines.emplace_back(a, b);
+    } catch (const std::exception&) {
+      return error = "bad line range '" + r + "'", false;
+    }
+  }
+  if (tok.size() == 3) {
+    if (tok[2].rfind("width=", 0) != 0) return error = "unknown option '" + tok[2] + "'", false;
+    try {
+      o.width = std::stoi(tok[2].substr(6));
+    } catch (const std::exception&) {
+      return error = "bad number in option '" + tok[2] + "'", false;
+    }
+  }
+  return true;
+}
+
+/// Characters (UTF-8 code points) of s.
+inline std::size_t display_width(const std::string& s) {
+  std::size_t n = 0;
+  for (unsigned char c : s) n += (c & 0xC0) != 0x80;
+  return n;
+}
+
+/// The block a vff:output tag asks for, from the run's stdout `text`.
+inline std::string output_block(const Output& o, const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  std::string out;
+  int last = 0;
+  for (const auto& [a, b] : o.lines) {
+    if (last && a > last + 1) out += "\xE2\x80\xA6\n";  // …
+    for (int i = a; i <= b && i <= static_cast<int>(lines.size()); ++i) {
+      std::string l = lines[static_cast<std::size_t>(i - 1)];
+      if (display_width(l) > static_cast<std::size_t>(o.width)) {
+        std::size_t cut = std::string::npos;
+        for (std::size_t at = l.find("; "); at != std::string::npos; at = l.find("; ", at + 1))
+          if (display_width(l.substr(0, at)) < static_cast<std::size_t>(o.width)) cut = at;
+        if (cut != std::string::npos) l = l.substr(0, cut) + "; \xE2\x80\xA6";
+      }
+      out += l + "\n";
+    }
+    last = b;
+  }
+  return out;
+}
+
+/// Every vff:run, vff:check and vff:output tag of one page (`name` for messages).
 inline Page read_page(const std::string& text, const std::string& name) {
   Page p;
   std::istringstream in(text);
@@ -138,7 +208,16 @@ inline Page read_page(const std::string& text, const std::string& name) {
     const size_t first = line.find_first_not_of(' ');
     if (first != std::string::npos && line.compare(first, 3, "```") == 0) {
       fenced = !fenced;
+      if (!p.outputs.empty() && p.outputs.back().begin == std::string::npos && fenced)
+        p.outputs.back().begin = next_line_at;  // the block's first line
+      else if (!p.outputs.empty() && p.outputs.back().end == std::string::npos && !fenced)
+        p.outputs.back().end = line_at;  // up to the closing fence
       continue;
+    }
+    if (!p.outputs.empty() && p.outputs.back().begin == std::string::npos && !line.empty() &&
+        line.find("vff:output") == std::string::npos) {
+      p.errors.push_back(p.outputs.back().where + ": a vff:output tag must stand on the line before a ``` block");
+      p.outputs.back().begin = p.outputs.back().end = 0;
     }
     if (fenced) continue;
     const std::string where = name + ":" + std::to_string(lineno);
@@ -161,6 +240,15 @@ inline Page read_page(const std::string& text, const std::string& name) {
           p.errors.push_back(where + ": vff:run needs NAME: ARGS in " + tag);
         else if (!p.runs.emplace(r.name, r).second)
           p.errors.push_back(where + ": run '" + r.name + "' defined twice");
+      } else if (inner.rfind("output ", 0) == 0) {
+        Output o;
+        o.where = where;
+        o.tag = tag;
+        std::string err;
+        if (parse_output(inner.substr(7), o, err))
+          p.outputs.push_back(o);
+        else
+          p.errors.push_back(where + ": " + err + " in " + tag);
       } else if (inner.rfind("check ", 0) == 0) {
         Check c;
         c.where = where;
@@ -177,6 +265,10 @@ inline Page read_page(const std::string& text, const std::string& name) {
       }
       from = close + 3;
     }
+  }
+  for (const Output& o : p.outputs) {
+    if (o.begin == std::string::npos) p.errors.push_back(o.where + ": no ``` block after " + o.tag);
+    else if (o.begin != 0 && o.end == std::string::npos) p.errors.push_back(o.where + ": the ``` block after " + o.tag + " is not closed");
   }
   return p;
 }
@@ -257,12 +349,17 @@ struct Regenerated {
   std::vector<std::string> errors;
 };
 
-/// `values[i]` is the output of `checks[i]` (checks of `text`, in page order).
+/// `values[i]` is the output of `checks[i]` (checks of `text`, in page order); `stdouts[k]`
+/// the stdout of the run of `outputs[k]`, whose block is written again from it.
 inline Regenerated regenerate(const std::string& text, const std::vector<Check>& checks,
-                              const std::vector<nlohmann::json>& values) {
+                              const std::vector<nlohmann::json>& values, const std::vector<Output>& outputs = {},
+                              const std::vector<std::string>& stdouts = {}) {
   Regenerated r;
-  r.text = text;
-  std::ptrdiff_t shift = 0;  // replacements so far change later offsets by this
+  struct Edit {
+    std::size_t begin, end;
+    std::string with;
+  };
+  std::vector<Edit> edits;
   for (std::size_t i = 0; i < checks.size() && i < values.size(); ++i) {
     const Check& c = checks[i];
     const std::string why = compare(c, values[i]);
@@ -279,10 +376,24 @@ inline Regenerated regenerate(const std::string& text, const std::vector<Check>&
     double v = values[i].get<double>() * c.scale;
     if (c.magnitude) v = std::abs(v);
     const std::string old = text.substr(b, e - b), now = format_like(old, v);
-    r.text.replace(static_cast<std::size_t>(static_cast<std::ptrdiff_t>(b) + shift), e - b, now);
-    shift += static_cast<std::ptrdiff_t>(now.size()) - static_cast<std::ptrdiff_t>(old.size());
+    edits.push_back({b, e, now});
     r.changes.push_back(c.where + ": " + old + " -> " + now + " (" + c.run + " " + c.file + " " + c.pointer + ")");
   }
+  for (std::size_t k = 0; k < outputs.size() && k < stdouts.size(); ++k) {
+    const Output& o = outputs[k];
+    if (o.begin == std::string::npos || o.end == std::string::npos || o.end < o.begin) {
+      r.errors.push_back(o.where + ": no ``` block after " + o.tag);
+      continue;
+    }
+    const std::string now = output_block(o, stdouts[k]);
+    if (text.compare(o.begin, o.end - o.begin, now) == 0) continue;
+    edits.push_back({o.begin, o.end, now});
+    r.changes.push_back(o.where + ": the output block of " + o.run + " (" + std::to_string(display_width(now)) +
+                        " characters)");
+  }
+  std::sort(edits.begin(), edits.end(), [](const Edit& x, const Edit& y) { return x.begin > y.begin; });
+  r.text = text;
+  for (const Edit& e : edits) r.text.replace(e.begin, e.end - e.begin, e.with);  // from the end: offsets hold
   return r;
 }
 

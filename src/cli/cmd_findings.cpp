@@ -2,8 +2,8 @@
 //
 // Regenerates the numbers of the documentation from what vff computes: runs every command a
 // page's `vff:run` tags name (this vff, from the current directory: the root of a checkout)
-// and writes each number a `vff:check` tag marks again from the output it names
-// (reports/doc_tags.hpp). Without PAGE: README.md and docs/*.md. --check changes nothing and
+// and writes each number a `vff:check` tag marks again from the output it names, and each
+// ``` block a `vff:output` tag heads from the run's stdout (reports/doc_tags.hpp). Without PAGE: README.md and docs/*.md. --check changes nothing and
 // exits 1 if a page is out of date. A second run on an unchanged tree changes nothing.
 #include <fcntl.h>
 #include <spawn.h>
@@ -88,7 +88,7 @@ void write_variant(const std::string& scenario, const std::vector<std::string>& 
 struct Job {
   std::string name;
   std::vector<std::string> argv;
-  fs::path dir, log;
+  fs::path dir, out, log;  ///< output directory, stdout, stderr
   int status = -1;
 };
 
@@ -97,6 +97,7 @@ Job job_of(const doctags::Run& r, const fs::path& work, const std::string& self)
   Job j;
   j.name = r.name;
   j.dir = work / r.name;
+  j.out = work / (r.name + ".stdout");
   j.log = work / (r.name + ".log");
   std::vector<std::string> overrides, tokens;
   size_t at = std::string::npos;
@@ -120,13 +121,13 @@ Job job_of(const doctags::Run& r, const fs::path& work, const std::string& self)
   return j;
 }
 
-/// Runs argv with stdin /dev/null and stdout+stderr to `log`; its exit status (−1 if none).
-int spawn(const std::vector<std::string>& argv, const fs::path& log) {
+/// Runs argv with stdin /dev/null, stdout to `out` and stderr to `log`; its exit status (−1 if none).
+int spawn(const std::vector<std::string>& argv, const fs::path& out, const fs::path& log) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -142,7 +143,7 @@ int spawn(const std::vector<std::string>& argv, const fs::path& log) {
 void run_all(std::vector<Job>& jobs, int threads) {
   std::atomic<size_t> next{0};
   auto worker = [&] {
-    for (size_t i; (i = next++) < jobs.size();) jobs[i].status = spawn(jobs[i].argv, jobs[i].log);
+    for (size_t i; (i = next++) < jobs.size();) jobs[i].status = spawn(jobs[i].argv, jobs[i].out, jobs[i].log);
   };
   std::vector<std::thread> pool;
   for (int k = 0; k < std::max(1, threads); ++k) pool.emplace_back(worker);
@@ -176,12 +177,25 @@ int run_findings(const FindingsArgs& a) {
     for (const auto& [name, r] : parsed.back().runs)
       if (!runs.emplace(name, r).second) throw ScenarioError(r.where + ": run '" + name + "' defined twice");
   }
+  // Named pages may use runs the other pages of the tree define (README.md's are on docs/findings.md).
+  if (!a.pages.empty() && fs::is_regular_file("README.md") && fs::is_directory("docs"))
+    for (const std::string& p : default_pages()) {
+      if (std::find_if(pages.begin(), pages.end(), [&](const std::string& q) { return fs::equivalent(p, q); }) !=
+          pages.end())
+        continue;
+      for (const auto& [name, r] : doctags::read_page(read_text(p), p).runs) runs.emplace(name, r);
+    }
   std::set<std::string> used;
-  for (const Page& p : parsed)
+  for (const Page& p : parsed) {
     for (const Check& c : p.checks) {
       if (!runs.count(c.run)) throw ScenarioError(c.where + ": no vff:run defines '" + c.run + "' (" + c.tag + ")");
       used.insert(c.run);
     }
+    for (const doctags::Output& o : p.outputs) {
+      if (!runs.count(o.run)) throw ScenarioError(o.where + ": no vff:run defines '" + o.run + "' (" + o.tag + ")");
+      used.insert(o.run);
+    }
+  }
   // Our own temporary directory, removed at the end; a --work directory is the user's and
   // only its run subdirectories are replaced.
   const bool own = a.work.empty();
@@ -204,17 +218,19 @@ int run_findings(const FindingsArgs& a) {
   for (size_t k = 0; k < pages.size(); ++k) {
     std::vector<nlohmann::json> values;
     for (const Check& c : parsed[k].checks) values.push_back(value_of(c, jobs[job_of_run.at(c.run)]));
-    const doctags::Regenerated r = doctags::regenerate(texts[k], parsed[k].checks, values);
+    std::vector<std::string> stdouts;
+    for (const doctags::Output& o : parsed[k].outputs) stdouts.push_back(read_text(jobs[job_of_run.at(o.run)].out));
+    const doctags::Regenerated r = doctags::regenerate(texts[k], parsed[k].checks, values, parsed[k].outputs, stdouts);
     if (!r.errors.empty()) throw ScenarioError(r.errors.front() + (r.errors.size() > 1 ? " (and more)" : ""));
     for (const std::string& c : r.changes) std::printf("  %s\n", c.c_str());
     stale += static_cast<int>(r.changes.size());
     if (!a.check && r.text != texts[k]) reports::write_text(pages[k], r.text);
-    std::printf("%s: %zu numbers, %s\n", pages[k].c_str(), parsed[k].checks.size(),
+    std::printf("%s: %zu numbers, %zu output blocks, %s\n", pages[k].c_str(), parsed[k].checks.size(), parsed[k].outputs.size(),
                 r.changes.empty() ? "up to date" : a.check ? "OUT OF DATE" : "rewritten");
   }
   if (own && !a.keep) fs::remove_all(work);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%d numbers %s (%.1f s)\n", stale, a.check ? "out of date" : "rewritten", wall);
+  std::printf("%d numbers or blocks %s (%.1f s)\n", stale, a.check ? "out of date" : "rewritten", wall);
   return a.check && stale > 0 ? kExitCheckFailed : kExitOk;
 }
 }  // namespace

@@ -84,7 +84,7 @@ TEST_CASE("every number tagged in README.md and docs/*.md is what vff computes n
   const Ran r = vff_in(VFF_SOURCE_DIR, "findings --check --jobs 2", log);
   INFO(r.out);
   CHECK(r.status == 0);
-  CHECK(r.out.find("\n0 numbers out of date (") != std::string::npos);
+  CHECK(r.out.find("\n0 numbers or blocks out of date (") != std::string::npos);
   fs::remove(log);
 }
 
@@ -101,6 +101,7 @@ TEST_CASE("vff findings writes a drifted number again in the page's own format, 
       "closure 1.0e-3<!-- vff:check r summary.json /metrics/budget_closure_max_rel -->, and right: "
       "1 separation<!-- vff:check r summary.json /metrics/impacts --> status 0<!-- vff:check r status -->.\n"
       "```\nnot a tag: 5<!-- vff:check r summary.json /nope -->\n```\n"
+      "<!-- vff:output r 1-1,3-3 -->\n```\nstale output\n```\nafter the block\n"
       "<!-- vff:run r: simulate models/paper_fig4.yaml --output-dt 0.01 -->\n";
   std::ofstream(d / "page.md") << page;
   // --check: out of date, exit 1, the page untouched
@@ -120,12 +121,21 @@ TEST_CASE("vff findings writes a drifted number again in the page's own format, 
   CHECK(now.find("closure 6.4e-11<!--") != std::string::npos);  // e-notation, one decimal, no "e-011"
   CHECK(now.find("right: 1 separation") != std::string::npos);  // agreed: kept as written
   CHECK(now.find("not a tag: 5<!--") != std::string::npos);
-  CHECK(w.out.find("4 numbers rewritten") != std::string::npos);
+  // the block: stdout's line 1, "…" (line 2 left out), line 3
+  const std::string head = "<!-- vff:output r 1-1,3-3 -->\n```\n";
+  const std::size_t block = now.find(head);
+  REQUIRE(block != std::string::npos);
+  const std::size_t from = block + head.size();
+  const std::string body = now.substr(from, now.find("```\nafter the block", from) - from);
+  CHECK(body.rfind("paper_fig4: loop B, finished at t = 3 s\n\xE2\x80\xA6\n  |e_c(T)| = ", 0) == 0);
+  CHECK(std::count(body.begin(), body.end(), '\n') == 3);
+  CHECK(now.find("stale output") == std::string::npos);
+  CHECK(w.out.find("5 numbers or blocks rewritten") != std::string::npos);
   // a second run: nothing to do, the same bytes
   const Ran again = vff_in(d, "findings page.md", d / "again.log");
   INFO(again.out);
   CHECK(again.status == 0);
-  CHECK(again.out.find("0 numbers rewritten") != std::string::npos);
+  CHECK(again.out.find("0 numbers or blocks rewritten") != std::string::npos);
   CHECK(read_text(d / "page.md") == now);
 
   // a word that differs cannot be rewritten: exit 2, one line naming the place, page untouched
