@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 
+#include "common/progress.hpp"
 #include "roa/cluster.hpp"
 #include "roa/initial.hpp"
 #include "roa/runner.hpp"
@@ -43,9 +44,9 @@ std::string slug(const std::string& spec) {
 }
 
 CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level, long prove_boxes,
-                               int prove_threads) {
+                               int prove_threads, Progress* progress) {
   if (!std::isnan(c_override)) return {c_override, "--c-star", std::nullopt, std::nullopt};
-  EstimatorRoa r = estimate_c_star(m, level);
+  EstimatorRoa r = estimate_c_star(m, level, progress);
   const double c = r.c_star;
   std::optional<proof::ProofResult> proven;
   if (prove_boxes > 0 && r.outcome != EstimatorRoaOutcome::true_feature_behind_camera) {
@@ -53,8 +54,9 @@ CertifiedLevel certified_level(const Model& m, double c_override, const Estimato
     po.c_hi = std::min(r.c_star, r.c_analytic);
     po.max_boxes = prove_boxes;
     po.threads = prove_threads;
-    proven = proof::prove_estimator_level(proof::estimator_data(m), po);
+    proven = proof::prove_estimator_level(proof::estimator_data(m), po, progress);
   }
+  if (progress) progress->finish();
   return {c, "estimate_c_star", std::move(r), std::move(proven)};
 }
 
@@ -122,7 +124,9 @@ SweepSummary summarise(const Model& m, const RegionSweepOptions& opt, std::vecto
   in.base = &m;
   in.axes = opt.axes;
   in.samples = std::move(samples);
-  in.level = certified_level(m, opt.c_star, opt.level, opt.prove_boxes, opt.prove_threads);
+  // The level's phases (sampling, refinements, the proof's boxes) on the sweep's progress.
+  Progress progress(opt.progress, "vff roa sweep: c*: ");
+  in.level = certified_level(m, opt.c_star, opt.level, opt.prove_boxes, opt.prove_threads, &progress);
   in.tol = runner.tolerance();
   in.output_dt = opt.output_dt;
   in.variant = variant;

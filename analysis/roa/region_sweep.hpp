@@ -29,9 +29,10 @@ Model variant_model(const Model& m, const std::string& spec);
 std::string slug(const std::string& spec);
 
 /// The level the certified set is summarised with: c_override if it is not NaN (source
-/// "--c-star"), else estimate_c_star(m, level) (source "estimate_c_star").
+/// "--c-star"), else estimate_c_star(m, level) (source "estimate_c_star") and, if
+/// prove_boxes > 0, the proven level below it; their phases shown on `progress` if given.
 CertifiedLevel certified_level(const Model& m, double c_override, const EstimatorRoaOptions& level, long prove_boxes = 0,
-                               int prove_threads = 1);
+                               int prove_threads = 1, Progress* progress = nullptr);
 
 /// Empty if `axes` can span a region sweep of m (2 or 3 valid axes naming initial-condition
 /// parameters of m), else a one-line message.

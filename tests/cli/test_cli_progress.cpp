@@ -143,3 +143,25 @@ TEST_CASE("vff margins --progress: on shows the scan and every bisection's brack
   CHECK(has(last, "simulation.t_end [" + vff::sig(t["margin"].get<double>()) + ", " +
                       vff::sig(t["first_failing"].get<double>()) + "]"));
 }
+
+TEST_CASE("vff roa sweep --progress: on shows the samples and then the phases of c* and its proof, off nothing",
+          "[cli][roa][progress]") {
+  const fs::path d = fresh("sweep");
+  const std::string args = "roa sweep " + kPaper +
+                           " --axis theta_ee:0:1:3 --axis p_ee_norm:0.5:1:2 --samples 256 --prove-boxes 100 --out ";
+  const CliRun on = vff::test::run_cli(args + (d / "on").string() + " --progress on", d, "_on");
+  const CliRun off = vff::test::run_cli(args + (d / "off").string() + " --progress off", d, "_off");
+  INFO(on.err);
+  REQUIRE(on.status == 0);
+  REQUIRE(off.status == 0);
+  for (const char* phase : {"vff roa sweep: 6/6 100.0%", "vff roa sweep: c*: sampling: 256 design points",
+                            "vff roa sweep: c*: refinement done: ", "vff roa sweep: c*: proof done: c_lo = "})
+    CHECK(has(on.err, phase));
+  CHECK(on.err.find("vff roa sweep: 6/6") < on.err.find("vff roa sweep: c*: sampling"));  // samples, then c*
+  CHECK(off.err.empty());
+  CHECK(read_file(d / "on" / "samples.csv") == read_file(d / "off" / "samples.csv"));
+  json a = untimed(json::parse(read_file(d / "on" / "roa.json"))), b = untimed(json::parse(read_file(d / "off" / "roa.json")));
+  a.erase("throughput");  // samples/s: a measured rate
+  b.erase("throughput");
+  CHECK(a == b);
+}
