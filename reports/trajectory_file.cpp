@@ -1,5 +1,6 @@
 #include "trajectory_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -153,8 +154,9 @@ std::vector<std::string> write_trajectory(const std::string& out_dir, const Mode
   const DataFile f = trajectory_data(m, r);
   std::vector<bool> keep, events;
   if (how.separate_events) {
-    const ColumnGroup& side = f.data.groups.back();
-    for (double v : side.values) {
+    const auto side = std::find_if(f.data.groups.begin(), f.data.groups.end(),
+                                   [](const ColumnGroup& g) { return g.name == "event_side"; });
+    for (double v : side->values) {
       keep.push_back(v >= 0);
       events.push_back(v != 0);
     }
